@@ -89,9 +89,9 @@ def run(args: argparse.Namespace) -> int:
                 {"quantity": "yaw drift", "value": summary["yaw_drift_deg_per_s"], "unit": "deg/s"},
                 {"quantity": "sideways drift", "value": summary["lateral_drift_m"], "unit": "m"},
             ]
-        rows.append({"quantity": "failure", "value": summary["failure"] or "none", "unit": ""})
         print(format_table(rows, ["quantity", "value", "unit"],
                            title=f"rhex pronk: {args.model} model, {summary['window_s']:.1f} s after start-up"))
+        print(f"failure: {summary['failure'] or 'none'}")
         print(f"wrote {args.out}/timeseries.csv, run.json and 4 figures")
     if not log.complete:
         print(f"rhex: {log.failure}; the partial log in {args.out} is marked incomplete", file=sys.stderr)
