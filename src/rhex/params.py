@@ -156,6 +156,11 @@ class RobotParams:
         """Body plus six legs, kg."""
         return self.body.mass + 6 * self.leg.mass
 
+    @property
+    def sprung_mass(self) -> float:
+        """The mass the leg springs carry: body plus six legs less their toes, kg."""
+        return self.body.mass + 6 * (self.leg.mass - self.leg.toe_mass)
+
     def to_dict(self) -> dict[str, dict[str, Any]]:
         return dataclasses.asdict(self)
 

@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "rhex.cli.drive",
     "rhex.cli.slip",
     "rhex.cli.pronk",
+    "rhex.cli.return_map",
     "rhex.cli.speed_trials",
     "rhex.cli.gyro",
     "rhex.cli.current",

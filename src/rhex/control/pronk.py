@@ -30,13 +30,12 @@ halves the power and doubles the speed. Flight kp = 10 /rad saturates the
 drive for a fast retraction and holds the touchdown angle stiffly.
 
 Known limitation (not solved here): with Table 7 this plant does not pronk;
-it shuffles with ~5-20 ms flights at ~0.4-0.6 m/s. One-stance return maps
-(touchdown at 0.6-1.0 m/s, vz = -0.6 m/s, any stance gain 0.3-4 /rad, with or
-without feed-forward, with a passive delay after touchdown) lift off at
-vz = 0.2-0.4 m/s: the legs' damping (16.28 N*s/m, Table 9) takes ~2.2 J a
-stance and a radial-spring leg can only be pumped by hip torque through the
-touchdown geometry, which needs touchdown well ahead of the neutral angle
-(Eq. 21: ~18-19 deg at 1 m/s). Hip work goes into forward speed instead.
+it shuffles with ~20-45 ms flights at ~0.6 m/s. The return map
+(:mod:`rhex.experiments.return_map`) says why. Landing level at 1 m/s and
+vz = -0.6 m/s, a stance gives back only 0.61 of the vertical speed, against 0.33
+for passive legs: the legs' damping (16.28 N*s/m per leg, Table 9, damping ratio
+0.16) takes more than the hips put in. A radial-spring leg couples hip torque
+into the vertical spring only through its angle.
 """
 
 from __future__ import annotations
@@ -132,6 +131,8 @@ class PronkController(Controller):
         self.turn = 0.0
         initial = "flight" if airborne else "stand"
         self.groups = [_Group(self, FRONT, front, initial), _Group(self, ~FRONT, back, initial)]
+        if airborne:   # entering the first flight blanked the detectors, but a drop has no retraction to wait for
+            self.detector = TouchdownDetector(touchdown, self.period)
 
     def set_turn(self, turn: float) -> None:
         """Steer (3D model): the left legs' stance sweep is scaled by 1 + turn, the right legs' by

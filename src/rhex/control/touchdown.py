@@ -10,6 +10,9 @@ triggering on the retraction transient.
 
     BLANKED --(blanking time over)--> SETTLING --(|I| < low for settle time)--> ARMED
     ARMED --(|I| > high for n samples)--> TOUCHDOWN;   any --(liftoff)--> BLANKED
+
+The detectors start armed: a robot released in the air with its legs at the
+touchdown angle (a drop, Table 8) has no retraction transient to wait for.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ class TouchdownDetector:
     def __init__(self, settings: TouchdownSettings, period: float, n_legs: int = 6):
         self.s = settings
         self.period = period
-        self.state = np.full(n_legs, BLANKED)
+        self.state = np.full(n_legs, ARMED)
         self.timer = np.zeros(n_legs)
         self.count = np.zeros(n_legs, dtype=np.int64)
 

@@ -133,8 +133,7 @@ def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, k
             progress(i + 1)
     stance_ms = np.array([d.stance_time * 1e3 for d in drops])
     k_total = 6 * params.leg.stiffness
-    sprung = params.body.mass + 6 * (params.leg.mass - params.leg.toe_mass)
-    damped = [slip.drop_stance_time(sprung, k_total, 6 * params.leg.damping, params.sim.gravity, d.height) * 1e3
+    damped = [slip.drop_stance_time(params.sprung_mass, k_total, 6 * params.leg.damping, params.sim.gravity, d.height) * 1e3
               for d in drops]
     return {
         "drops": [{"drop": i + 1, "height_m": d.height, "pitch_deg": math.degrees(d.pitch),

@@ -50,8 +50,7 @@ class RobotModel:
     def static_compression(self) -> float:
         """Spring compression when standing still on all legs: m*g/(n*k), m the mass above the springs."""
         p = self.params
-        sprung = p.body.mass + 6 * (p.leg.mass - p.leg.toe_mass)
-        return sprung * p.sim.gravity / (6 * p.leg.stiffness)
+        return p.sprung_mass * p.sim.gravity / (6 * p.leg.stiffness)
 
     def set_standing(self, data: mujoco.MjData, *, hip_angles: np.ndarray | float = 0.0, height: float | None = None,
                      pitch: float = 0.0, velocity: tuple[float, float] = (0.0, 0.0), pitch_rate: float = 0.0) -> None:

@@ -37,13 +37,22 @@ def top_speed(max_touchdown_angle: float, stance: float, leg_length: float) -> f
 
 def drop_stance_time(mass: float, total_stiffness: float, total_damping: float, gravity: float,
                      drop_height: float) -> float:
-    """Stance time of a body dropped from ``drop_height`` onto damped springs, with gravity (s).
+    """Stance time of a body dropped from ``drop_height`` onto damped springs, with gravity (s);
+    see :func:`drop_rebound`."""
+    return drop_rebound(mass, total_stiffness, total_damping, gravity, drop_height)[0]
+
+
+def drop_rebound(mass: float, total_stiffness: float, total_damping: float, gravity: float,
+                 drop_height: float) -> tuple[float, float]:
+    """Stance time (s) and liftoff speed (m/s, upwards) of a body dropped from ``drop_height`` onto
+    damped springs, with gravity.
 
     Eq. 20 leaves out gravity and damping. With them, the compression obeys
     ``m x'' = m g - k x - c x'`` from ``x = 0``, ``x' = sqrt(2 g h)``, and the
     toes leave the ground when the leg force ``k x + c x'`` returns to zero.
     Gravity lengthens the stance (the spring first has to carry the weight),
-    damping shortens it; from a low drop gravity wins.
+    damping shortens it; from a low drop gravity wins. The liftoff speed over
+    the touchdown speed is the legs' passive vertical restitution.
     """
     m, k, c, g = mass, total_stiffness, total_damping, gravity
     v0 = math.sqrt(2.0 * g * drop_height)
@@ -55,15 +64,20 @@ def drop_stance_time(mass: float, total_stiffness: float, total_damping: float, 
     x_eq = m * g / k
     a, b = -x_eq, (v0 - sigma * x_eq) / omega_d
 
-    def force(t: float) -> float:
+    def state(t: float) -> tuple[float, float]:
         e = math.exp(-sigma * t)
         cs, sn = math.cos(omega_d * t), math.sin(omega_d * t)
         x = x_eq + e * (a * cs + b * sn)
         v = e * ((-sigma * a + omega_d * b) * cs + (-sigma * b - omega_d * a) * sn)
+        return x, v
+
+    def force(t: float) -> float:
+        x, v = state(t)
         return k * x + c * v
 
     # The force is positive from touchdown (c*v0 > 0) until liftoff, within one damped period.
     grid = np.linspace(1e-9, 2 * math.pi / omega_d, 2001)
     values = np.array([force(t) for t in grid])
     first = int(np.flatnonzero(values < 0.0)[0])
-    return brentq(force, grid[first - 1], grid[first], xtol=1e-12)
+    liftoff = brentq(force, grid[first - 1], grid[first], xtol=1e-12)
+    return liftoff, -state(liftoff)[1]

@@ -1,0 +1,65 @@
+"""``rhex return-map``: one pronking stance from a chosen touchdown, per leg damping: does it give back its hop?"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from rhex.cli.common import add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.output import dumps_json, format_table, write_csv
+from rhex.errors import InputError
+from rhex.experiments.return_map import restitution_figure, return_map
+from rhex.model import MODEL_KINDS
+
+COLUMNS = ["forward_speed_mps", "damping_nspm", "damping_ratio", "touchdown_vz_mps", "liftoff_vx_mps",
+           "liftoff_vz_mps", "liftoff_pitch_deg", "stance_time_ms", "restitution", "passive_restitution"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "return-map", help="one pronking stance from a chosen touchdown per leg damping: liftoff state and "
+                           "vertical restitution",
+        description="Land the robot level at --forward-speed and --vertical-speed with its legs at the Table 7 "
+                    "touchdown angles under the pronking controller and run one stance, once per --damping value "
+                    "(N*s/m per leg; default: Table 9's value, half and a sixth of it). A sustained pronk needs "
+                    "a vertical restitution (liftoff over touchdown speed) of 1 and the forward speed kept; the "
+                    "passive spring-mass rebound is shown beside it.")
+    parser.add_argument("--forward-speed", type=float, action="append", metavar="M/S",
+                        help="forward speed at touchdown, m/s (default 1.0; repeatable)")
+    parser.add_argument("--vertical-speed", type=float, default=-0.6, metavar="M/S",
+                        help="vertical speed at touchdown, m/s, negative (default -0.6, Fig. 45's -0.57)")
+    parser.add_argument("--damping", type=float, action="append", metavar="NS/M",
+                        help="leg damping per leg, N*s/m (repeatable; default Table 9's, half and a sixth of it)")
+    parser.add_argument("--model", choices=MODEL_KINDS, default="sagittal")
+    add_run_options(parser, default_out="runs/return-map")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    params = params_from_args(args)
+    speeds = args.forward_speed or [1.0]
+    dampings = args.damping or [params.leg.damping, params.leg.damping / 2, params.leg.damping / 6]
+    for v in speeds:
+        if not (math.isfinite(v) and 0.0 <= v <= 2.0):
+            raise InputError(f"--forward-speed = {v} m/s is out of range; allowed: 0 to 2 m/s")
+    if not (math.isfinite(args.vertical_speed) and -2.0 <= args.vertical_speed < -0.05):
+        raise InputError(f"--vertical-speed = {args.vertical_speed} m/s is out of range; allowed: -2 to -0.05 m/s")
+    for c in dampings:
+        if not (math.isfinite(c) and c > 0):
+            raise InputError(f"--damping = {c} N*s/m is out of range; allowed: > 0 N*s/m")
+    check_out_dir(args.out)
+    with progress_bar(len(speeds) * len(dampings), "stances", "stance") as bar:
+        result = return_map(params, dampings, forward_speeds=speeds, vertical_speed=args.vertical_speed,
+                            kind=args.model, progress=lambda i: bar.update(1))
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_csv(args.out / "return_map.csv", result["rows"], COLUMNS)
+    (args.out / "return_map.json").write_text(dumps_json(result) + "\n")
+    restitution_figure(result, args.out / "restitution.png")
+    if args.json:
+        print(dumps_json(result))
+        return 0
+    print(format_table(result["rows"], COLUMNS,
+                       title=f"Return map: one pronking stance from touchdown at vz = {args.vertical_speed:g} m/s "
+                             "(restitution = liftoff vz / -touchdown vz; 1 sustains the hop)"))
+    print(f"wrote {args.out}/return_map.csv, return_map.json and restitution.png")
+    return 0

@@ -1,0 +1,146 @@
+"""One pronking stance as a map from touchdown to liftoff: can the gait sustain its hops? (§4.1-4.3)
+
+A pronk is periodic only if each stance gives back the vertical speed it
+took. A robot that lands at v_z = -0.6 m/s (Fig. 45's -0.57 m/s; ~100 ms
+flights, §4.5) must leave at about +0.6 m/s, so its vertical restitution
+(liftoff over touchdown speed) must be 1. The legs' dampers alone give the
+spring-mass rebound of :func:`rhex.model.slip.drop_rebound`: 0.60 with
+Table 9's 16.28 N*s/m per leg (damping ratio 0.16). The hips must make up
+the rest, and a radial leg couples hip torque into the vertical spring only
+through its angle.
+
+This experiment lands the robot at a chosen forward and vertical speed, level,
+with the legs at the Table 7 touchdown angles and the pronking controller in
+flight, and runs one stance. It does this once for each leg damping asked for
+and reports the liftoff state beside the passive rebound.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from rhex.control.pronk import FRONT, TABLE7_BACK, TABLE7_FRONT, PronkController  # noqa: E402
+from rhex.errors import ExperimentFailed  # noqa: E402
+from rhex.experiments.gait import MIN_FLIGHT, intervals  # noqa: E402
+from rhex.model import slip  # noqa: E402
+from rhex.params import RobotParams  # noqa: E402
+from rhex.simulation import InitialState, Simulation  # noqa: E402
+
+RELEASE_CLEARANCE = 0.002   # m: toes this far above the floor at release (chosen: lands within 2 ms)
+MAX_STANCE = 0.5            # s: a stance this long is no hop (the robot has stalled or is shuffling)
+
+
+def one_stance(params: RobotParams, *, forward_speed: float, vertical_speed: float, kind: str = "sagittal",
+               seed: int = 0) -> dict:
+    """Land level at (``forward_speed``, ``vertical_speed``) m/s under the pronking controller; return
+    the measured touchdown and liftoff states (SI; ``liftoff`` None if the toes never leave)."""
+    if not vertical_speed < 0:
+        raise ValueError(f"vertical_speed must be negative (landing), got {vertical_speed}")
+    sim = Simulation(params, kind, seed=seed)
+    rob = sim.robot
+    motor_angles = np.where(FRONT, -TABLE7_FRONT.touchdown_angle, -TABLE7_BACK.touchdown_angle)
+    legs = tuple(float(motor_angles[list(rob.motor_to_joint).index(j)]) for j in range(rob.n_legs))
+    g, r = params.sim.gravity, params.leg.toe_radius
+    release_speed = -math.sqrt(max(vertical_speed ** 2 - 2 * g * RELEASE_CLEARANCE, 0.0))
+    centre = RELEASE_CLEARANCE + params.leg.length * max(math.cos(a) for a in legs)
+    toe_geoms = rob.toe_geoms
+    state = {"landed": False, "left": None}
+
+    def stop(data, t: float) -> bool:
+        touching = bool(np.any(data.geom_xpos[toe_geoms, 2] - r <= 0.0))
+        state["landed"] |= touching
+        if touching:
+            state["left"] = None
+        elif state["landed"] and state["left"] is None:
+            state["left"] = t
+        return state["left"] is not None and t > state["left"] + MIN_FLIGHT
+
+    log = sim.run(PronkController(params, airborne=True), MAX_STANCE + 0.1, stop=stop,
+                  initial=InitialState(hip_angles=legs, height=centre, forward_speed=forward_speed,
+                                       vertical_speed=release_speed))
+    if not log.complete:
+        raise log.failure
+    on = log.contact().any(axis=1)
+    short = int(round(MIN_FLIGHT / log.period))
+    stances = intervals(on)
+    if not stances:
+        raise ExperimentFailed("return map: the robot never touched the floor")
+    a, b = stances[0]
+    for a2, b2 in stances[1:]:            # contact flicker (gaps shorter than a flight) is one stance
+        if a2 - b < short:
+            b = b2
+    pose = log.body_pose()
+    z_dof = 1 if kind == "sagittal" else 2
+
+    def at(k: int) -> dict:
+        return {"forward_speed_mps": float(log.qvel[k, 0]), "vertical_speed_mps": float(log.qvel[k, z_dof]),
+                "pitch_deg": math.degrees(float(pose["pitch_rad"][k]))}
+
+    left = b < log.n and on[b - 1] and not on[min(b, log.n - 1)]
+    return {"touchdown": at(a), "liftoff": at(b) if left else None,
+            "stance_time_s": (b - a) * log.period if left else None}
+
+
+def return_map(params: RobotParams, dampings: Sequence[float], *, forward_speeds: Sequence[float] = (1.0,),
+               vertical_speed: float = -0.6, kind: str = "sagittal",
+               progress: Callable[[int], None] | None = None) -> dict:
+    """One stance per forward speed (m/s) and leg damping (N*s/m per leg). Each row compares the measured
+    vertical restitution with the passive spring-mass rebound at the same damping and touchdown speed."""
+    rows = []
+    for v in forward_speeds:
+        for c in dampings:
+            p = dataclasses.replace(params, leg=dataclasses.replace(params.leg, damping=float(c)))
+            m, k = p.sprung_mass, 6 * p.leg.stiffness
+            s = one_stance(p, forward_speed=float(v), vertical_speed=vertical_speed, kind=kind)
+            td, lo = s["touchdown"], s["liftoff"]
+            v_td = td["vertical_speed_mps"]
+            _, v_passive = slip.drop_rebound(m, k, 6 * c, p.sim.gravity, v_td ** 2 / (2 * p.sim.gravity))
+            rows.append({
+                "forward_speed_mps": float(v),
+                "damping_nspm": float(c),
+                "damping_ratio": 6 * c / (2 * math.sqrt(k * m)),
+                "touchdown_vx_mps": td["forward_speed_mps"], "touchdown_vz_mps": v_td,
+                "liftoff_vx_mps": None if lo is None else lo["forward_speed_mps"],
+                "liftoff_vz_mps": None if lo is None else lo["vertical_speed_mps"],
+                "liftoff_pitch_deg": None if lo is None else lo["pitch_deg"],
+                "stance_time_ms": None if lo is None else s["stance_time_s"] * 1e3,
+                "restitution": None if lo is None else lo["vertical_speed_mps"] / -v_td,
+                "passive_restitution": v_passive / -v_td,
+            })
+            if progress is not None:
+                progress(len(rows))
+    return {"rows": rows, "settings": {"forward_speeds_mps": [float(v) for v in forward_speeds],
+                                       "vertical_speed_mps": vertical_speed, "model": kind,
+                                       "stiffness_npm": params.leg.stiffness}}
+
+
+def restitution_figure(result: dict, path: Path) -> None:
+    """Vertical restitution against leg damping, per forward speed, with the passive spring-mass rebound;
+    a sustained pronk needs 1."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    rows = result["rows"]
+    speeds = result["settings"]["forward_speeds_mps"]
+    for v in speeds:
+        mine = sorted((r for r in rows if r["forward_speed_mps"] == v), key=lambda r: r["damping_nspm"])
+        ax.plot([r["damping_nspm"] for r in mine], [np.nan if r["restitution"] is None else r["restitution"] for r in mine],
+                "o-", label=f"pronking controller, {v:g} m/s")
+    passive = sorted((r for r in rows if r["forward_speed_mps"] == speeds[0]), key=lambda r: r["damping_nspm"])
+    ax.plot([r["damping_nspm"] for r in passive], [r["passive_restitution"] for r in passive], "k--",
+            label="passive spring-mass legs")
+    ax.axhline(1.0, color="grey", lw=0.8)
+    ax.set_xlabel("leg damping per leg (N s/m)")
+    ax.set_ylabel("vertical restitution (1)")
+    ax.legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,69 @@
+"""The one-stance return map and the damped spring-mass rebound it is measured against."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from rhex.control import HoldPosture
+from rhex.experiments.drop_test import run_drop
+from rhex.model import slip
+from rhex.params import RobotParams
+from rhex.simulation import Simulation
+
+P = RobotParams()
+K, G = 6 * P.leg.stiffness, P.sim.gravity
+
+
+def test_drop_rebound_is_elastic_without_damping():
+    _, v = slip.drop_rebound(8.0, 11400, 1e-9, G, 0.2)
+    assert v == pytest.approx(math.sqrt(2 * G * 0.2), rel=1e-6)      # energy is conserved
+
+
+def test_drop_rebound_matches_an_ode_integration():
+    m, c, h = P.sprung_mass, 6 * P.leg.damping, 0.02
+    t_lo, v_lo = slip.drop_rebound(m, K, c, G, h)
+
+    def leg_force(t, y):
+        return K * y[0] + c * y[1]
+    leg_force.terminal, leg_force.direction = True, -1
+    sol = solve_ivp(lambda t, y: [y[1], G - (K * y[0] + c * y[1]) / m], (0, 1), [0.0, math.sqrt(2 * G * h)],
+                    events=leg_force, rtol=1e-10, atol=1e-12)
+    assert sol.t_events[0][0] == pytest.approx(t_lo, rel=1e-6)
+    assert -sol.y_events[0][0][1] == pytest.approx(v_lo, rel=1e-6)
+
+
+@pytest.mark.parametrize("damping", [P.leg.damping, 2.0])
+def test_simulated_drop_rebounds_like_the_damped_spring_mass(damping):
+    """Legs held straight, 5 cm drop: MuJoCo's vertical restitution is the closed form's within 0.035
+    (the unsprung toes' impact and the floor's softness take a little more)."""
+    p = dataclasses.replace(P, leg=dataclasses.replace(P.leg, damping=damping))
+    h = 0.05
+    _, log = run_drop(Simulation(p), HoldPosture(0.0), height=h, pitch=0.0, leg_angle=0.0)
+    on = log.contact().any(axis=1)
+    a = int(np.flatnonzero(on)[0])
+    b = a + int(np.flatnonzero(~on[a:])[0])
+    measured = -log.qvel[b, 1] / log.qvel[a, 1]
+    _, v_lo = slip.drop_rebound(p.sprung_mass, K, 6 * damping, G, h)
+    assert measured == pytest.approx(v_lo / math.sqrt(2 * G * h), abs=0.035)
+
+
+def test_return_map_command(run, tmp_path):
+    status, out, _ = run("return-map", "--damping", "16.28", "--damping", "2.7", "--out", tmp_path, "--json")
+    assert status == 0
+    rows = json.loads(out)["rows"]
+    assert all(r["touchdown_vz_mps"] == pytest.approx(-0.6, abs=0.01) for r in rows)   # lands as asked
+    assert all(r["restitution"] > r["passive_restitution"] for r in rows)                 # the hips add energy
+    assert rows[0]["restitution"] < rows[1]["restitution"]                                # damping takes it
+    assert {"return_map.csv", "return_map.json", "restitution.png"} <= {f.name for f in tmp_path.iterdir()}
+
+
+@pytest.mark.parametrize("argv, words", [(["--damping", "-1"], "--damping"),
+                                         (["--vertical-speed", "0.3"], "--vertical-speed"),
+                                         (["--forward-speed", "5"], "--forward-speed")])
+def test_return_map_bad_input_exits_2(run, tmp_path, argv, words):
+    status, _, err = run("return-map", *argv, "--out", tmp_path / "x")
+    assert status == 2 and words in err and not (tmp_path / "x").exists()
