@@ -131,8 +131,6 @@ class PronkController(Controller):
         self.turn = 0.0
         initial = "flight" if airborne else "stand"
         self.groups = [_Group(self, FRONT, front, initial), _Group(self, ~FRONT, back, initial)]
-        if airborne:   # entering the first flight blanked the detectors, but a drop has no retraction to wait for
-            self.detector = TouchdownDetector(touchdown, self.period)
 
     def set_turn(self, turn: float) -> None:
         """Steer (3D model): the left legs' stance sweep is scaled by 1 + turn, the right legs' by
@@ -172,8 +170,8 @@ class _Group:
             State("stand", self.hold_straight),
             State("crouch", self.crouching, entry=self.clock),
             State("stance_1", self.sweeping, entry=self.clock),
-            State("stance_2", self.sweeping),
-            State("flight", self.flying, entry=self.lift),
+            State("stance_2", self.sweeping, exit=self.lift),
+            State("flight", self.flying),
             State("land", self.landing, entry=self.clock),
         ]
         transitions = [
@@ -191,6 +189,8 @@ class _Group:
         self.t0 = self.ctl.time
 
     def lift(self) -> None:
+        """Liftoff, at the end of the sweep: blank the group's detectors for the retraction (a run that
+        starts airborne has no retraction, and its detectors stay armed)."""
         self.ctl.detector.liftoff(self.legs)
 
     def servo(self, angle: float, speed: float, phase: str, swept: float = 0.0) -> None:
