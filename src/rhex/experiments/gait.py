@@ -37,6 +37,18 @@ def intervals(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
 
 
+def merge_gaps(mask: np.ndarray, min_gap: int) -> list[tuple[int, int]]:
+    """(start, stop) runs of True with the gaps between them shorter than ``min_gap`` rows merged
+    (contact flicker, a toe chattering on the floor)."""
+    merged: list[tuple[int, int]] = []
+    for a, b in intervals(mask):
+        if merged and a - merged[-1][1] < min_gap:
+            merged[-1] = (merged[-1][0], b)
+        else:
+            merged.append((a, b))
+    return merged
+
+
 @dataclass(frozen=True)
 class Hops:
     """Stance and flight phases of the whole robot, from the first complete stance on."""
@@ -46,14 +58,10 @@ class Hops:
 
     @classmethod
     def of(cls, log: RunLog, start: float = 0.0) -> "Hops":
-        on = log.contact().any(axis=1)
-        short = int(round(MIN_FLIGHT / log.period))
-        for a, b in intervals(~on):
-            if b - a < short and a > 0 and b < log.n:
-                on[a:b] = True
+        runs = merge_gaps(log.contact().any(axis=1), int(round(MIN_FLIGHT / log.period)))
         first = int(round(start / log.period))
-        stance = [(a, b) for a, b in intervals(on) if a > first and b < log.n]
-        flight = [(a, b) for a, b in intervals(~on) if a > first and b < log.n]
+        stance = [(a, b) for a, b in runs if a > first and b < log.n]
+        flight = [(b1, a2) for (_, b1), (a2, _) in zip(runs, runs[1:]) if b1 > first]
         return cls(stance, flight)
 
     def stance_times(self, period: float) -> np.ndarray:

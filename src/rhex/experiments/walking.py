@@ -45,7 +45,7 @@ from matplotlib import pyplot as plt  # noqa: E402
 
 from rhex.control.tripod import TRIPOD_A, TripodGait, TripodWalk, WalkGains  # noqa: E402
 from rhex.errors import InputError  # noqa: E402
-from rhex.experiments.gait import describe_failure, failure, intervals, specific_resistance  # noqa: E402
+from rhex.experiments.gait import describe_failure, failure, merge_gaps, specific_resistance  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.simulation import RunLog, Simulation  # noqa: E402
 
@@ -166,17 +166,6 @@ def commanded_touchdown_phase(gait: TripodGait) -> np.ndarray:
     return np.where(TRIPOD_A, (1.0 - gait.duty) / 2, (2.0 - gait.duty) / 2 % 1.0)
 
 
-def stances(contact: np.ndarray, min_gap: int) -> list[tuple[int, int]]:
-    """Contact intervals of one toe with gaps shorter than ``min_gap`` rows merged (toe chatter)."""
-    merged: list[tuple[int, int]] = []
-    for a, b in intervals(contact):
-        if merged and a - merged[-1][1] < min_gap:
-            merged[-1] = (merged[-1][0], b)
-        else:
-            merged.append((a, b))
-    return merged
-
-
 def touchdown_phases(log: RunLog, controller: TripodWalk, k0: int, k1: int) -> list[float | None]:
     """Circular mean of each leg's touchdown times on the clock of tripod 1-3-5 (cycles in [0, 1)).
 
@@ -188,7 +177,7 @@ def touchdown_phases(log: RunLog, controller: TripodWalk, k0: int, k1: int) -> l
     contact = log.contact()
     out: list[float | None] = []
     for j in range(log.robot.n_legs):
-        starts = [a for a, _ in stances(contact[:, j], min_gap) if k0 < a < k1]
+        starts = [a for a, _ in merge_gaps(contact[:, j], min_gap) if k0 < a < k1]
         if not starts:
             out.append(None)
             continue
