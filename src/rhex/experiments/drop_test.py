@@ -72,6 +72,14 @@ def crossing_times(time: np.ndarray, clearance: np.ndarray) -> tuple[float, floa
     return cross(i - 1, i) if i > 0 else float(time[0]), cross(j - 1, j)
 
 
+def release_height(params: RobotParams, hip_angles: np.ndarray | float, height: float, pitch: float = 0.0) -> float:
+    """Body centre height (m) that puts the lowest toe sphere ``height`` above the floor, with the body
+    pitched by ``pitch`` (rad; its lower end drops by half the body length times |sin pitch|)."""
+    reach = params.leg.length - params.leg.toe_radius
+    lowest = float(np.max(reach * np.cos(np.asarray(hip_angles, dtype=float)))) + params.leg.toe_radius
+    return height + lowest + (params.body.length / 2) * abs(math.sin(pitch))
+
+
 def run_drop(sim: Simulation, controller: Controller, *, height: float, pitch: float,
              leg_angle: float | tuple[float, ...]) -> tuple[Drop, RunLog]:
     """One drop with the hips released at ``leg_angle`` (rad, one or per model leg); the run stops
@@ -91,10 +99,9 @@ def run_drop(sim: Simulation, controller: Controller, *, height: float, pitch: f
 
     # Release with the springs unloaded and the lowest toe `height` above the floor.
     drop_time = math.sqrt(2 * height / p.sim.gravity)
-    hip_z = p.leg.length * math.cos(float(np.max(np.abs(leg_angle))))
-    centre = height + hip_z + (p.body.length / 2) * abs(math.sin(pitch))
     log = sim.run(controller, drop_time + 0.4, stop=stop,
-                  initial=InitialState(hip_angles=leg_angle, height=centre, pitch=pitch))
+                  initial=InitialState(hip_angles=leg_angle, height=release_height(p, leg_angle, height, pitch),
+                                       pitch=pitch))
     if not log.complete:
         raise log.failure
     touchdown, liftoff = crossing_times(log.time, log.toe_clearance())

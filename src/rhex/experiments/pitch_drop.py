@@ -51,6 +51,7 @@ from rhex.control.interface import Controller  # noqa: E402
 from rhex.control.pitch_control import (FRONT, REAR, THESIS_EQ32_INERTIA, THESIS_REACTION_FACTOR,  # noqa: E402
                                         KinematicPitchDrop, StanceGeometry, TouchdownPlaneDrop, check_moment,
                                         reaction_factor, touchdown_plane_angles)
+from rhex.experiments.drop_test import release_height  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.simulation import InitialState, RunLog, Simulation  # noqa: E402
 
@@ -84,12 +85,6 @@ class Trial:
     touchdown: float
     liftoff: float | None
     caught: str               # "apex" (the wrangle caught the first flight) or "timeout" (it never flew)
-
-
-def release_height(params: RobotParams, hip_angles: np.ndarray, height: float) -> float:
-    """Body centre height (m) that puts the lowest toe sphere ``height`` above the floor, body level."""
-    reach = params.leg.length - params.leg.toe_radius
-    return height + float(np.max(reach * np.cos(hip_angles))) + params.leg.toe_radius
 
 
 def drop(params: RobotParams, method: str, command: float, angle: float, settings: RigSettings = RigSettings()) -> Trial:

@@ -3,11 +3,12 @@
 A pronk is periodic only if each stance gives back the vertical speed it
 took. A robot that lands at v_z = -0.6 m/s (Fig. 45's -0.57 m/s; ~100 ms
 flights, §4.5) must leave at about +0.6 m/s, so its vertical restitution
-(liftoff over touchdown speed) must be 1. The legs' dampers alone give the
-spring-mass rebound of :func:`rhex.model.slip.drop_rebound`: 0.60 with
-Table 9's 16.28 N*s/m per leg (damping ratio 0.16). The hips must make up
-the rest, and a radial leg couples hip torque into the vertical spring only
-through its angle.
+(liftoff over touchdown speed) must be 1. Passive legs give the damped
+spring-mass rebound with gravity (:func:`rhex.model.slip.drop_rebound`). With
+Table 9's 16.28 N*s/m per leg (damping ratio 0.16) that is 0.33 from -0.6 m/s. The damping alone would
+return 0.60 per half period. Gravity takes more: the decayed oscillation
+about the loaded spring's equilibrium has less speed left where the leg unloads. The hips must make up the rest, and
+a radial leg couples hip torque into the vertical spring only through its angle.
 
 This experiment lands the robot at a chosen forward and vertical speed, level,
 with the legs at the Table 7 touchdown angles and the pronking controller in
@@ -30,6 +31,7 @@ import numpy as np  # noqa: E402
 
 from rhex.control.pronk import FRONT, TABLE7_BACK, TABLE7_FRONT, PronkController  # noqa: E402
 from rhex.errors import ExperimentFailed  # noqa: E402
+from rhex.experiments.drop_test import release_height  # noqa: E402
 from rhex.experiments.gait import MIN_FLIGHT, intervals  # noqa: E402
 from rhex.model import slip  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
@@ -51,7 +53,6 @@ def one_stance(params: RobotParams, *, forward_speed: float, vertical_speed: flo
     legs = tuple(float(motor_angles[list(rob.motor_to_joint).index(j)]) for j in range(rob.n_legs))
     g, r = params.sim.gravity, params.leg.toe_radius
     release_speed = -math.sqrt(max(vertical_speed ** 2 - 2 * g * RELEASE_CLEARANCE, 0.0))
-    centre = RELEASE_CLEARANCE + params.leg.length * max(math.cos(a) for a in legs)
     toe_geoms = rob.toe_geoms
     state = {"landed": False, "left": None}
 
@@ -65,7 +66,7 @@ def one_stance(params: RobotParams, *, forward_speed: float, vertical_speed: flo
         return state["left"] is not None and t > state["left"] + MIN_FLIGHT
 
     log = sim.run(PronkController(params, airborne=True), MAX_STANCE + 0.1, stop=stop,
-                  initial=InitialState(hip_angles=legs, height=centre, forward_speed=forward_speed,
+                  initial=InitialState(hip_angles=legs, height=release_height(params, legs, RELEASE_CLEARANCE), forward_speed=forward_speed,
                                        vertical_speed=release_speed))
     if not log.complete:
         raise log.failure
