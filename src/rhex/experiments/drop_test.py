@@ -80,30 +80,45 @@ def release_height(params: RobotParams, hip_angles: np.ndarray | float, height: 
     return height + lowest + (params.body.length / 2) * abs(math.sin(pitch))
 
 
-def run_drop(sim: Simulation, controller: Controller, *, height: float, pitch: float,
-             leg_angle: float | tuple[float, ...]) -> tuple[Drop, RunLog]:
-    """One drop with the hips released at ``leg_angle`` (rad, one or per model leg); the run stops
-    50 ms after the toes leave the floor."""
+def pronk_touchdown_angles(robot) -> tuple[float, ...]:
+    """Each model leg's hip angle at the Table 7 touchdown angles (rad; toes ahead are negative)."""
+    motor_angles = np.where(FRONT, -TABLE7_FRONT.touchdown_angle, -TABLE7_BACK.touchdown_angle)
+    return tuple(float(motor_angles[list(robot.motor_to_joint).index(j)]) for j in range(robot.n_legs))
+
+
+def drop_log(sim: Simulation, controller: Controller, *, height: float, leg_angle: float | tuple[float, ...],
+             pitch: float = 0.0, forward_speed: float = 0.0, vertical_speed: float = 0.0, linger: float = 0.05,
+             max_stance: float = 0.4) -> RunLog:
+    """Release the robot with its springs unloaded, the lowest toe ``height`` m above the floor, hips at
+    ``leg_angle`` (rad, one or per model leg) and the given velocity (m/s, vertical <= 0); the run stops
+    ``linger`` s after the toes last left the floor, or ``max_stance`` s after the fall."""
     p = sim.params
-    rob = sim.robot
-    toe_geoms, r = rob.toe_geoms, p.leg.toe_radius
+    toe_geoms, r = sim.robot.toe_geoms, p.leg.toe_radius
     state = {"landed": False, "left": None}
 
     def stop(data, t: float) -> bool:
         touching = bool(np.any(data.geom_xpos[toe_geoms, 2] - r <= 0.0))
+        state["landed"] |= touching
         if touching:
-            state["landed"] = True
+            state["left"] = None
         elif state["landed"] and state["left"] is None:
             state["left"] = t
-        return state["left"] is not None and t > state["left"] + 0.05
+        return state["left"] is not None and t > state["left"] + linger
 
-    # Release with the springs unloaded and the lowest toe `height` above the floor.
-    drop_time = math.sqrt(2 * height / p.sim.gravity)
-    log = sim.run(controller, drop_time + 0.4, stop=stop,
+    g, down = p.sim.gravity, -vertical_speed
+    fall_time = (math.sqrt(down ** 2 + 2 * g * height) - down) / g
+    log = sim.run(controller, fall_time + max_stance, stop=stop,
                   initial=InitialState(hip_angles=leg_angle, height=release_height(p, leg_angle, height, pitch),
-                                       pitch=pitch))
+                                       pitch=pitch, forward_speed=forward_speed, vertical_speed=vertical_speed))
     if not log.complete:
         raise log.failure
+    return log
+
+
+def run_drop(sim: Simulation, controller: Controller, *, height: float, pitch: float,
+             leg_angle: float | tuple[float, ...]) -> tuple[Drop, RunLog]:
+    """One drop from rest (see :func:`drop_log`), timed from the toes' contact."""
+    log = drop_log(sim, controller, height=height, leg_angle=leg_angle, pitch=pitch)
     touchdown, liftoff = crossing_times(log.time, log.toe_clearance())
     return Drop(height, pitch, touchdown, liftoff), log
 
@@ -118,8 +133,7 @@ def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, k
     rng = np.random.default_rng(settings.seed)
     sim = Simulation(params, kind, seed=settings.seed)
     if controller == "pronk":
-        motor_angles = np.where(FRONT, -TABLE7_FRONT.touchdown_angle, -TABLE7_BACK.touchdown_angle)
-        leg_angle = tuple(float(motor_angles[list(sim.robot.motor_to_joint).index(j)]) for j in range(sim.robot.n_legs))
+        leg_angle = pronk_touchdown_angles(sim.robot)
 
         def factory() -> Controller:
             return PronkController(params, airborne=True)

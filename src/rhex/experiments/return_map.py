@@ -4,7 +4,7 @@ A pronk is periodic only if each stance gives back the vertical speed it
 took. A robot that lands at v_z = -0.6 m/s (Fig. 45's -0.57 m/s; ~100 ms
 flights, §4.5) must leave at about +0.6 m/s, so its vertical restitution
 (liftoff over touchdown speed) must be 1. Passive legs give the damped
-spring-mass rebound with gravity (:func:`rhex.model.slip.drop_rebound`). With
+spring-mass rebound with gravity (:func:`rhex.model.slip.rebound`). With
 Table 9's 16.28 N*s/m per leg (damping ratio 0.16) that is 0.33 from -0.6 m/s. The damping alone would
 return 0.60 per half period. Gravity takes more: the decayed oscillation
 about the loaded spring's equilibrium has less speed left where the leg unloads. The hips must make up the rest, and
@@ -18,7 +18,6 @@ and reports the liftoff state beside the passive rebound.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -29,16 +28,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from rhex.control.pronk import FRONT, TABLE7_BACK, TABLE7_FRONT, PronkController  # noqa: E402
+from rhex.control.pronk import PronkController  # noqa: E402
 from rhex.errors import ExperimentFailed  # noqa: E402
-from rhex.experiments.drop_test import release_height  # noqa: E402
-from rhex.experiments.gait import MIN_FLIGHT, intervals  # noqa: E402
+from rhex.experiments.drop_test import drop_log, pronk_touchdown_angles  # noqa: E402
+from rhex.experiments.gait import MIN_FLIGHT, merge_gaps  # noqa: E402
 from rhex.model import slip  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
-from rhex.simulation import InitialState, Simulation  # noqa: E402
+from rhex.simulation import Simulation  # noqa: E402
 
 RELEASE_CLEARANCE = 0.002   # m: toes this far above the floor at release (chosen: lands within 2 ms)
-MAX_STANCE = 0.5            # s: a stance this long is no hop (the robot has stalled or is shuffling)
+MAX_STANCE = 0.5            # s: a stance this long is no hop (the robot has stalled or is shuffling); the run ends
 
 
 def one_stance(params: RobotParams, *, forward_speed: float, vertical_speed: float, kind: str = "sagittal",
@@ -48,45 +47,21 @@ def one_stance(params: RobotParams, *, forward_speed: float, vertical_speed: flo
     if not vertical_speed < 0:
         raise ValueError(f"vertical_speed must be negative (landing), got {vertical_speed}")
     sim = Simulation(params, kind, seed=seed)
-    rob = sim.robot
-    motor_angles = np.where(FRONT, -TABLE7_FRONT.touchdown_angle, -TABLE7_BACK.touchdown_angle)
-    legs = tuple(float(motor_angles[list(rob.motor_to_joint).index(j)]) for j in range(rob.n_legs))
-    g, r = params.sim.gravity, params.leg.toe_radius
-    release_speed = -math.sqrt(max(vertical_speed ** 2 - 2 * g * RELEASE_CLEARANCE, 0.0))
-    toe_geoms = rob.toe_geoms
-    state = {"landed": False, "left": None}
-
-    def stop(data, t: float) -> bool:
-        touching = bool(np.any(data.geom_xpos[toe_geoms, 2] - r <= 0.0))
-        state["landed"] |= touching
-        if touching:
-            state["left"] = None
-        elif state["landed"] and state["left"] is None:
-            state["left"] = t
-        return state["left"] is not None and t > state["left"] + MIN_FLIGHT
-
-    log = sim.run(PronkController(params, airborne=True), MAX_STANCE + 0.1, stop=stop,
-                  initial=InitialState(hip_angles=legs, height=release_height(params, legs, RELEASE_CLEARANCE), forward_speed=forward_speed,
-                                       vertical_speed=release_speed))
-    if not log.complete:
-        raise log.failure
-    on = log.contact().any(axis=1)
-    short = int(round(MIN_FLIGHT / log.period))
-    stances = intervals(on)
+    release_speed = -math.sqrt(max(vertical_speed ** 2 - 2 * params.sim.gravity * RELEASE_CLEARANCE, 0.0))
+    log = drop_log(sim, PronkController(params, airborne=True), height=RELEASE_CLEARANCE,
+                   leg_angle=pronk_touchdown_angles(sim.robot), forward_speed=forward_speed,
+                   vertical_speed=release_speed, linger=MIN_FLIGHT, max_stance=MAX_STANCE)
+    stances = merge_gaps(log.contact().any(axis=1), int(round(MIN_FLIGHT / log.period)))
     if not stances:
         raise ExperimentFailed("return map: the robot never touched the floor")
     a, b = stances[0]
-    for a2, b2 in stances[1:]:            # contact flicker (gaps shorter than a flight) is one stance
-        if a2 - b < short:
-            b = b2
     pose = log.body_pose()
-    z_dof = 1 if kind == "sagittal" else 2
 
     def at(k: int) -> dict:
-        return {"forward_speed_mps": float(log.qvel[k, 0]), "vertical_speed_mps": float(log.qvel[k, z_dof]),
+        return {"forward_speed_mps": float(pose["vx_mps"][k]), "vertical_speed_mps": float(pose["vz_mps"][k]),
                 "pitch_deg": math.degrees(float(pose["pitch_rad"][k]))}
 
-    left = b < log.n and on[b - 1] and not on[min(b, log.n - 1)]
+    left = b < log.n
     return {"touchdown": at(a), "liftoff": at(b) if left else None,
             "stance_time_s": (b - a) * log.period if left else None}
 
@@ -99,12 +74,12 @@ def return_map(params: RobotParams, dampings: Sequence[float], *, forward_speeds
     rows = []
     for v in forward_speeds:
         for c in dampings:
-            p = dataclasses.replace(params, leg=dataclasses.replace(params.leg, damping=float(c)))
+            p = params.with_overrides({"leg.damping": float(c)})
             m, k = p.sprung_mass, 6 * p.leg.stiffness
             s = one_stance(p, forward_speed=float(v), vertical_speed=vertical_speed, kind=kind)
             td, lo = s["touchdown"], s["liftoff"]
             v_td = td["vertical_speed_mps"]
-            _, v_passive = slip.drop_rebound(m, k, 6 * c, p.sim.gravity, v_td ** 2 / (2 * p.sim.gravity))
+            _, v_passive = slip.rebound(m, k, 6 * c, p.sim.gravity, -v_td)
             rows.append({
                 "forward_speed_mps": float(v),
                 "damping_nspm": float(c),

@@ -38,28 +38,34 @@ def top_speed(max_touchdown_angle: float, stance: float, leg_length: float) -> f
 def drop_stance_time(mass: float, total_stiffness: float, total_damping: float, gravity: float,
                      drop_height: float) -> float:
     """Stance time of a body dropped from ``drop_height`` onto damped springs, with gravity (s);
-    see :func:`drop_rebound`."""
+    see :func:`rebound`."""
     return drop_rebound(mass, total_stiffness, total_damping, gravity, drop_height)[0]
 
 
 def drop_rebound(mass: float, total_stiffness: float, total_damping: float, gravity: float,
                  drop_height: float) -> tuple[float, float]:
-    """Stance time (s) and liftoff speed (m/s, upwards) of a body dropped from ``drop_height`` onto
-    damped springs, with gravity.
+    """:func:`rebound` of a body dropped from rest ``drop_height`` m above the floor."""
+    return rebound(mass, total_stiffness, total_damping, gravity, math.sqrt(2.0 * gravity * drop_height))
+
+
+def rebound(mass: float, total_stiffness: float, total_damping: float, gravity: float,
+            touchdown_speed: float) -> tuple[float, float]:
+    """Stance time (s) and liftoff speed (m/s, upwards) of a body landing at ``touchdown_speed`` (m/s,
+    downwards) on damped springs, with gravity.
 
     Eq. 20 leaves out gravity and damping. With them, the compression obeys
-    ``m x'' = m g - k x - c x'`` from ``x = 0``, ``x' = sqrt(2 g h)``, and the
-    toes leave the ground when the leg force ``k x + c x'`` returns to zero.
+    ``m x'' = m g - k x - c x'`` from ``x = 0``, ``x' = touchdown_speed``, and
+    the toes leave the ground when the leg force ``k x + c x'`` returns to zero.
     Gravity lengthens the stance (the spring first has to carry the weight),
     damping shortens it; from a low drop gravity wins. The liftoff speed over
-    the touchdown speed is the legs' passive vertical restitution.
+    the touchdown speed is the legs' passive vertical restitution. Overdamped
+    legs never give the body back: (inf, 0).
     """
-    m, k, c, g = mass, total_stiffness, total_damping, gravity
-    v0 = math.sqrt(2.0 * g * drop_height)
+    m, k, c, g, v0 = mass, total_stiffness, total_damping, gravity, touchdown_speed
     omega0 = math.sqrt(k / m)
     sigma = c / (2.0 * m)
     if sigma >= omega0:
-        raise ValueError("overdamped legs never leave the ground in this model")
+        return math.inf, 0.0
     omega_d = math.sqrt(omega0 ** 2 - sigma ** 2)
     x_eq = m * g / k
     a, b = -x_eq, (v0 - sigma * x_eq) / omega_d
