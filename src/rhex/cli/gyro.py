@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -136,7 +136,7 @@ def run_integrate(args: argparse.Namespace) -> int:
         dcm = integrate_direction_cosine(rates[:-1], sample_period_s=np.diff(log.time_s), initial_dcm=dcm_from_quaternion(start))
         rpy_deg = euler_rpy_from_dcm(dcm) / DEG
         attitude = Rotation.from_matrix(dcm).as_quat()            # SciPy's order is scalar last, as Eq. 17
-    write_csv(args.out, _AttitudeRows(log.time_s, rpy_deg, attitude), ATTITUDE_COLUMNS)
+    write_csv(args.out, _attitude_rows(log.time_s, rpy_deg, attitude), ATTITUDE_COLUMNS)
     summary = {
         "log": str(args.log), "out": str(args.out),
         "calibration": None if args.calibration is None else str(args.calibration), "method": args.method,
@@ -193,16 +193,9 @@ def _check_writable_file(option: str, path: Path) -> None:
         raise InputError(f"{option} {path}: cannot write under {parent}")
 
 
-class _AttitudeRows(Sequence[Mapping[str, float]]):
+def _attitude_rows(
+    time_s: NDArray[np.float64], rpy_deg: NDArray[np.float64], quaternion_xyzw: NDArray[np.float64]
+) -> Iterator[dict[str, float]]:
     """The attitude CSV's rows, made one at a time as the writer asks for them."""
-
-    def __init__(self, time_s: NDArray[np.float64], rpy_deg: NDArray[np.float64], quaternion_xyzw: NDArray[np.float64]):
-        self._table = np.column_stack([time_s, rpy_deg, quaternion_xyzw])
-
-    def __len__(self) -> int:
-        return self._table.shape[0]
-
-    def __getitem__(self, index: Any) -> Any:
-        if isinstance(index, slice):
-            return [dict(zip(ATTITUDE_COLUMNS, row)) for row in self._table[index].tolist()]
-        return dict(zip(ATTITUDE_COLUMNS, self._table[index].tolist()))
+    for row in np.column_stack([time_s, rpy_deg, quaternion_xyzw]):
+        yield dict(zip(ATTITUDE_COLUMNS, row.tolist()))

@@ -47,7 +47,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _methods(text: str) -> list[str]:
     methods = [m.strip() for m in text.split(",")]
     unknown = [m for m in methods if m not in METHODS]
-    if unknown or not methods:
+    if unknown:
         raise InputError(f"--methods {text!r}: unknown {', '.join(map(repr, unknown))}; allowed: {', '.join(METHODS)}")
     if len(set(methods)) != len(methods):
         raise InputError(f"--methods {text!r} repeats a method")

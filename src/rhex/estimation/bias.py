@@ -42,7 +42,6 @@ class RestBias:
 
     bias_rad_s: NDArray[np.float64] = field(repr=False)             # (3,)
     standard_error_rad_s: NDArray[np.float64] = field(repr=False)   # (3,), from batch means
-    mean_specific_force_m_s2: NDArray[np.float64] = field(repr=False)  # (3,), the accelerometer over the same samples
     start: int
     stop: int
 
@@ -93,7 +92,6 @@ def rest_bias(
     return RestBias(
         bias_rad_s=window.mean(axis=0),
         standard_error_rad_s=means.std(axis=0, ddof=1) / math.sqrt(settings.batches),
-        mean_specific_force_m_s2=force[start:stop].mean(axis=0),
         start=start,
         stop=stop,
     )

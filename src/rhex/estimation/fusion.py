@@ -127,11 +127,8 @@ class FusionResult:
     attitude_xyzw: NDArray[np.float64] = field(repr=False)        # (N + 1, 4), scalar last, body-to-nav
     gyro_bias_rad_s: NDArray[np.float64] = field(repr=False)      # (N + 1, 3), body axes
     attitude_variance_nav_rad2: NDArray[np.float64] = field(repr=False)  # (N + 1, 3): attitude error variance about nav x, y, z
-    bias_variance_rad2_s2: NDArray[np.float64] = field(repr=False)       # (N + 1, 3): bias error variance, body axes
     window_end: NDArray[np.int64] = field(repr=False)             # (M,) sample count at each window's end
     accepted: NDArray[np.bool_] = field(repr=False)               # (M,) the window's gravity update was applied
-    magnitude_error: NDArray[np.float64] = field(repr=False)      # (M,) |m̂| / g - 1
-    innovation_sigma_rad: NDArray[np.float64] = field(repr=False)  # (M,) the window's measurement noise σ
 
     @property
     def acceptance(self) -> float:
@@ -175,10 +172,9 @@ def fuse(
         0.99 * s.gyro_range_rad_s, s.gyro_bias_walk_rad_s2_per_sqrt_hz**2, floor_var, s.gravity_m_s2, window,
         s.dynamic_tilt_rad_per_g, s.turn_speed_m_s, s.magnitude_gate, s.innovation_gate, divergence_windows,
     )
-    attitude, bias, pdiag, ends, accepted, magnitude, sigma = out
+    attitude, bias, pdiag, ends, accepted = out
     return FusionResult(attitude_xyzw=attitude, gyro_bias_rad_s=bias, attitude_variance_nav_rad2=pdiag[:, :3],
-                        bias_variance_rad2_s2=pdiag[:, 3:], window_end=ends, accepted=accepted, magnitude_error=magnitude,
-                        innovation_sigma_rad=sigma)
+                        window_end=ends, accepted=accepted)
 
 
 @njit(cache=True)
@@ -223,8 +219,6 @@ def _eskf(rates, force, dt, q0, b0, p0, gyro_var, rate_error_var, rail, bias_var
     pdiag = np.empty((n + 1, 6))
     ends = np.empty(windows, dtype=np.int64)
     accepted = np.zeros(windows, dtype=np.bool_)
-    magnitude = np.empty(windows)
-    sigma_out = np.empty(windows)
     q = q0.copy()
     b = b0.copy()
     p = p0.copy()
@@ -328,8 +322,6 @@ def _eskf(rates, force, dt, q0, b0, p0, gyro_var, rate_error_var, rail, bias_var
                 rejected_in_row = 0
             ends[w_done] = k + 1
             accepted[w_done] = ok
-            magnitude[w_done] = deviation
-            sigma_out[w_done] = math.sqrt(var)
             w_done += 1
             if ok:
                 for i in range(6):   # K = P Hᵀ S⁻¹
@@ -379,4 +371,4 @@ def _eskf(rates, force, dt, q0, b0, p0, gyro_var, rate_error_var, rail, bias_var
         bias_out[k + 1] = b
         for i in range(6):
             pdiag[k + 1, i] = p[i, i]
-    return attitude, bias_out, pdiag, ends, accepted, magnitude, sigma_out
+    return attitude, bias_out, pdiag, ends, accepted

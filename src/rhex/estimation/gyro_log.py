@@ -37,7 +37,6 @@ AXES = ("x", "y", "z")
 class GyroLog:
     """A loaded log: sample times (s) and body rates (N x 3, rad/s)."""
 
-    path: Path
     time_s: NDArray[np.float64] = field(repr=False)
     body_rate_rad_s: NDArray[np.float64] = field(repr=False)
 
@@ -81,7 +80,7 @@ def load_gyro_log(path: Path) -> GyroLog:
             )
     if times.size < 2:
         raise InputError(f"gyro log {path} has {times.size} sample(s); at least 2 are needed")
-    return GyroLog(path=Path(path), time_s=times, body_rate_rad_s=rates * scales)
+    return GyroLog(time_s=times, body_rate_rad_s=rates * scales)
 
 
 def _columns_to_read(header: str, where: str) -> tuple[list[tuple[str, int]], NDArray[np.float64]]:

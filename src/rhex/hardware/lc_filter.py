@@ -129,7 +129,7 @@ def square_wave_ripple_peak_to_peak(*, amplitude: float, period: float, inductan
 class SteadyState:
     """Periodic steady state over one carrier period; currents in A, powers in W.
 
-    ``time``, ``voltage``, ``motor_current`` and ``source_current`` hold the sampled
+    ``time``, ``motor_current`` and ``source_current`` hold the sampled
     waveform of one period (for plots such as thesis Figures 17 and 19).
     """
 
@@ -145,7 +145,6 @@ class SteadyState:
     capacitor_power: float
     supply_power: float
     time: NDArray[np.float64]
-    voltage: NDArray[np.float64]
     motor_current: NDArray[np.float64]
     source_current: NDArray[np.float64]
 
@@ -205,7 +204,7 @@ def periodic_steady_state(
     first = np.zeros(n)  # ∫ x dt over the period
     second = np.zeros((n, n))  # ∫ x xᵀ dt over the period
     supply_energy = 0.0
-    times, volts, states = [], [], []
+    times, states = [], []
     t0 = 0.0
     for voltage, duration, x_forced, phi in pieces:
         delta = x_start - x_forced
@@ -230,7 +229,6 @@ def periodic_steady_state(
         for k in range(1, samples_per_segment):
             sampled[k] = step @ sampled[k - 1]
         times.append(t0 + s)
-        volts.append(np.full(samples_per_segment, voltage))
         states.append(sampled + x_forced)
         x_start = x_forced + delta_end
         t0 += duration
@@ -255,7 +253,6 @@ def periodic_steady_state(
         capacitor_power=float(lc_filter.capacitor_esr * capacitor_ms) if lc_filter else 0.0,
         supply_power=float(supply_energy / period),
         time=np.concatenate(times),
-        voltage=np.concatenate(volts),
         motor_current=motor_samples,
         source_current=state_samples[:, 0],
     )
