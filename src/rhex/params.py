@@ -237,6 +237,8 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise InputError(f"parameter file {path} does not exist") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"parameter file {path} is not valid TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"parameter file {path} cannot be read: {exc}") from None
     flat: dict[str, Any] = {}
     for group, values in data.items():
         if group not in _GROUP_TYPES:

@@ -45,6 +45,9 @@ def test_diverging_simulation_exits_nonzero_and_marks_the_log(tmp_path, capsys):
     (["simulate", "--leg-angle", "95"], ["--leg-angle"]),
     (["drop-test", "--drops", "0"], ["--drops"]),
     (["drop-test", "--height", "-3"], ["--height"]),
+    (["simulate", "--params", "."], ["parameter file", "cannot be read"]),
+    (["pronk", "--duration", "1", "--stop", "50"], ["--stop", "up to --duration"]),
+    (["pronk", "--stop", "inf"], ["--stop"]),
 ])
 def test_bad_input_exits_2_with_one_message_and_writes_nothing(tmp_path, capsys, argv, words):
     out = tmp_path / "never"

@@ -81,3 +81,9 @@ def test_bad_input_exits_2_with_one_message_and_writes_nothing(run, tmp_path, ar
     assert err.startswith(f"rhex: error: {option}") and allowed in err
     assert len(err.strip().splitlines()) == 1
     assert not target.exists()
+
+
+def test_a_csv_path_that_is_a_folder_exits_2(run, tmp_path):
+    status, out, err = run("drive", "pwm", "--csv", str(tmp_path))
+    assert status == 2 and out == ""
+    assert err.startswith("rhex: error: --csv") and "folder" in err and len(err.strip().splitlines()) == 1

@@ -41,15 +41,35 @@ def check_positive(name: str, value: float, *, maximum: float | None = None, uni
         raise InputError(f"{name} = {value} {unit} is out of range; allowed: {allowed}".replace("  ", " "))
 
 
+def check_window(duration: float, start: float, stop: float | None, *, maximum: float) -> None:
+    """A run of ``duration`` s that starts its gait at ``start`` and may stop it at ``stop`` (s)."""
+    check_positive("--duration", duration, maximum=maximum, unit="s")
+    if not (math.isfinite(start) and 0.0 <= start < duration):
+        raise InputError(f"--start = {start} s is out of range; allowed: 0 to below --duration")
+    if stop is not None and not (math.isfinite(stop) and start < stop <= duration):
+        raise InputError(f"--stop = {stop} s is out of range; allowed: after --start = {start} s, up to --duration")
+
+
 def check_out_dir(path: Path) -> None:
     """The output folder may exist (files in it are replaced) but must not be a file."""
     if path.exists() and not path.is_dir():
         raise InputError(f"--out {path} is a file; give a folder")
+    _check_writable_parent("--out", path)
+
+
+def check_out_file(option: str, path: Path) -> None:
+    """An output file may exist (it is replaced) but must not be a folder."""
+    if path.is_dir():
+        raise InputError(f"{option} {path} is a folder; give a file name")
+    _check_writable_parent(option, path)
+
+
+def _check_writable_parent(option: str, path: Path) -> None:
     parent = path.resolve().parent
     while not parent.exists():
         parent = parent.parent
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"--out {path}: cannot write under {parent}")
+    if not parent.is_dir() or not os.access(parent, os.W_OK):
+        raise InputError(f"{option} {path}: cannot write under {parent}")
 
 
 def progress_bar(total: float, desc: str, unit: str) -> tqdm:

@@ -11,6 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from rhex.cli.common import check_out_file
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.hardware import heatsink
@@ -227,6 +228,11 @@ def _motor(args: argparse.Namespace) -> tuple[MotorLoad, float]:
     return MotorLoad(inductance=inductance, resistance=resistance), bridge
 
 
+def _check_csv(args: argparse.Namespace) -> None:
+    if args.csv is not None:
+        check_out_file("--csv", args.csv)
+
+
 def _emit(
     args: argparse.Namespace,
     payload: dict[str, Any],
@@ -258,6 +264,7 @@ PWM_COLUMNS = [
 
 def run_pwm(args: argparse.Namespace) -> int:
     """Table of bridge voltage and bare-motor current against duty for both topologies."""
+    _check_csv(args)
     supply, carrier = _supply(args)
     duties = [require_in_range("--duty", d, -1.0, 1.0) for d in args.duty]
     motor, bridge = _motor(args)
@@ -323,6 +330,7 @@ FILTER_COLUMNS = [
 
 def run_filter(args: argparse.Namespace) -> int:
     """Ripple current and zero-torque power for the Table 2 filters or one custom filter."""
+    _check_csv(args)
     supply, carrier = _supply(args)
     duty = require_in_range("--duty", args.duty, -1.0, 1.0)
     motor, bridge = _motor(args)
@@ -438,6 +446,7 @@ def _sink_tests(args: argparse.Namespace) -> list[heatsink.SinkTestReading]:
 
 def run_heatsink(args: argparse.Namespace) -> int:
     """Required sink resistance by both rules of Eq. 13, and reduced sink tests."""
+    _check_csv(args)
     heat = require_positive("--heat-w", args.heat_w, "W")
     ambient = require_finite("--ambient-c", args.ambient_c)
     for option, limit in (("--junction-max-c", args.junction_max_c), ("--case-max-c", args.case_max_c)):

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -16,6 +15,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 from numpy.typing import NDArray
 
+from rhex.cli.common import check_out_file
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.estimation.calibration import calibrate_on_rotary_stage
@@ -90,9 +90,9 @@ def run_calibrate(args: argparse.Namespace) -> int:
     for option, value in (("--unit-seed", args.unit_seed), ("--seed", args.seed)):
         if value < 0:
             raise InputError(f"{option} = {value} is out of range; allowed: 0 or more")
-    _check_writable_file("--out", args.out)
+    check_out_file("--out", args.out)
     if args.figure is not None:
-        _check_writable_file("--figure", args.figure)
+        check_out_file("--figure", args.figure)
         if args.figure.suffix.lower() != ".png":
             raise InputError(f"--figure {args.figure}: give a file name ending in .png")
     unit = GyroUnit.draw(spec, unit_seed=args.unit_seed)
@@ -124,7 +124,7 @@ def run_integrate(args: argparse.Namespace) -> int:
     if not (np.all(np.isfinite(initial_rpy)) and abs(initial_rpy[1]) <= 90.0):
         given = " ".join(map(str, args.initial_rpy_deg))
         raise InputError(f"--initial-rpy-deg {given}: angles must be finite and pitch within ±90 degrees")
-    _check_writable_file("--out", args.out)
+    check_out_file("--out", args.out)
     if args.out.resolve() == args.log.resolve():
         raise InputError(f"--out {args.out} is the log itself; give another file")
     rates = interface.correct(log.body_rate_rad_s)
@@ -181,16 +181,6 @@ def _calibration_rows(calibration: GyroCalibration) -> list[dict[str, Any]]:
         }
         for fit in calibration.axes
     ]
-
-
-def _check_writable_file(option: str, path: Path) -> None:
-    if path.is_dir():
-        raise InputError(f"{option} {path} is a folder; give a file name")
-    parent = path.resolve().parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK):
-        raise InputError(f"{option} {path}: cannot write under {parent}")
 
 
 def _attitude_rows(

@@ -5,11 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from rhex.cli.common import add_run_options, check_out_dir, check_positive, params_from_args, progress_bar
+from rhex.cli.common import add_run_options, check_out_dir, check_window, params_from_args, progress_bar
 from rhex.cli.gait_options import add_gait_option, gait_from_args
 from rhex.cli.output import dumps_json, format_table
 from rhex.control.pronk import STATES, PronkController
-from rhex.errors import InputError
 from rhex.experiments import figures
 from rhex.experiments.gait import gait_summary
 from rhex.experiments.stance_energy import stance_energy
@@ -38,20 +37,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     front, back = gait_from_args(args.gait)
-    check_positive("--duration", args.duration, maximum=3600.0, unit="s")
-    if not 0.0 <= args.start < args.duration:
-        raise InputError(f"--start = {args.start} s is out of range; allowed: 0 to below --duration")
-    if args.stop is not None and not args.start < args.stop:
-        raise InputError(f"--stop = {args.stop} s must come after --start = {args.start} s")
+    check_window(args.duration, args.start, args.stop, maximum=3600.0)
     check_out_dir(args.out)
     sim = Simulation(params, args.model, seed=args.seed)
     controller = PronkController(params, front, back, start_time=args.start, stop_time=args.stop)
     with progress_bar(args.duration, "pronk", "s") as bar:
         log = sim.run(controller, args.duration, progress=lambda t: bar.update(t - bar.n))
-    end = args.stop if args.stop is not None else None
-    summary = gait_summary(log, start=min(args.start + SETTLE_S, log.duration), end=end)
-    summary["touchdown_detection"] = touchdown_performance(log, start=min(args.start + SETTLE_S, log.duration))
-    summary["stance_energy"] = stance_energy(log, start=min(args.start + SETTLE_S, log.duration))
+    settled = min(args.start + SETTLE_S, log.duration)
+    summary = gait_summary(log, start=settled, end=args.stop)
+    summary["touchdown_detection"] = touchdown_performance(log, start=settled)
+    summary["stance_energy"] = stance_energy(log, start=settled)
     write_run(args.out, log, params, seed=args.seed, summary=summary, controller="pronk",
               gait={"front": front.__dict__, "back": back.__dict__}, start_s=args.start, stop_s=args.stop)
     figures.leg_trajectory(log, args.out / "leg1_trajectory.png", leg=1, state_names=STATES)

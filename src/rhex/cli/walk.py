@@ -9,7 +9,7 @@ import argparse
 import math
 import sys
 
-from rhex.cli.common import add_run_options, check_out_dir, check_positive, params_from_args, progress_bar
+from rhex.cli.common import add_run_options, check_out_dir, check_window, params_from_args, progress_bar
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.control.tripod import RHEXLIB_GAIT, STATES, TripodGait
 from rhex.errors import InputError
@@ -73,11 +73,7 @@ def _gait_options(parser: argparse.ArgumentParser) -> None:
 
 def _settings(duration: float, start: float, stop: float | None, seed: int, longest_period: float) -> WalkSettings:
     """Check the timing: the run must reach at least one whole clock cycle after the settling time."""
-    check_positive("--duration", duration, maximum=MAX_DURATION_S, unit="s")
-    if not (math.isfinite(start) and 0.0 <= start < duration):
-        raise InputError(f"--start = {start} s is out of range; allowed: 0 to below --duration")
-    if stop is not None and not (math.isfinite(stop) and start < stop <= duration):
-        raise InputError(f"--stop = {stop} s is out of range; allowed: after --start = {start} s, up to --duration")
+    check_window(duration, start, stop, maximum=MAX_DURATION_S)
     needed = start + longest_period / 2 + SETTLE_S + longest_period
     end, name = (duration, "--duration") if stop is None else (stop, "--stop")
     if end < needed:
