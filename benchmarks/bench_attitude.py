@@ -2,7 +2,10 @@
 
 Prints the throughput of the fast quaternion integrator (rhex.estimation.integrators.integrate_quaternion),
 of ahrs.filters.AngularRate in the same run (on a subset, per sample), their ratio, and the largest angle
-between each and the exact exponential-map integration (integrate_exponential_reference), in rad.
+between each and the exact exponential-map integration (integrate_exponential_reference), in rad; then the
+throughput of the gyro-accelerometer Kalman filter (rhex.estimation.fusion.fuse) on the same rates, with the
+specific force that gravity gives along the exact attitudes plus accelerometer noise (its first call, which
+compiles the filter or loads numba's cache, is timed apart).
 
     python benchmarks/bench_attitude.py [--samples 600000] [--ahrs-samples 20000] [--repeats 5] [--seed 0]
 
@@ -19,10 +22,14 @@ import time
 import numpy as np
 from ahrs.filters import AngularRate
 
+from rhex.estimation.fusion import FusionSettings, fuse
 from rhex.estimation.integrators import integrate_exponential_reference, integrate_quaternion
-from rhex.estimation.quaternions import rotation_angle_between
+from rhex.estimation.quaternions import dcm_from_quaternion, rotation_angle_between
 
 SAMPLE_RATE_HZ = 1000.0
+GRAVITY_M_S2 = 9.8062                  # Table 9
+GYRO_NOISE_RAD_S = math.radians(0.05)  # per sample, as in pronking_body_rates
+ACCEL_DENSITY_M_S2_PER_SQRT_HZ = 2e-3
 
 
 def pronking_body_rates(samples: int, rng: np.random.Generator) -> np.ndarray:
@@ -76,6 +83,22 @@ def main() -> None:
     )
     ahrs_xyzw = np.asarray(ahrs)[:, [1, 2, 3, 0]]
 
+    # Gravity seen in body axes along the exact attitudes, R(q)ᵀ g e_z, with white accelerometer noise.
+    noise_rng = np.random.default_rng(args.seed + 1)
+    force = dcm_from_quaternion(exact[:-1])[:, 2, :] * GRAVITY_M_S2
+    force += noise_rng.normal(0.0, ACCEL_DENSITY_M_S2_PER_SQRT_HZ * math.sqrt(0.5 * SAMPLE_RATE_HZ), force.shape)
+    fusion_settings = FusionSettings(gyro_noise_density_rad_s_per_sqrt_hz=GYRO_NOISE_RAD_S * math.sqrt(period),
+                                     gyro_bias_walk_rad_s2_per_sqrt_hz=1e-5,
+                                     accelerometer_noise_density_m_s2_per_sqrt_hz=ACCEL_DENSITY_M_S2_PER_SQRT_HZ,
+                                     gravity_m_s2=GRAVITY_M_S2)
+    first_start = time.perf_counter()
+    fuse(rates[:2000], force[:2000], sample_period_s=period, settings=fusion_settings)
+    fuse_first_call = time.perf_counter() - first_start
+    fuse_best, fuse_median, fused = best_of(
+        args.repeats, lambda: fuse(rates, force, sample_period_s=period, settings=fusion_settings)
+    )
+    fuse_error = float(rotation_angle_between(fused.attitude_xyzw, exact).max())
+
     fast_rate = args.samples / fast_best
     ahrs_rate = subset.shape[0] / ahrs_best
     fast_error = float(rotation_angle_between(fast, exact).max())
@@ -88,6 +111,8 @@ def main() -> None:
     print(f"max angle vs exact exponential (rad):    rhex {fast_error:.3g} over {args.samples} samples; ahrs {ahrs_error:.3g} over {subset.shape[0]}")
     print(f"exact exponential reference (sequential): {args.samples / reference_time:11.4g} samples/s")
     print(f"max | |q| - 1 |, rhex:                   {float(np.abs(np.linalg.norm(fast, axis=1) - 1.0).max()):.3g}")
+    print(f"rhex fuse (gyro + accelerometer Kalman): {args.samples / fuse_best:12.4g} samples/s  (best of {args.repeats}; median {args.samples / fuse_median:.4g}; first call on 2000 samples {fuse_first_call:.3g} s)")
+    print(f"max angle fuse vs exact exponential (rad): {fuse_error:.3g} over {args.samples} samples; {int(fused.accepted.sum())} of {fused.accepted.size} gravity windows accepted")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,6 @@ R(q)ᵀ g e_z; the true attitude is the exact integral of the held rates.
 
 import dataclasses
 import math
-import time
 
 import numpy as np
 import pytest
@@ -214,12 +213,10 @@ def test_rest_bias_refuses_a_robot_that_never_stands_still():
         rest_bias(gyro, force, sample_rate_hz=1 / DT, gravity_m_s2=G, settings=RestSettings())
 
 
-def test_ten_minutes_at_1_khz_run_in_seconds():
+def test_ten_minutes_at_1_khz_keep_unit_quaternions():
+    """600 000 steps do not let the attitude drift off the unit sphere (its speed: benchmarks/bench_attitude.py)."""
     count = 600_000
     gyro, force = at_rest(count * DT, seed=3)
-    fuse(gyro[:2000], force[:2000], sample_period_s=DT, settings=settings())   # compile (or load the cache)
-    start = time.perf_counter()
     result = fuse(gyro, force, sample_period_s=DT, settings=settings())
-    assert time.perf_counter() - start < 10.0
     assert result.attitude_xyzw.shape == (count + 1, 4)
     assert np.allclose(np.linalg.norm(result.attitude_xyzw, axis=1), 1.0, atol=1e-12)

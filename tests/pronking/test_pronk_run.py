@@ -12,6 +12,7 @@ from rhex.experiments.drop_test import DropSettings, drop_test
 from rhex.experiments.gait import Hops
 from rhex.experiments.stance_energy import stance_energy
 from rhex.experiments.touchdown_eval import touchdown_performance
+from rhex.model import slip
 from rhex.params import RobotParams
 from rhex.simulation import Simulation
 
@@ -49,24 +50,36 @@ def test_bad_gait_parameters_exit_2(tmp_path, capsys, gait, words):
 def test_speed_trials_json(tmp_path, capsys):
     assert main(["speed-trials", "--runs", "2", "--timeout", "10", "--json", "--out", str(tmp_path)]) == 0
     r = json.loads(capsys.readouterr().out)
-    assert r["runs"] == 2 and {"mean", "std"} <= set(r["speed_mps"]) | set(r["power_w"]) | set(r["specific_resistance"])
+    assert r["runs"] == 2 == len(r["trials"])
     standby = 6 * P.drive.quiescent_current * 24.0 + P.battery.electronics_power
     timed = [t for t in r["trials"] if "elapsed_s" in t]
     assert timed, "no run crossed both lines"
+    summary = r["all_timed_runs"]                                        # the statistics are of these trials
+    assert summary["runs"] == summary["speed_mps"]["n"] == len(timed)
+    assert summary["speed_mps"]["mean"] == pytest.approx(np.mean([t["speed_mps"] for t in timed]), rel=1e-12)
+    assert r["settings"]["distance_m"] == 2.0
     top = r["slip_model"]["top_speed_mps"]["model"]                      # Eq. 22 at 25 deg
     for t in timed:
         assert 0.2 < t["speed_mps"] < top                                # moving, and below the SLIP top speed
         assert t["power_w"] > standby                                    # the legs draw power on top of the standby
         assert 40 < t["stance_time_ms"] < 250                            # spring-mass stances, not a skid
+        assert t["elapsed_s"] * t["speed_mps"] == pytest.approx(2.0, rel=1e-6)   # timed over the 2 m between the lines
+    for t in r["trials"]:
+        if "specific_resistance" in t:                                   # ε = P / (m g v) (§4.8), from the trial's own P, v
+            assert t["specific_resistance"] == pytest.approx(
+                t["power_w"] / (P.total_mass * P.sim.gravity * t["speed_mps"]), rel=1e-9)
 
 
 def test_touchdown_detection_against_true_contact():
-    """The detector fires after the toes touch (never before: no false touchdowns) and within 100 ms."""
+    """The detector fires after the toes touch (never before: no false touchdowns), within the stance
+    (95 % of detections before Eq. 20's spring-mass stance time), and hardly ever misses one."""
     log = Simulation(P, "sagittal").run(PronkController(P), 8.0)
     perf = touchdown_performance(log)
+    stance_ms = slip.stance_time(P.total_mass, 6 * P.leg.stiffness) * 1e3          # Eq. 20: 84 ms
     assert perf["detections"] > 20
     assert perf["false_per_100_hops"] == 0.0
-    assert 0.0 < perf["latency_ms"]["median"] <= perf["latency_ms"]["p95"] <= 100.0
+    assert perf["missed_per_100_hops"] < 5.0                              # measured 0 of 36 hops
+    assert 0.0 < perf["latency_ms"]["median"] <= perf["latency_ms"]["p95"] < stance_ms   # measured 41, 54 ms
 
 
 def test_drop_test_under_the_pronking_stance_controller_lies_in_table8():

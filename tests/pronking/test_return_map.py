@@ -38,8 +38,9 @@ def test_drop_rebound_matches_an_ode_integration():
 
 @pytest.mark.parametrize("damping", [P.leg.damping, 2.0])
 def test_simulated_drop_rebounds_like_the_damped_spring_mass(damping):
-    """Legs held straight, 5 cm drop: MuJoCo's vertical restitution is the closed form's within 0.035
-    (the unsprung toes' impact and the floor's softness take a little more)."""
+    """Legs held straight, 5 cm drop: MuJoCo's vertical restitution is the closed form's less at most 0.035
+    (the unsprung toes' impact and the floor's softness take a little more), and its stance is the
+    closed form's plus a few ms (the soft floor is a spring in series with the legs')."""
     p = dataclasses.replace(P, leg=dataclasses.replace(P.leg, damping=damping))
     h = 0.05
     _, log = run_drop(Simulation(p), HoldPosture(0.0), height=h, pitch=0.0, leg_angle=0.0)
@@ -47,17 +48,42 @@ def test_simulated_drop_rebounds_like_the_damped_spring_mass(damping):
     a = int(np.flatnonzero(on)[0])
     b = a + int(np.flatnonzero(~on[a:])[0])
     measured = -log.qvel[b, 1] / log.qvel[a, 1]
-    _, v_lo = slip.drop_rebound(p.sprung_mass, K, 6 * damping, G, h)
-    assert measured == pytest.approx(v_lo / math.sqrt(2 * G * h), abs=0.035)
+    t_lo, v_lo = slip.drop_rebound(p.sprung_mass, K, 6 * damping, G, h)
+    closed = v_lo / math.sqrt(2 * G * h)
+    assert 0.0 < closed - measured < 0.035          # measured 0.024 (16.28 N*s/m), 0.009 (2 N*s/m)
+    stance_excess_ms = ((b - a) * log.period - t_lo) * 1e3
+    assert 0.0 < stance_excess_ms < 5.0             # measured 3.0 ms, 1.5 ms (1 ms samples)
 
 
 def test_return_map_command(run, tmp_path):
-    status, out, _ = run("return-map", "--damping", "16.28", "--damping", "2.7", "--out", tmp_path, "--json")
+    """The README's findings: with Table 9's damping per leg no stance gives back 80 % of its vertical
+    speed, with a sixth of it every stance gives back more than it took; the stance speeds a 0.6 m/s
+    touchdown up and slows a 1 m/s one down; and lowering the damping gains what it gains the passive legs."""
+    status, out, _ = run("return-map", "--damping", "16.28", "--damping", "2.7", "--forward-speed", "0.6",
+                         "--forward-speed", "1.0", "--out", tmp_path, "--json")
     assert status == 0
     rows = json.loads(out)["rows"]
+    assert len(rows) == 4
     assert all(r["touchdown_vz_mps"] == pytest.approx(-0.6, abs=0.01) for r in rows)   # lands as asked
     assert all(r["restitution"] > r["passive_restitution"] for r in rows)                 # the hips add energy
-    assert rows[0]["restitution"] < rows[1]["restitution"]                                # damping takes it
+    at = {(r["forward_speed_mps"], r["damping_nspm"]): r for r in rows}
+    for r in rows:                                  # the passive column is the damped spring-mass, recomputed
+        v_td = -r["touchdown_vz_mps"]
+        _, v_lo = slip.drop_rebound(P.sprung_mass, K, 6 * r["damping_nspm"], G, v_td ** 2 / (2 * G))
+        assert r["passive_restitution"] == pytest.approx(v_lo / v_td, rel=1e-9)
+    for v in (0.6, 1.0):
+        high, low = at[v, 16.28], at[v, 2.7]
+        assert high["restitution"] < low["restitution"]                                   # damping takes it
+        assert high["restitution"] < 0.8                                                  # measured 0.56, 0.61
+        assert low["restitution"] > 1.0                                                   # measured 1.04, 1.13
+        # The hips' share hardly depends on the damping: the measured gain from 16.28 to 2.7 N*s/m is the
+        # passive legs' gain (0.53) within a fifth of it (measured 0.47 at 0.6 m/s, 0.53 at 1.0 m/s).
+        gain = low["restitution"] - high["restitution"]
+        passive_gain = low["passive_restitution"] - high["passive_restitution"]
+        assert gain == pytest.approx(passive_gain, rel=0.2)
+    for c in (16.28, 2.7):                          # the forward-speed fixed point lies between 0.6 and 1.0 m/s
+        assert at[0.6, c]["liftoff_vx_mps"] > 0.6                                         # measured 0.81, 0.77
+        assert at[1.0, c]["liftoff_vx_mps"] < 1.0                                         # measured 0.89, 0.87
     assert {"return_map.csv", "return_map.json", "restitution.png"} <= {f.name for f in tmp_path.iterdir()}
 
 

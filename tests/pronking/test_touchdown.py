@@ -9,7 +9,7 @@ from rhex.params import RobotParams
 DT = 1e-3
 
 
-def run(stream, settings=TouchdownSettings()):
+def feed(stream, settings=TouchdownSettings()):
     det = TouchdownDetector(settings, DT, n_legs=1)
     det.liftoff(np.array([True]))
     fired = [bool(det.update(np.array([i]))[0]) for i in stream]
@@ -19,7 +19,7 @@ def run(stream, settings=TouchdownSettings()):
 def test_fires_on_a_touchdown_current_step_after_settling():
     # 60 ms of quiet flight, then the ground loads the leg: a 5 A step
     stream = [0.2] * 60 + [5.0] * 10
-    det, fired = run(stream)
+    det, fired = feed(stream)
     first = fired.index(True)
     assert first == 60 + TouchdownSettings().samples - 1          # latency = the confirmation samples
     assert det.state[0] == TOUCHDOWN
@@ -29,13 +29,13 @@ def test_ignores_the_retraction_transient():
     """A retraction draws 10 A for 40 ms and rings down: no touchdown, and the detector ends armed."""
     t = np.arange(120) * DT
     transient = 10.0 * np.exp(-t / 0.02) * np.cos(2 * np.pi * 25 * t)
-    det, fired = run(transient)
+    det, fired = feed(transient)
     assert not any(fired) and det.state[0] == ARMED
 
 
 def test_single_spike_does_not_fire():
     stream = [0.1] * 50 + [6.0] + [0.1] * 20
-    _, fired = run(stream)
+    _, fired = feed(stream)
     assert not any(fired)
 
 
