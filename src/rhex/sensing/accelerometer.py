@@ -33,10 +33,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import signal
 
 from rhex.errors import InputError
-from rhex.sensing.gyro import draw_axis_errors
+from rhex.sensing.gyro import band_limit, draw_axis_errors, three_axis_samples
 
 STANDARD_GRAVITY = 9.80665  # m/s² per g (the unit "g" of data sheets; the robot's local g is params.sim.gravity)
 
@@ -115,26 +114,12 @@ class AccelerometerUnit:
         The output filter starts in steady state on the first sample.
         """
         spec = self.spec
-        force = np.asarray(true_specific_force_m_s2, dtype=float)
-        if force.ndim != 2 or force.shape[1] != 3 or force.shape[0] == 0:
-            raise ValueError(f"specific force must have shape (N, 3) with N >= 1, got {force.shape}")
-        if not np.all(np.isfinite(force)):
-            raise ValueError("specific force contains NaN or infinite values")
-        if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
-            raise ValueError(f"sample rate must be > 0 Hz, got {sample_rate_hz}")
+        force = three_axis_samples(true_specific_force_m_s2, sample_rate_hz, name="specific force", plural=False)
         sensed = (force @ self.misalignment_matrix.T) * (1.0 + self.scale_factor_errors)
         sensed += rng.normal(0.0, spec.bias_turn_on_m_s2, 3)
         sensed += rng.standard_normal(sensed.shape) * (spec.noise_density_m_s2_per_sqrt_hz * math.sqrt(0.5 * sample_rate_hz))
         np.clip(sensed, -spec.range_m_s2, spec.range_m_s2, out=sensed)
-        filtered = _butterworth(sensed, spec.bandwidth_hz, sample_rate_hz)
+        filtered = band_limit(sensed, spec.bandwidth_hz, sample_rate_hz)
         step = spec.quantisation_step_m_s2
         return np.round(filtered / step) * step
 
-
-def _butterworth(values: NDArray[np.float64], bandwidth_hz: float, sample_rate_hz: float) -> NDArray[np.float64]:
-    """2nd-order Butterworth low-pass, first-order-hold discretised, in steady state on the first sample."""
-    b, a = signal.butter(2, 2.0 * math.pi * bandwidth_hz, analog=True)
-    num, den, _ = signal.cont2discrete((b, a), 1.0 / sample_rate_hz, method="foh")
-    num = np.ravel(num)
-    initial = signal.lfilter_zi(num, den)[:, None] * values[0]
-    return signal.lfilter(num, den, values, axis=0, zi=initial)[0]

@@ -187,6 +187,30 @@ def draw_axis_errors(unit_seed: int, misalignment_std_rad: float, scale_factor_e
     return axes, rng.normal(0.0, scale_factor_error_std, 3)
 
 
+def three_axis_samples(values: ArrayLike, sample_rate_hz: float, *, name: str, plural: bool) -> NDArray[np.float64]:
+    """``values`` as a float (N x 3) array, N >= 1, all finite, sampled at a finite ``sample_rate_hz`` > 0;
+    else a ValueError naming them ``name`` (``plural``: "contain", else "contains")."""
+    samples = np.asarray(values, dtype=float)
+    if samples.ndim != 2 or samples.shape[1] != 3 or samples.shape[0] == 0:
+        raise ValueError(f"{name} must have shape (N, 3) with N >= 1, got {samples.shape}")
+    if not np.all(np.isfinite(samples)):
+        raise ValueError(f"{name} {'contain' if plural else 'contains'} NaN or infinite values")
+    if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
+        raise ValueError(f"sample rate must be > 0 Hz, got {sample_rate_hz}")
+    return samples
+
+
+def band_limit(values: NDArray[np.float64], bandwidth_hz: float, sample_rate_hz: float) -> NDArray[np.float64]:
+    """``values`` (N x 3, samples at ``sample_rate_hz``) through a 2nd-order Butterworth low-pass of -3 dB
+    at ``bandwidth_hz``, discretised exactly for an input linear between samples (first-order hold),
+    in steady state on the first sample."""
+    b, a = signal.butter(2, 2.0 * math.pi * bandwidth_hz, analog=True)
+    num, den, _ = signal.cont2discrete((b, a), 1.0 / sample_rate_hz, method="foh")
+    num = np.ravel(num)
+    initial = signal.lfilter_zi(num, den)[:, None] * values[0]
+    return signal.lfilter(num, den, values, axis=0, zi=initial)[0]
+
+
 @dataclass(frozen=True, eq=False)
 class GyroUnit:
     """One manufactured unit of a :class:`GyroSpec`: its fixed axis misalignment and scale-factor errors."""
@@ -220,16 +244,10 @@ class GyroUnit:
         Rates before the first sample are taken equal to it (the unit ran before the log began).
         """
         spec = self.spec
-        true_rate = np.asarray(true_body_rate_rad_s, dtype=float)
-        if true_rate.ndim != 2 or true_rate.shape[1] != 3 or true_rate.shape[0] == 0:
-            raise ValueError(f"true body rates must have shape (N, 3) with N >= 1, got {true_rate.shape}")
-        if not np.all(np.isfinite(true_rate)):
-            raise ValueError("true body rates contain NaN or infinite values")
-        if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
-            raise ValueError(f"sample rate must be > 0 Hz, got {sample_rate_hz}")
+        true_rate = three_axis_samples(true_body_rate_rad_s, sample_rate_hz, name="true body rates", plural=True)
         count = true_rate.shape[0]
         host_time = np.arange(count) / sample_rate_hz
-        sensed = self._band_limited(true_rate @ self.misalignment_matrix.T, sample_rate_hz)
+        sensed = band_limit(true_rate @ self.misalignment_matrix.T, spec.bandwidth_hz, sample_rate_hz)
 
         if spec.update_rate_hz is None:
             gyro_rate_hz = sample_rate_hz
@@ -249,14 +267,6 @@ class GyroUnit:
         np.clip(reported, -spec.input_range_rad_s, spec.input_range_rad_s, out=reported)
         step = spec.quantisation_step_rad_s
         return (np.round(reported / step) * step)[held]
-
-    def _band_limited(self, rate: NDArray[np.float64], sample_rate_hz: float) -> NDArray[np.float64]:
-        """The Butterworth bandwidth, first-order-hold discretised, in steady state on the first sample."""
-        b, a = signal.butter(2, 2.0 * math.pi * self.spec.bandwidth_hz, analog=True)
-        num, den, _ = signal.cont2discrete((b, a), 1.0 / sample_rate_hz, method="foh")
-        num = np.ravel(num)
-        initial = signal.lfilter_zi(num, den)[:, None] * rate[0]
-        return signal.lfilter(num, den, rate, axis=0, zi=initial)[0]
 
     def _bias(self, count: int, gyro_rate_hz: float, rng: np.random.Generator) -> NDArray[np.float64]:
         """Turn-on bias plus a stationary first-order Gauss-Markov wander at the gyro's samples (count x 3)."""
