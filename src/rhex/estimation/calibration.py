@@ -17,7 +17,6 @@ and the removal margin already covers the filter's settling near each change.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,6 +26,7 @@ from scipy import ndimage, signal
 
 from rhex.estimation.calibration_file import AxisFit, GyroCalibration
 from rhex.estimation.gyro_interface import GyroInterface
+from rhex.experiments.statistics import rms
 from rhex.experiments.rotary_stage import RotaryStageLog, StageSettings, run_rotary_stage
 from rhex.sensing.gyro import DEG, GyroUnit
 
@@ -142,9 +142,9 @@ def fit_axis(
         error_polynomial=tuple(coefficients.tolist()),
         time_shift_s=shift,
         samples_fitted=int(x.size),
-        residual_before_rms_rad_s=_rms(error),
+        residual_before_rms_rad_s=rms(error),
         residual_before_max_rad_s=float(np.max(np.abs(error))),
-        residual_after_rms_rad_s=_rms(remaining),
+        residual_after_rms_rad_s=rms(remaining),
         residual_after_max_rad_s=float(np.max(np.abs(remaining))),
     )
     return fit, AxisResiduals(axis=axis, gyro_rate_rad_s=x, error_before_rad_s=error, error_after_rad_s=remaining)
@@ -176,7 +176,3 @@ def calibrate_on_rotary_stage(
         temperature_c=(float(temperature.mean()), float(temperature.min()), float(temperature.max())),
     )
     return calibration, (residuals[0], residuals[1], residuals[2])
-
-
-def _rms(values: NDArray[np.float64]) -> float:
-    return float(math.sqrt(np.mean(values * values)))

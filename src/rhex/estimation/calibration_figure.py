@@ -9,10 +9,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after choosing the file-only backend)
-import numpy as np  # noqa: E402
 
 from rhex.estimation.calibration import AxisResiduals  # noqa: E402
 from rhex.estimation.calibration_file import AXIS_NAMES  # noqa: E402
+from rhex.experiments.statistics import rms  # noqa: E402
 from rhex.sensing.gyro import DEG  # noqa: E402
 
 _POINTS_PER_PANEL = 4000  # every k-th sample, so the file stays small
@@ -29,8 +29,8 @@ def plot_calibration_residuals(residuals: Sequence[AxisResiduals], path: Path, *
         ):
             panel = panels[row, column]
             panel.plot(rate, error[::step] / DEG, ".", markersize=1.5, color="tab:red" if row == 0 else "tab:blue")
-            rms = float(np.sqrt(np.mean(error**2))) / DEG
-            panel.set_title(f"{AXIS_NAMES[axis_residuals.axis]} axis, {label}: rms {rms:.3g} °/s", fontsize=9)
+            error_rms = rms(error) / DEG
+            panel.set_title(f"{AXIS_NAMES[axis_residuals.axis]} axis, {label}: rms {error_rms:.3g} °/s", fontsize=9)
             panel.grid(True, alpha=0.3)
             if column == 0:
                 panel.set_ylabel("rate error (°/s)")

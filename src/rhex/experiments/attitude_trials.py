@@ -67,6 +67,7 @@ from rhex.estimation.fusion import FusionSettings, fuse
 from rhex.estimation.gyro_interface import GyroInterface
 from rhex.estimation.integrators import integrate_quaternion
 from rhex.estimation.quaternions import dcm_from_quaternion, euler_rpy_from_quaternion
+from rhex.experiments.statistics import rms
 from rhex.params import RobotParams
 from rhex.sensing.accelerometer import STANDARD_GRAVITY, AccelerometerUnit, accelerometer_preset
 from rhex.sensing.gyro import DEG, PRESETS, GyroSpec, GyroUnit, gyro_preset
@@ -296,15 +297,11 @@ def _envelope(errors: NDArray[np.float64], sample_period_s: float) -> NDArray[np
     return np.abs(errors[1 : 1 + blocks * size]).reshape(blocks, size, -1).max(axis=1)
 
 
-def _rms(values: NDArray[np.float64]) -> float:
-    return float(math.sqrt(np.mean(np.square(values))))
-
-
 def _length_summary(finals: NDArray[np.float64], maxima: NDArray[np.float64], duration_s: float) -> dict:
     """Table 5's statistics of one variant over one trial length; ``finals``/``maxima`` are (trials, 4) rad."""
     summary: dict = {"duration_s": duration_s, "trials": int(finals.shape[0])}
     for i, axis in enumerate(MEASURES):
-        summary[f"{axis}_rms_deg"] = _rms(finals[:, i]) / DEG
+        summary[f"{axis}_rms_deg"] = rms(finals[:, i]) / DEG
         summary[f"{axis}_mean_deg"] = float(np.mean(finals[:, i])) / DEG
         summary[f"{axis}_max_deg"] = float(np.max(maxima[:, i])) / DEG
     summary["final_roll_pitch_yaw_tilt_deg"] = (finals / DEG).tolist()
@@ -410,7 +407,7 @@ def attitude_trials(
         sensors = _Sensors(unit=unit, calibrated=GyroInterface.from_calibration(calibration), accelerometer=accel_unit,
                            fusion=FusionSettings.for_sensors(spec, accel_unit.spec, gravity_m_s2=params.sim.gravity),
                            rest=RestSettings(search_s=settings.rest_s))
-        calibration_rms = float(np.sqrt(np.mean([fit.residual_after_rms_rad_s**2 for fit in calibration.axes])))
+        calibration_rms = rms([fit.residual_after_rms_rad_s for fit in calibration.axes])
         gyro_result: dict = {"name": spec.name, "unit_seed": settings.unit_seed,
                              "calibration_residual_rms_dps": calibration_rms / DEG, "saturation": {}}
         finals: dict[str, dict[str, list]] = {v: {length: [] for length in LENGTHS} for v in VARIANTS}
@@ -488,7 +485,7 @@ def _add_failure_reasons(gyro_result: dict, truths: Sequence[TrialTruth], forces
                 estimates, _ = _estimates(truth, sensors, forces[i], gyro_seed(i), unit=unit, interface=interface)
             for variant in VARIANTS:
                 finals[variant].append(attitude_errors(estimates[variant][-1:], truth.attitude_xyzw[-1:])[0])
-        without[source] = {v: np.sqrt(np.mean(np.square(finals[v]), axis=0)) for v in VARIANTS}
+        without[source] = {v: rms(finals[v], axis=0) for v in VARIANTS}
     for variant, axes in failing.items():
         reasons = []
         for axis in axes:

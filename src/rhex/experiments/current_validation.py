@@ -43,6 +43,7 @@ from rhex.control.interface import Controller  # noqa: E402
 from rhex.control.pronk import PronkController  # noqa: E402
 from rhex.control.tripod import TripodWalk  # noqa: E402
 from rhex.estimation.motor_current import MotorCurrentEstimator  # noqa: E402
+from rhex.experiments.statistics import rms  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.sensing.current_sensor import HallCurrentSensor, HallSensorSpec  # noqa: E402
 from rhex.simulation import RunLog, Simulation  # noqa: E402
@@ -109,13 +110,13 @@ def current_fit(estimate: np.ndarray, measured: np.ndarray, full_scale: float) -
                               "rms_error_corrected_pct_fs", "regression_slope", "regression_intercept_a",
                               "error_current_correlation", "error_current_slope"), nan)
     error = e - m
-    rms = float(np.sqrt(np.mean(error ** 2)))
+    error_rms = rms(error)
     a = float(m @ e / (e @ e))
-    corrected = float(np.sqrt(np.mean((m - a * e) ** 2)))
+    corrected = rms(m - a * e)
     slope, intercept = np.polyfit(e, m, 1)
     return {
-        "rms_error_a": rms,
-        "rms_error_pct_fs": 100.0 * rms / full_scale,
+        "rms_error_a": error_rms,
+        "rms_error_pct_fs": 100.0 * error_rms / full_scale,
         "regression_coefficient": a,
         "rms_error_corrected_a": corrected,
         "rms_error_corrected_pct_fs": 100.0 * corrected / full_scale,
@@ -124,10 +125,6 @@ def current_fit(estimate: np.ndarray, measured: np.ndarray, full_scale: float) -
         "error_current_correlation": float(np.corrcoef(error, m)[0, 1]),
         "error_current_slope": float(np.polyfit(m, error, 1)[0]),
     }
-
-
-def _rms(x: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(x ** 2))) if x.size else float("nan")
 
 
 @dataclass
@@ -159,13 +156,13 @@ def analyse_run(name: str, log: RunLog, params: RobotParams, sensor: HallCurrent
              | np.isclose(np.abs(true), params.drive.continuous_current, rtol=0, atol=1e-9))[w]
     plant_error = (plant_input_estimate(log, params)[: n - 1] - true)[w]
     budget = {
-        "eq10_on_plant_inputs": _rms(plant_error),
-        "eq10_on_plant_inputs_unlimited": _rms(plant_error[~limit]),
-        "with_period_mean_speed": _rms((estimator(duty, v_true, np.diff(hip_angle, axis=0) / log.period) - true)[w]),
-        "with_encoder_speed": _rms((estimator(duty, v_true, encoder_speed[1:]) - true)[w]),
-        "with_measured_bus_voltage": _rms((estimate - true)[w]),
-        "hall_sensor_alone": _rms((measured - true)[w]),
-        "total": _rms((estimate - measured)[w]),
+        "eq10_on_plant_inputs": rms(plant_error),
+        "eq10_on_plant_inputs_unlimited": rms(plant_error[~limit]),
+        "with_period_mean_speed": rms((estimator(duty, v_true, np.diff(hip_angle, axis=0) / log.period) - true)[w]),
+        "with_encoder_speed": rms((estimator(duty, v_true, encoder_speed[1:]) - true)[w]),
+        "with_measured_bus_voltage": rms((estimate - true)[w]),
+        "hall_sensor_alone": rms((measured - true)[w]),
+        "total": rms((estimate - measured)[w]),
     }
     fit = current_fit(estimate[w], measured[w], full_scale)
     error, current = (estimate - measured)[w].ravel(), true[w].ravel()
@@ -177,10 +174,10 @@ def analyse_run(name: str, log: RunLog, params: RobotParams, sensor: HallCurrent
         **fit,
         "error_true_current_correlation": float(np.corrcoef(error, current)[0, 1]) if error.size > 1 else float("nan"),
         "error_true_current_slope": float(np.polyfit(current, error, 1)[0]) if error.size > 1 else float("nan"),
-        "rms_current_a": _rms(current),
+        "rms_current_a": rms(current),
         "peak_current_a": float(np.abs(current).max()) if current.size else float("nan"),
         "current_limited_fraction": float(limit.mean()) if limit.size else float("nan"),
-        "rms_error_per_leg_a": [_rms((estimate - measured)[w][:, i]) for i in range(6)],
+        "rms_error_per_leg_a": [rms((estimate - measured)[w][:, i]) for i in range(6)],
         "error_budget_a": budget,
         "thesis": THESIS[name],
     }
@@ -293,13 +290,13 @@ def _sensor_figure(path: Path, rng: np.random.Generator, spec: HallSensorSpec = 
     """Fig. 12: one second of the sensor measuring a constant 5.0 A."""
     t = np.arange(1000) * 1e-3
     reading = HallCurrentSensor(spec, rng=rng).measure(np.full(t.size, spec.reference_current))
-    rms = _rms(reading - spec.reference_current)
+    noise = rms(reading - spec.reference_current)
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(t, reading, lw=0.6, label="sensor reading")
     ax.axhline(spec.reference_current, color="k", lw=1.0, label=f"{spec.reference_current:.1f} A source")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("measured current (A)")
-    ax.set_title(f"Hall sensor at a constant {spec.reference_current:.1f} A: {rms:.3f} A RMS "
+    ax.set_title(f"Hall sensor at a constant {spec.reference_current:.1f} A: {noise:.3f} A RMS "
                  f"(thesis up to {spec.noise_at_reference} A, Fig. 12)")
     ax.legend(fontsize="small")
     _save(fig, path)

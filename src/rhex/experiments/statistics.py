@@ -1,10 +1,11 @@
-"""The summary statistics the experiment tables report: mean and sample standard deviation."""
+"""The summary statistics the experiment tables report: mean, sample standard deviation, RMS."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 
 def mean_std(values: Iterable[float]) -> dict:
@@ -14,3 +15,12 @@ def mean_std(values: Iterable[float]) -> dict:
     if x.size == 0:
         return {"mean": float("nan"), "std": float("nan"), "n": 0}
     return {"mean": float(x.mean()), "std": float(x.std(ddof=1)) if x.size > 1 else 0.0, "n": int(x.size)}
+
+
+def rms(values: ArrayLike, axis: int | None = None) -> float | NDArray[np.float64]:
+    """Root mean square (over ``axis``; all values if None, as a float); NaN for no values."""
+    x = np.asarray(values, dtype=float)
+    if x.size == 0:
+        return float("nan")
+    out = np.sqrt(np.mean(np.square(x), axis=axis))
+    return float(out) if axis is None else out
