@@ -24,25 +24,19 @@ run after the start if it never crossed both lines):
 * disturbed sweep: a front or rear leg's contact during which its hip turns
   forwards (toe moving ahead) faster than ``REVERSAL_SPEED``.
 
-The trial mirrors :func:`rhex.experiments.speed_trials.speed_trial` but for one
-thing: a flip before the first line that follows a toe stub there fails the run
-(speed_trial's run-up rule then looks only after the first line, so a robot
-that stubs, dives past 45 deg and never reaches the line reads as "stall", and
-one that recovers as a success).
-
 What it shows (``rhex pitch-pronk --runs 10``, seed 0; with ``--set leg.damping=8.14 --set
 leg.stiffness=2076``): no feedback 0 / 10 (4 / 10), kinematic 0 / 10 (2 / 10), plane 0 / 10
 (0 / 10). Kinematic feedback at these gains asks |N| ~ 3-5 N*m, a few tenths of a N*m per hip: the
 gait barely changes, sweep reversals rise a little (0.23 -> 0.30 of front/rear stances on the
-variant). The plane feedback dives nose down (pitch ranges 50-150 deg, flips and stalls): in the
-pronk a constant front-toes-first plane pitches the robot nose DOWN (+1 deg: mean pitch +4 deg),
-the reverse of the drop test, so the drop test's sign is positive feedback here. Toe slip hardly
+variant). The plane feedback dives nose down (pitch ranges 50-150 deg; the body strikes the
+floor, flips or stalls): in the pronk a constant front-toes-first plane pitches the robot nose
+DOWN (+1 deg: mean pitch +4 deg), the reverse of the drop test, so the drop test's sign is
+positive feedback here. Toe slip hardly
 changes (skids ~1-2 % of contacts for every method).
 """
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import replace
@@ -54,13 +48,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from rhex.control.pitch_control import FRONT, REAR  # noqa: E402
 from rhex.control.pitch_pronk import PitchControlledPronk, PitchGains  # noqa: E402
-from rhex.experiments.gait import (FLIP_PITCH, Hops, describe_failure, failure, intervals,  # noqa: E402
-                                  specific_resistance)
-from rhex.experiments.speed_trials import TABLE6, TrialSettings, line_crossing  # noqa: E402
+from rhex.experiments.gait import intervals  # noqa: E402
+from rhex.experiments.speed_trials import TABLE6, TrialSettings, timed_run  # noqa: E402
+from rhex.experiments.statistics import mean_std  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.sensing.gyro import gyro_preset  # noqa: E402
-from rhex.simulation import InitialState, RunLog, Simulation  # noqa: E402
+from rhex.simulation import RunLog  # noqa: E402
 
 GYRO = "vg941-3d"
 START_DELAY = 1.4                  # s: 0.4 s settling + §3.3's 1 s bias average (module docstring)
@@ -77,60 +72,13 @@ def trial_settings(runs: int, *, timeout: float = 20.0, seed: int = 0) -> TrialS
 
 def timed_trial(params: RobotParams, index: int, settings: TrialSettings, factory: ControllerFactory, *,
                 kind: str = "sagittal") -> tuple[dict, RunLog, PitchControlledPronk]:
-    """:func:`rhex.experiments.speed_trials.speed_trial` with the controller from ``factory(params, start)``
-    and the gyro fitted; returns the row, the log and the controller."""
-    rng = np.random.default_rng([settings.seed, index])
-    sim = Simulation(params, kind, seed=settings.seed * 1000 + index, gyro=gyro_preset(GYRO))
-    start = settings.start_delay + rng.uniform(-1, 1) * settings.start_spread
-    initial = InitialState(hip_angles=tuple(rng.uniform(-1, 1, sim.robot.n_legs) * settings.leg_spread),
-                           pitch=float(rng.uniform(-1, 1) * settings.pitch_spread))
-    finish = settings.run_up + settings.distance
-    controller = factory(params, start)
-    log = sim.run(controller, settings.timeout, initial=initial, stop=lambda data, t: data.qpos[0] > finish + 0.05)
-    x = log.body_pose()["x_m"]
-    t1 = line_crossing(log.time, x, settings.run_up)
-    t2 = line_crossing(log.time, x, finish)
-    found = failure(log)
-    startup = ""
-    if found is not None and t2 is not None and found[0] > t2:
-        found = None
-    if found is not None and found[1].startswith("toe stub") and (t1 is None or found[0] < t1):
-        startup, found = describe_failure(found), failure(log, after=t1) if t1 is not None else None
-        if found is not None and t2 is not None and found[0] > t2:
-            found = None
-    why = describe_failure(found)
-    flip = _flip(log, t2)
-    if flip and (not why or why.startswith("stall")):
-        why = flip                              # not hidden by an early stub (speed_trial ignores it then)
-    if not why and t2 is None:
-        why = f"stall: did not reach the second line within {settings.timeout:g} s"
-    row = {"run": index + 1, "success": not why, "failure": why, "startup_failure": startup, "start_s": start}
-    if t1 is not None and t2 is not None:
-        k1, k2 = int(t1 / log.period), int(math.ceil(t2 / log.period))
-        power = float(log.scalars[k1:k2, 3].mean())
-        speed = settings.distance / (t2 - t1)
-        stance = [(a, b) for a, b in Hops.of(log, t1).stance if b <= k2]
-        row.update({"elapsed_s": t2 - t1, "speed_mps": speed, "power_w": power,
-                    "specific_resistance": specific_resistance(power, speed, params.total_mass, params.sim.gravity),
-                    "stance_time_ms": float(np.mean([(b - a) * log.period for a, b in stance]) * 1e3)
-                    if stance else float("nan")})
-        window = (k1, k2)
-    else:
-        window = (int(start / log.period), log.n)
-    row.update(diagnose(log, controller, window))
-    return row, log, controller
-
-
-def _flip(log: RunLog, before: float | None) -> str:
-    """The first tilt past :data:`rhex.experiments.gait.FLIP_PITCH` before ``before`` (s; None: the end)."""
-    pose = log.body_pose()
-    tilt = np.abs(pose["pitch_rad"])
-    if log.robot.kind == "3d":
-        tilt = np.maximum(tilt, np.abs(pose["roll_rad"]))
-    k = np.flatnonzero(tilt > FLIP_PITCH)
-    if k.size == 0 or (before is not None and k[0] * log.period > before):
-        return ""
-    return f"flip: body tilted past {math.degrees(FLIP_PITCH):.0f} deg at t = {k[0] * log.period:.3f} s"
+    """:func:`rhex.experiments.speed_trials.timed_run` with the controller from ``factory(params, start)``
+    and the gyro fitted, diagnosed over the timed 2 m (or the whole run after the start); returns the row,
+    the log and the controller."""
+    run = timed_run(params, index, settings, factory, kind=kind, gyro=gyro_preset(GYRO))
+    window = run.window or (int(run.row["start_s"] / run.log.period), run.log.n)
+    run.row.update(diagnose(run.log, run.controller, window))
+    return run.row, run.log, run.controller
 
 
 def diagnose(log: RunLog, controller: PitchControlledPronk, window: tuple[int, int]) -> dict:
@@ -145,8 +93,8 @@ def diagnose(log: RunLog, controller: PitchControlledPronk, window: tuple[int, i
     hip_speed = log.qvel[: log.n][:, rob.hip_dof]
     toes, contact = log.toe_positions(), log.contact()
     r = rob.params.leg.toe_radius
-    positions = {"front": rob.motor_to_joint[[0, 3]], "middle": rob.motor_to_joint[[1, 4]],
-                 "rear": rob.motor_to_joint[[2, 5]]}
+    positions = {"front": rob.motor_to_joint[FRONT], "middle": rob.motor_to_joint[~FRONT & ~REAR],
+                 "rear": rob.motor_to_joint[REAR]}
     slips: dict[str, list[float]] = {}
     reversed_ = []
     for name, legs in positions.items():
@@ -224,8 +172,7 @@ def summarise(method: str, rows: list[dict]) -> dict:
     timed = [r for r in rows if "elapsed_s" in r]
 
     def mean(key: str, among: list[dict]) -> float:
-        values = [r[key] for r in among if key in r and math.isfinite(r[key])]
-        return float(np.mean(values)) if values else float("nan")
+        return mean_std(r[key] for r in among if key in r)["mean"]
 
     reasons = Counter(r["failure"].split(" at t =")[0] for r in rows if r["failure"])
     return {

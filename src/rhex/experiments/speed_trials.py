@@ -20,11 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rhex.control.interface import Controller
 from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController
 from rhex.experiments.gait import Hops, describe_failure, failure, specific_resistance
 from rhex.experiments.statistics import mean_std
 from rhex.model import slip
 from rhex.params import RobotParams
+from rhex.sensing.gyro import GyroSpec
 from rhex.simulation import InitialState, RunLog, Simulation
 
 TABLE6 = {"speed_mps": 0.97, "power_w": 140.0, "specific_resistance": 1.85, "runs": 25, "successes": 20}  # §4.6
@@ -54,11 +56,23 @@ def line_crossing(time: np.ndarray, x: np.ndarray, line: float) -> float | None:
     return float(time[k - 1] + (time[k] - time[k - 1]) * (line - x[k - 1]) / (x[k] - x[k - 1]))
 
 
-def speed_trial(params: RobotParams, index: int, settings: TrialSettings, *, kind: str = "sagittal",
-                front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK) -> tuple[dict, RunLog]:
-    """One timed run; returns its Table 6 row and its log."""
+@dataclass
+class TimedRun:
+    """One run across the lines: its Table 6 row, log and controller, and the log rows between the lines
+    (None if the robot did not reach both)."""
+
+    row: dict
+    log: RunLog
+    controller: Controller
+    window: tuple[int, int] | None
+
+
+def timed_run(params: RobotParams, index: int, settings: TrialSettings,
+              make_controller: Callable[[RobotParams, float], Controller], *, kind: str = "sagittal",
+              gyro: GyroSpec | None = None) -> TimedRun:
+    """One timed run of the controller ``make_controller(params, start_time)`` (module docstring)."""
     rng = np.random.default_rng([settings.seed, index])
-    sim = Simulation(params, kind, seed=settings.seed * 1000 + index)
+    sim = Simulation(params, kind, seed=settings.seed * 1000 + index, gyro=gyro)
     n_legs = sim.robot.n_legs
     start = settings.start_delay + rng.uniform(-1, 1) * settings.start_spread
     initial = InitialState(hip_angles=tuple(rng.uniform(-1, 1, n_legs) * settings.leg_spread),
@@ -69,7 +83,8 @@ def speed_trial(params: RobotParams, index: int, settings: TrialSettings, *, kin
     def past_finish(data, t: float) -> bool:
         return data.qpos[x_adr] > finish + 0.05
 
-    log = sim.run(PronkController(params, front, back, start_time=start), settings.timeout, initial=initial, stop=past_finish)
+    controller = make_controller(params, start)
+    log = sim.run(controller, settings.timeout, initial=initial, stop=past_finish)
     x = log.body_pose()["x_m"]
     t1 = line_crossing(log.time, x, settings.run_up)
     t2 = line_crossing(log.time, x, finish)
@@ -85,8 +100,10 @@ def speed_trial(params: RobotParams, index: int, settings: TrialSettings, *, kin
     if not why and t2 is None:
         why = f"stall: did not reach the second line within {settings.timeout:g} s"
     row = {"run": index + 1, "success": not why, "failure": why, "startup_failure": startup, "start_s": start}
+    window = None
     if t1 is not None and t2 is not None:
         k1, k2 = int(t1 / log.period), int(math.ceil(t2 / log.period))
+        window = (k1, k2)
         elapsed = t2 - t1
         power = float(log.scalars[k1:k2, 3].mean())
         speed = settings.distance / elapsed
@@ -105,7 +122,15 @@ def speed_trial(params: RobotParams, index: int, settings: TrialSettings, *, kin
             "apex_height_m": float(np.mean(apex)) if apex else float("nan"),
             "ground_clearance_m": float(np.mean(clearance)) if clearance else float("nan"),
         })
-    return row, log
+    return TimedRun(row, log, controller, window)
+
+
+def speed_trial(params: RobotParams, index: int, settings: TrialSettings, *, kind: str = "sagittal",
+                front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK) -> tuple[dict, RunLog]:
+    """One timed run of the pronking controller; returns its Table 6 row and its log."""
+    run = timed_run(params, index, settings, lambda p, start: PronkController(p, front, back, start_time=start),
+                    kind=kind)
+    return run.row, run.log
 
 
 def speed_trials(params: RobotParams, settings: TrialSettings = TrialSettings(), *, kind: str = "sagittal",
