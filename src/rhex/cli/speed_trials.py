@@ -9,6 +9,7 @@ from rhex.cli.common import add_run_options, check_out_dir, params_from_args, pr
 from rhex.cli.gait_options import add_gait_option, gait_from_args
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
+from rhex.experiments.statistics import mean_std
 from rhex.experiments.speed_trials import TrialSettings, speed_trials
 from rhex.model import MODEL_KINDS
 from rhex.model.surfaces import SURFACES
@@ -91,8 +92,7 @@ def run_surfaces(args: argparse.Namespace) -> int:
             timed = [t for t in result["trials"] if "elapsed_s" in t]       # reached the second line, stubs or not
 
             def mean(key: str, scale: float = 1.0) -> float:
-                values = [t[key] * scale for t in timed if math.isfinite(t[key])]
-                return sum(values) / len(values) if values else float("nan")
+                return mean_std(t[key] * scale for t in timed)["mean"]
 
             rows.append({"surface": name, "runs": result["runs"], "successes": result["successes"],
                          "success_rate": result["successes"] / result["runs"], "timed_runs": len(timed),

@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from rhex.control.pronk import STATES
+from rhex.control.pronk import FRONT, STATES
 from rhex.experiments.gait import Hops
 from rhex.simulation import RunLog
 
 FLIGHT, STANCE_1, LAND = STATES.index("flight"), STATES.index("stance_1"), STATES.index("land")
 MISS_WINDOW = 0.1     # s: a touchdown not detected within this is missed (chosen: longer than a stance)
-GROUPS = {"front": (0, 1, 3, 4), "back": (2, 5)}   # motors of legs 1, 2, 4, 5 and 3, 6 (§4.6)
+GROUPS = {"front": np.flatnonzero(FRONT), "back": np.flatnonzero(~FRONT)}   # motors of legs 1, 2, 4, 5 and 3, 6 (§4.6)
 
 
 def touchdown_performance(log: RunLog, *, start: float = 1.0) -> dict:
