@@ -21,6 +21,7 @@ import numpy as np
 from rhex.control import Controller, HoldPosture
 from rhex.control.pronk import FRONT, TABLE7_BACK, TABLE7_FRONT, PronkController
 from rhex.errors import ExperimentFailed
+from rhex.experiments.gait import crossing_time
 from rhex.experiments.statistics import mean_std
 from rhex.model import slip
 from rhex.params import RobotParams
@@ -63,13 +64,7 @@ def crossing_times(time: np.ndarray, clearance: np.ndarray) -> tuple[float, floa
     up = np.flatnonzero(lowest[i:] > 0.0)
     if up.size == 0:
         raise ExperimentFailed("drop test: the toes never left the floor (no bounce to time)")
-    j = i + int(up[0])
-
-    def cross(a: int, b: int) -> float:
-        ya, yb = lowest[a], lowest[b]
-        return float(time[a] + (time[b] - time[a]) * ya / (ya - yb))
-
-    return cross(i - 1, i) if i > 0 else float(time[0]), cross(j - 1, j)
+    return crossing_time(time, lowest, i), crossing_time(time, lowest, i + int(up[0]))
 
 
 def release_height(params: RobotParams, hip_angles: np.ndarray | float, height: float, pitch: float = 0.0) -> float:

@@ -37,6 +37,15 @@ def intervals(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
 
 
+def crossing_time(time: np.ndarray, values: np.ndarray, k: int, level: float = 0.0) -> float:
+    """The instant (s) ``values`` crosses ``level`` between rows k-1 and k, interpolated linearly
+    (``time[0]`` if k is 0)."""
+    if k == 0:
+        return float(time[0])
+    a, b = values[k - 1], values[k]
+    return float(time[k - 1] + (time[k] - time[k - 1]) * (level - a) / (b - a))
+
+
 def merge_gaps(mask: np.ndarray, min_gap: int) -> list[tuple[int, int]]:
     """(start, stop) runs of True with the gaps between them shorter than ``min_gap`` rows merged
     (contact flicker, a toe chattering on the floor)."""

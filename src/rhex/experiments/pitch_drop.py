@@ -52,6 +52,7 @@ from rhex.control.pitch_control import (FRONT, REAR, THESIS_EQ32_INERTIA, THESIS
                                         KinematicPitchDrop, StanceGeometry, TouchdownPlaneDrop, check_moment,
                                         reaction_factor, touchdown_plane_angles)
 from rhex.experiments.drop_test import release_height  # noqa: E402
+from rhex.experiments.gait import crossing_time  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.simulation import InitialState, RunLog, Simulation  # noqa: E402
 
@@ -130,16 +131,10 @@ def _events(log: RunLog, *, flew: bool) -> tuple[float, float | None]:
     down = np.flatnonzero(lowest <= 0.0)
     if down.size == 0:
         raise ValueError("no toe touched the floor")
-    touchdown = _crossing(log.time, lowest, int(down[0]))
+    touchdown = crossing_time(log.time, lowest, int(down[0]))
     if not flew:
         return touchdown, None
-    return touchdown, _crossing(log.time, lowest, int(down[-1]) + 1)
-
-
-def _crossing(t: np.ndarray, lowest: np.ndarray, k: int) -> float:
-    """The instant the lowest toe's clearance crosses zero between rows k-1 and k."""
-    a, b = lowest[k - 1], lowest[k]
-    return float(t[k - 1] + (t[k] - t[k - 1]) * a / (a - b))
+    return touchdown, crossing_time(log.time, lowest, int(down[-1]) + 1)
 
 
 def summarise(trial: Trial) -> dict:

@@ -22,7 +22,7 @@ import numpy as np
 
 from rhex.control.interface import Controller
 from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController
-from rhex.experiments.gait import Hops, describe_failure, failure, specific_resistance
+from rhex.experiments.gait import Hops, crossing_time, describe_failure, failure, specific_resistance
 from rhex.experiments.statistics import mean_std
 from rhex.model import slip
 from rhex.params import RobotParams
@@ -48,12 +48,7 @@ class TrialSettings:
 def line_crossing(time: np.ndarray, x: np.ndarray, line: float) -> float | None:
     """First time the body centre crosses ``x = line`` (s, interpolated), or None."""
     past = np.flatnonzero(x >= line)
-    if past.size == 0:
-        return None
-    k = int(past[0])
-    if k == 0:
-        return float(time[0])
-    return float(time[k - 1] + (time[k] - time[k - 1]) * (line - x[k - 1]) / (x[k] - x[k - 1]))
+    return None if past.size == 0 else crossing_time(time, x, int(past[0]), line)
 
 
 @dataclass
