@@ -157,6 +157,11 @@ class RobotParams:
         return self.body.mass + 6 * self.leg.mass
 
     @property
+    def total_stiffness(self) -> float:
+        """The six legs' springs in parallel, N/m (Eq. 20's k)."""
+        return 6 * self.leg.stiffness
+
+    @property
     def sprung_mass(self) -> float:
         """The mass the leg springs carry: body plus six legs less their toes, kg."""
         return self.body.mass + 6 * (self.leg.mass - self.leg.toe_mass)

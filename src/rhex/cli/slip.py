@@ -29,7 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def predictions(params, *, speed: float, max_touchdown_angle: float, apex_height: float) -> dict:
     """The SLIP predictions (SI inputs; angles out in degrees, times in ms)."""
-    k_total = 6 * params.leg.stiffness
+    k_total = params.total_stiffness
     stance = slip.stance_time(params.total_mass, k_total)
     try:
         touchdown = math.degrees(slip.touchdown_angle(speed, stance, params.leg.length))

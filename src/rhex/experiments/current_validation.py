@@ -150,7 +150,7 @@ def analyse_run(name: str, log: RunLog, params: RobotParams, sensor: HallCurrent
     duty, v_true = log.motor[: n - 1, 0, :], log.scalars[: n - 1, 1][:, None]
     estimator = MotorCurrentEstimator(params)
     rob = log.robot
-    hip_angle = log.qpos[:n][:, rob.hip_qpos[rob.motor_to_joint]]
+    hip_angle = log.qpos[:n][:, rob.motor_hip_qpos]
     _, encoder_speed = log.encoder_readings()
     limit = (np.isclose(np.abs(true), params.drive.peak_current, rtol=0, atol=1e-9)
              | np.isclose(np.abs(true), params.drive.continuous_current, rtol=0, atol=1e-9))[w]

@@ -148,7 +148,7 @@ def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, k
         if progress is not None:
             progress(i + 1)
     stance_ms = np.array([d.stance_time * 1e3 for d in drops])
-    k_total = 6 * params.leg.stiffness
+    k_total = params.total_stiffness
     damped = [slip.drop_stance_time(params.sprung_mass, k_total, 6 * params.leg.damping, params.sim.gravity, d.height) * 1e3
               for d in drops]
     return {

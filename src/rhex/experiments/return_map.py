@@ -75,7 +75,7 @@ def return_map(params: RobotParams, dampings: Sequence[float], *, forward_speeds
     for v in forward_speeds:
         for c in dampings:
             p = params.with_overrides({"leg.damping": float(c)})
-            m, k = p.sprung_mass, 6 * p.leg.stiffness
+            m, k = p.sprung_mass, p.total_stiffness
             s = one_stance(p, forward_speed=float(v), vertical_speed=vertical_speed, kind=kind)
             td, lo = s["touchdown"], s["liftoff"]
             v_td = td["vertical_speed_mps"]

@@ -166,7 +166,7 @@ def speed_trials(params: RobotParams, settings: TrialSettings = TrialSettings(),
 def slip_comparison(params: RobotParams, result: dict, front: GaitParams) -> dict:
     """The SLIP model's stance time (Eq. 20), flight time (Eq. 23, from the measured apex), touchdown
     angle for the measured speed (Eq. 21) and top speed at 25 deg (Eq. 22), beside the measurements."""
-    stance = slip.stance_time(params.total_mass, 6 * params.leg.stiffness)
+    stance = slip.stance_time(params.total_mass, params.total_stiffness)
     speed, apex = result["speed_mps"]["mean"], result["apex_height_m"]["mean"]
     out = {"stance_time_ms": {"model": stance * 1e3, "measured": result["stance_time_ms"]["mean"]},
            "top_speed_mps": {"model": slip.top_speed(math.radians(25), stance, params.leg.length), "measured": speed}}

@@ -43,6 +43,16 @@ class RobotModel:
     def n_legs(self) -> int:
         return len(self.leg_names)
 
+    @property
+    def motor_hip_qpos(self) -> np.ndarray:
+        """(6,) qpos address of the hip angle each motor drives."""
+        return self.hip_qpos[self.motor_to_joint]
+
+    @property
+    def height_qpos(self) -> int:
+        """qpos address of the body's height (z)."""
+        return 1 if self.kind == "sagittal" else 2
+
     def legs_damping(self) -> np.ndarray:
         """(n_legs,) damping of each model leg's spring, N*s/m (a sagittal leg is a pair)."""
         return self.model.dof_damping[self.spring_dof].copy()
@@ -50,7 +60,7 @@ class RobotModel:
     def static_compression(self) -> float:
         """Spring compression when standing still on all legs: m*g/(n*k), m the mass above the springs."""
         p = self.params
-        return p.sprung_mass * p.sim.gravity / (6 * p.leg.stiffness)
+        return p.sprung_mass * p.sim.gravity / p.total_stiffness
 
     def set_standing(self, data: mujoco.MjData, *, hip_angles: np.ndarray | float = 0.0, height: float | None = None,
                      pitch: float = 0.0, velocity: tuple[float, float] = (0.0, 0.0), pitch_rate: float = 0.0) -> None:

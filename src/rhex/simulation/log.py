@@ -113,7 +113,7 @@ class RunLog:
         rob = self.robot
         encoders = Encoders(rob.params, self.period)
         angle, speed = np.empty((self.n, 6)), np.empty((self.n, 6))
-        index = rob.hip_qpos[rob.motor_to_joint]
+        index = rob.motor_hip_qpos
         for k in range(self.n):
             angle[k], speed[k] = encoders.read(self.qpos[k], index)
         return angle, speed

@@ -92,9 +92,9 @@ class Simulation:
         imu = rob.imu_adr
         log = RunLog.allocate(rob, n_steps, self.control_period)
 
-        hip_q = rob.hip_qpos[rob.motor_to_joint]   # each motor's hip angle in qpos
+        hip_q = rob.motor_hip_qpos
         hip_v = rob.hip_dof                        # each model leg's hip speed in qvel
-        z_adr = 1 if rob.kind == "sagittal" else 2
+        z_adr = rob.height_qpos
         sensors = Sensors()
         duty = np.zeros(6)
         energy0 = float(d.energy[0] + d.energy[1])
