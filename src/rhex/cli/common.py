@@ -11,7 +11,9 @@ from pathlib import Path
 from tqdm import tqdm
 
 from rhex.errors import InputError
+from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams, load_params
+from rhex.simulation import RunLog
 
 
 def add_param_options(parser: argparse.ArgumentParser) -> None:
@@ -26,6 +28,19 @@ def add_run_options(parser: argparse.ArgumentParser, *, default_out: str) -> Non
     parser.add_argument("--out", type=Path, default=Path(default_out), metavar="DIR",
                         help=f"output folder for logs, tables and figures (default {default_out})")
     parser.add_argument("--json", action="store_true", help="print the result as JSON instead of a table")
+
+
+def add_model_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--model", choices=MODEL_KINDS, default="sagittal",
+                        help="sagittal-plane (§4.9) or full 3D model (default sagittal)")
+
+
+def exit_status(log: RunLog, out: Path) -> int:
+    """0 for a complete run; 1, with one line saying why, for a run that stopped early (its log is kept)."""
+    if log.complete:
+        return 0
+    print(f"rhex: {log.failure}; the partial log in {out} is marked incomplete", file=sys.stderr)
+    return 1
 
 
 def params_from_args(args: argparse.Namespace) -> RobotParams:

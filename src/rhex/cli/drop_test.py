@@ -5,11 +5,10 @@ from __future__ import annotations
 import argparse
 import math
 
-from rhex.cli.common import add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.common import add_model_option, add_run_options, check_out_dir, params_from_args, progress_bar
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.drop_test import DropSettings, drop_test
-from rhex.model import MODEL_KINDS
 
 COLUMNS = ["drop", "height_m", "pitch_deg", "touchdown_ms", "liftoff_ms", "stance_time_ms", "damped_model_ms"]
 
@@ -25,7 +24,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--height-spread", type=float, default=5.0, metavar="CM",
                         help="uniform +- variation of the height between drops, cm (default 5)")
     parser.add_argument("--leg-angle", type=float, default=0.0, metavar="DEG", help="hip angle held, degrees (default 0)")
-    parser.add_argument("--model", choices=MODEL_KINDS, default="sagittal")
+    add_model_option(parser)
     parser.add_argument("--controller", choices=("hold", "pronk"), default="hold",
                         help="hold: hips held at --leg-angle (Table 8); pronk: the pronking controller lands and "
                              "protracts (legs at the Table 7 touchdown angles)")

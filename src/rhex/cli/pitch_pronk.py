@@ -5,12 +5,11 @@ from __future__ import annotations
 import argparse
 import math
 
-from rhex.cli.common import add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.common import add_model_option, add_run_options, check_out_dir, params_from_args, progress_bar
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.control.pitch_pronk import METHODS, PitchGains
 from rhex.errors import InputError
 from rhex.experiments.pitch_pronking import pitch_pronking, plot_pitch, trial_settings
-from rhex.model import MODEL_KINDS
 from rhex.simulation.provenance import run_record
 
 SUMMARY_COLUMNS = ["method", "runs", "successes", "speed_mps", "power_w", "specific_resistance", "timed_runs",
@@ -35,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--runs", type=int, default=10, help="runs per method (default 10)")
     parser.add_argument("--methods", default=",".join(METHODS), metavar="M,M,...",
                         help=f"comma-separated, from {', '.join(METHODS)} (default all)")
-    parser.add_argument("--model", choices=MODEL_KINDS, default="sagittal")
+    add_model_option(parser)
     parser.add_argument("--timeout", type=float, default=20.0, metavar="S",
                         help="give up on a run this long after release, s (default 20)")
     parser.add_argument("--gain-scale", type=float, default=1.0, metavar="X",

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
-from rhex.cli.common import add_run_options, check_out_dir, check_window, params_from_args, progress_bar
+from rhex.cli.common import exit_status, add_model_option, add_run_options, check_out_dir, check_window, params_from_args, progress_bar
 from rhex.cli.gait_options import add_gait_option, gait_from_args
 from rhex.cli.output import dumps_json, format_table
 from rhex.control.pronk import STATES, PronkController
@@ -13,7 +12,6 @@ from rhex.experiments import figures
 from rhex.experiments.gait import gait_summary
 from rhex.experiments.stance_energy import stance_energy
 from rhex.experiments.touchdown_eval import touchdown_performance
-from rhex.model import MODEL_KINDS
 from rhex.simulation import Simulation
 from rhex.simulation.record import write_run
 
@@ -25,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "pronk", help="pronk with the Table 7 gait; print speed, power, specific resistance and stance time",
         description="Start standing, pronk (open-loop controller of §4.5, Table 7 gait) and optionally stop back to "
                     "standing; write timeseries.csv, run.json and the figures of Fig. 40, 41, 42/45 and 46.")
-    parser.add_argument("--model", choices=MODEL_KINDS, default="sagittal")
+    add_model_option(parser)
     parser.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated time, s (default 10)")
     parser.add_argument("--start", type=float, default=0.2, metavar="S", help="start pronking at this time, s (default 0.2)")
     parser.add_argument("--stop", type=float, default=None, metavar="S", help="stop pronking at this time and stand, s")
@@ -88,7 +86,4 @@ def run(args: argparse.Namespace) -> int:
                            title=f"rhex pronk: {args.model} model, {summary['window_s']:.1f} s after start-up"))
         print(f"failure: {summary['failure'] or 'none'}")
         print(f"wrote {args.out}/timeseries.csv, run.json and 4 figures")
-    if not log.complete:
-        print(f"rhex: {log.failure}; the partial log in {args.out} is marked incomplete", file=sys.stderr)
-        return 1
-    return 0
+    return exit_status(log, args.out)

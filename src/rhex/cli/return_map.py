@@ -5,11 +5,10 @@ from __future__ import annotations
 import argparse
 import math
 
-from rhex.cli.common import add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.common import add_model_option, add_run_options, check_out_dir, params_from_args, progress_bar
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.return_map import restitution_figure, return_map
-from rhex.model import MODEL_KINDS
 
 COLUMNS = ["forward_speed_mps", "damping_nspm", "damping_ratio", "touchdown_vz_mps", "liftoff_vx_mps",
            "liftoff_vz_mps", "liftoff_pitch_deg", "stance_time_ms", "restitution", "passive_restitution"]
@@ -30,7 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="vertical speed at touchdown, m/s, negative (default -0.6, Fig. 45's -0.57)")
     parser.add_argument("--damping", type=float, action="append", metavar="NS/M",
                         help="leg damping per leg, N*s/m (repeatable; default Table 9's, half and a sixth of it)")
-    parser.add_argument("--model", choices=MODEL_KINDS, default="sagittal")
+    add_model_option(parser)
     add_run_options(parser, default_out="runs/return-map")
     parser.set_defaults(func=run)
 

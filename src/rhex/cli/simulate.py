@@ -4,15 +4,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
-from rhex.cli.common import add_run_options, check_out_dir, check_positive, params_from_args, progress_bar
+from rhex.cli.common import exit_status, add_model_option, add_run_options, check_out_dir, check_positive, params_from_args, progress_bar
 from rhex.cli.output import dumps_json, format_table
 from rhex.control import HoldPosture
 from rhex.errors import InputError
 from rhex.experiments import figures
 from rhex.experiments.summary import run_summary
-from rhex.model import MODEL_KINDS
 from rhex.simulation import Simulation
 from rhex.simulation.record import write_run
 
@@ -25,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "simulate", help="run a controller and write timeseries.csv, run.json and figures",
         description="Run a controller on the RHex model at 1 kHz and write timeseries.csv, run.json (parameters, "
                     "seed, versions, git revision, summary) and PNG figures to --out.")
-    parser.add_argument("--model", choices=MODEL_KINDS, default="sagittal", help="sagittal-plane (§4.9) or full 3D model")
+    add_model_option(parser)
     parser.add_argument("--controller", choices=sorted(CONTROLLERS), default="stand",
                         help="; ".join(f"{k}: {v}" for k, v in CONTROLLERS.items()))
     parser.add_argument("--duration", type=float, default=5.0, metavar="S", help="simulated time, s (default 5)")
@@ -59,7 +57,4 @@ def run(args: argparse.Namespace) -> int:
         rows = [{"quantity": k, "value": v} for k, v in summary.items()]
         print(format_table(rows, ["quantity", "value"], title=f"rhex simulate: {args.model} model, {args.controller} controller"))
         print(f"wrote {args.out}/timeseries.csv, run.json and 3 figures")
-    if not log.complete:
-        print(f"rhex: {log.failure}; the partial log in {args.out} is marked incomplete", file=sys.stderr)
-        return 1
-    return 0
+    return exit_status(log, args.out)

@@ -5,13 +5,12 @@ from __future__ import annotations
 import argparse
 import math
 
-from rhex.cli.common import add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.common import add_model_option, add_run_options, check_out_dir, params_from_args, progress_bar
 from rhex.cli.gait_options import add_gait_option, gait_from_args
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.statistics import mean_std
 from rhex.experiments.speed_trials import TrialSettings, speed_trials
-from rhex.model import MODEL_KINDS
 from rhex.model.surfaces import SURFACES
 
 COLUMNS = ["run", "success", "elapsed_s", "speed_mps", "power_w", "distance_m", "specific_resistance",
@@ -38,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _common(parser: argparse.ArgumentParser, out: str) -> None:
     parser.add_argument("--runs", type=int, default=25, help="number of runs (default 25 for speed-trials, 10 per surface)")
-    parser.add_argument("--model", choices=MODEL_KINDS, default="sagittal")
+    add_model_option(parser)
     parser.add_argument("--timeout", type=float, default=20.0, metavar="S", help="give up on a run after this long, s")
     add_gait_option(parser)
     add_run_options(parser, default_out=out)

@@ -7,9 +7,8 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
-from rhex.cli.common import add_run_options, check_out_dir, check_window, params_from_args, progress_bar
+from rhex.cli.common import exit_status, add_run_options, check_out_dir, check_window, params_from_args, progress_bar
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.control.tripod import RHEXLIB_GAIT, STATES, TripodGait
 from rhex.errors import InputError
@@ -104,10 +103,7 @@ def run_walk(args: argparse.Namespace) -> int:
                            title=f"rhex walk: 3d model, {summary.get('window_s', 0.0):.2f} s "
                                  f"({summary.get('cycles', 0)} cycles) after {SETTLE_S:g} s of walking"))
         print(f"wrote {args.out}/timeseries.csv, run.json and 5 figures")
-    if not log.complete:
-        print(f"rhex: {log.failure}; the partial log in {args.out} is marked incomplete", file=sys.stderr)
-        return 1
-    return 0
+    return exit_status(log, args.out)
 
 
 def _walk_rows(s: dict) -> list[dict]:
