@@ -274,16 +274,16 @@ def _parse_text(key: str, text: str) -> Any:
     """A ``--set`` value: number, or a bare string for string parameters."""
     group, name = _split_key(key)
     f = _field(group, name)
-    if f.type in ("str", str):
+    if f.type == "str":
         return text
     try:
-        return int(text) if f.type in ("int", int) else float(text)
+        return int(text) if f.type == "int" else float(text)
     except ValueError:
         raise InputError(f"{key} must be a number ({_allowed(f)}), got {text!r}") from None
 
 
 def _coerce(key: str, f: dataclasses.Field, value: Any) -> Any:
-    kind = f.type if isinstance(f.type, str) else f.type.__name__
+    kind = f.type    # a string: the module postpones annotations (PEP 563)
     if kind == "str":
         if not isinstance(value, str):
             raise InputError(f"{key} must be a string ({_allowed(f)}), got {value!r}")
@@ -319,5 +319,4 @@ def _allowed(f: dataclasses.Field) -> str:
     lo = "" if m["low"] is None else f"{'>' if m['low_open'] else '>='} {m['low']:g}"
     hi = "" if m["high"] is None else f"{'<' if m['high_open'] else '<='} {m['high']:g}"
     rng = " and ".join(s for s in (lo, hi) if s) or "any finite value"
-    kind = f.type if isinstance(f.type, str) else f.type.__name__
-    return f"{'whole number' if kind == 'int' else 'number'} {rng} {m['unit']}".strip()
+    return f"{'whole number' if f.type == 'int' else 'number'} {rng} {m['unit']}".strip()
