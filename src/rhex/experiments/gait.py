@@ -153,7 +153,7 @@ def gait_summary(log: RunLog, *, start: float = 1.0, end: float | None = None) -
         "stance_time_ms": mean_std(stance * 1e3),
         "flight_time_ms": mean_std(flight * 1e3),
         "ground_clearance_m": mean_std(clearance),
-        "pitch_deg": _range(np.degrees(pose["pitch_rad"][k0:n])),
+        "pitch_deg": value_range(np.degrees(pose["pitch_rad"][k0:n])),
         **(_lateral(pose, k0, n, duration) if log.robot.kind == "3d" else {}),
         "failure": describe_failure(failure(log)),
     }
@@ -162,15 +162,16 @@ def gait_summary(log: RunLog, *, start: float = 1.0, end: float | None = None) -
 def _lateral(pose: dict, k0: int, n: int, duration: float) -> dict:
     """3D only: roll range, yaw drift and sideways drift over the window."""
     yaw = np.unwrap(pose["yaw_rad"][k0:n])
-    return {"roll_deg": _range(np.degrees(pose["roll_rad"][k0:n])),
+    return {"roll_deg": value_range(np.degrees(pose["roll_rad"][k0:n])),
             "yaw_drift_deg_per_s": float(np.degrees(yaw[-1] - yaw[0]) / duration) if n > k0 else float("nan"),
             "lateral_drift_m": float(pose["y_m"][n - 1] - pose["y_m"][k0]) if n > k0 else float("nan")}
 
 
-def _range(values: np.ndarray) -> dict:
+def value_range(values: np.ndarray) -> dict:
+    """``{"min", "max", "range"}`` of the values; NaN for none."""
     if values.size == 0:
-        return {"min": float("nan"), "max": float("nan")}
-    return {"min": float(values.min()), "max": float(values.max())}
+        return {"min": float("nan"), "max": float("nan"), "range": float("nan")}
+    return {"min": float(values.min()), "max": float(values.max()), "range": float(np.ptp(values))}
 
 
 def specific_resistance(power: float, speed: float, mass: float, gravity: float) -> float:

@@ -45,7 +45,7 @@ from matplotlib import pyplot as plt  # noqa: E402
 
 from rhex.control.tripod import TRIPOD_A, TripodGait, TripodWalk, WalkGains  # noqa: E402
 from rhex.errors import InputError  # noqa: E402
-from rhex.experiments.gait import describe_failure, failure, merge_gaps, specific_resistance  # noqa: E402
+from rhex.experiments.gait import describe_failure, failure, merge_gaps, specific_resistance, value_range  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.simulation import RunLog, Simulation  # noqa: E402
 
@@ -117,8 +117,8 @@ def walk_summary(log: RunLog, controller: TripodWalk, settings: WalkSettings) ->
         "yaw_drift_deg": float(np.degrees(pose["yaw_rad"][k1 - 1] - pose["yaw_rad"][k0])),
         "power_w": power,
         "specific_resistance": specific_resistance(power, speed, p.total_mass, p.sim.gravity),
-        "roll_deg": _range(np.degrees(pose["roll_rad"][k0:k1])),
-        "pitch_deg": _range(np.degrees(pose["pitch_rad"][k0:k1])),
+        "roll_deg": value_range(np.degrees(pose["roll_rad"][k0:k1])),
+        "pitch_deg": value_range(np.degrees(pose["pitch_rad"][k0:k1])),
         "duty_factor": {"commanded": gait.duty, "measured": contact.mean(axis=0).tolist()},
         "touchdown_phase": {"commanded": [float(x) for x in commanded_touchdown_phase(gait)],
                             "measured": phases},
@@ -337,7 +337,3 @@ def speed_map(result: dict, path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def _range(values: np.ndarray) -> dict:
-    return {"min": float(values.min()), "max": float(values.max()), "range": float(np.ptp(values))}
