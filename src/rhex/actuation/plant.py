@@ -68,7 +68,7 @@ class Actuators:
         self.power = self.bus_voltage * self.battery_current
 
     def step(self, duty: np.ndarray, velocities: np.ndarray, speed_index: np.ndarray | None = None,
-             joint_torque: np.ndarray | None = None) -> "Actuators":
+             joint_torque: np.ndarray | None = None) -> None:
         """Advance one control period with ``duty`` (6,) held.
 
         Motor i's hip speed (rad/s) is ``velocities[speed_index[joint_of_motor[i]]]`` (``speed_index``
@@ -85,7 +85,6 @@ class Actuators:
         if self.bus_voltage != self.bus_voltage:
             raise ValueError(f"duty commands must be finite numbers, got {duty}")
         self.power = self.bus_voltage * self.battery_current
-        return self
 
 
 @njit(cache=True)

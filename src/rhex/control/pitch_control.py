@@ -83,6 +83,7 @@ from rhex.control.state_machine import State, StateMachine
 from rhex.control.touchdown import TouchdownDetector, TouchdownSettings
 from rhex.errors import InputError
 from rhex.estimation.motor_current import MotorCurrentEstimator
+from rhex.model.slip import stance_time
 from rhex.params import RobotParams
 
 # Motor indices 0-5 are legs 1-6 (§4.6): 1, 4 front; 2, 5 middle; 3, 6 rear.
@@ -224,8 +225,7 @@ class KinematicPitchDrop(Controller):
         self.moment = moment
         self.target = np.broadcast_to(np.asarray(hold_angles, dtype=float), (N_LEGS,)).copy()
         self.servo = PDServo(servo.kp, servo.kd)
-        # Eq. 20 (as rhex.model.slip.stance_time; rhex.model imports MuJoCo, so not from there)
-        self.window = math.pi * math.sqrt(params.total_mass / (6 * params.leg.stiffness))
+        self.window = stance_time(params.total_mass, params.total_stiffness)   # Eq. 20
         self.geometry = StanceGeometry.of(params)
         self.singular_angle = singular_angle
         self.motor_duty = MotorDuty(params)

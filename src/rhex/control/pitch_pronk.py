@@ -52,21 +52,23 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from rhex.control.interface import Sensors
-from rhex.control.pitch_control import (MAX_LEG_ANGLE, MotorDuty, StanceGeometry, hip_torques, reachable_planes,
-                                        touchdown_plane_angles)
-from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController
+from rhex.control.pitch_control import (FRONT, MAX_LEG_ANGLE, REAR, MotorDuty, StanceGeometry, hip_torques,
+                                        reachable_planes, touchdown_plane_angles)
+from rhex.control.pronk import STATES, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController
 from rhex.errors import InputError
 from rhex.estimation.quaternions import (IDENTITY_XYZW, euler_rpy_from_quaternion, quaternion_from_rotation_vector,
                                          quaternion_multiply)
+from rhex.model.slip import stance_time
 from rhex.params import RobotParams
 
 METHODS = ("none", "kinematic", "plane")
 BIAS_WINDOW = 1.0                 # s, §3.3's one-second average
 DROP_PLANE_SLOPE = 1.55           # deg of liftoff pitch per deg of plane: the drop test (module docstring)
-STANCE_STATES = (2, 3)            # pronk.STATES indices of stance_1, stance_2
-FLIGHT_STATE = 4
-MOTOR_FRONT = np.array([0, 3])    # legs 1, 4
-MOTOR_REAR = np.array([2, 5])     # legs 3, 6
+STANCE_STATES = (STATES.index("stance_1"), STATES.index("stance_2"))
+FLIGHT_STATE = STATES.index("flight")
+IN_STANCE = np.isin(np.arange(len(STATES)), STANCE_STATES)    # indexed by a leg's state
+MOTOR_FRONT = np.flatnonzero(FRONT)             # legs 1, 4
+MOTOR_REAR = np.flatnonzero(REAR)               # legs 3, 6
 
 
 @dataclass(frozen=True)
@@ -81,7 +83,7 @@ class PitchGains:
     def of(cls, params: RobotParams) -> "PitchGains":
         """The module docstring's choice, from Table 9's pitch inertia and Eq. 20's stance time."""
         inertia = params.body.pitch_inertia
-        stance = math.pi * math.sqrt(params.total_mass / (6 * params.leg.stiffness))   # Eq. 20
+        stance = stance_time(params.total_mass, params.total_stiffness)   # Eq. 20
         return cls(kp=2 * inertia / stance ** 2, kd=inertia / stance, plane=1.0 / DROP_PLANE_SLOPE)
 
     def scaled(self, factor: float) -> "PitchGains":
@@ -191,7 +193,7 @@ class PitchControlledPronk(PronkController):
         if not self.gyro.running:
             return duty
         self.command = self.moment()
-        stance = np.isin(self.leg_state, STANCE_STATES) & (np.abs(sensors.leg_angle) <= MAX_LEG_ANGLE)
+        stance = IN_STANCE[self.leg_state] & (np.abs(sensors.leg_angle) <= MAX_LEG_ANGLE)
         torque = np.where(stance, hip_torques(self.command, sensors.leg_angle, self.geometry), 0.0)
         acting = torque != 0.0
         if not acting.any():
@@ -202,12 +204,14 @@ class PitchControlledPronk(PronkController):
         return np.where(acting, added, duty)
 
     def _plane(self) -> None:
+        angles = None                      # Eq. 34's posture for this step's plane, once both groups need it
         for group, legs, k in zip(self.groups, (MOTOR_FRONT, MOTOR_REAR), (0, 2)):
             state = group.machine.index
             if state == FLIGHT_STATE and self.gyro.running:
-                phi, clamped = self.plane()
-                self.command = phi
-                angles = touchdown_plane_angles(self.middle_angle, phi, self.params)
+                if angles is None:
+                    phi, clamped = self.plane()
+                    self.command = phi
+                    angles = touchdown_plane_angles(self.middle_angle, phi, self.params)
                 self.offset[legs] = angles[k] - self.level_posture[k]
                 self.active_steps += 1
                 self.limited_steps += clamped

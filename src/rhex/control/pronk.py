@@ -151,7 +151,11 @@ class PronkController(Controller):
         self.touched = self.detector.update(current)
         for group in self.groups:
             group.machine.step()
-            self.leg_state[group.legs] = group.machine.index
+            self.leg_state[group.index] = group.machine.index
+
+    def stopping(self) -> bool:
+        """A stop was requested and its time has come."""
+        return self.stop_time is not None and self.time >= self.stop_time
 
     def servo_duty(self, sensors: Sensors) -> np.ndarray:
         """The PD servo with back-EMF feed-forward towards the current targets, saturated at +-1."""
@@ -165,6 +169,11 @@ class _Group:
 
     def __init__(self, ctl: PronkController, legs: np.ndarray, gait: GaitParams, initial: str):
         self.ctl, self.legs, self.gait = ctl, legs, gait
+        self.index = np.flatnonzero(legs)           # the group's legs (motor indices)
+        self.side = LEFT_SIDE[self.index]           # +1 left, -1 right
+        g = ctl.gains
+        self.phase_gains = {phase: (getattr(g, f"{phase}_kp"), getattr(g, f"{phase}_kd"))
+                            for phase in ("stance", "flight", "hold")}
         self.t0 = 0.0
         states = [
             State("stand", self.hold_straight),
@@ -196,18 +205,16 @@ class _Group:
     def servo(self, angle: float, speed: float, phase: str, swept: float = 0.0) -> None:
         """Servo the group's legs to ``angle`` + ``swept`` (rad) at ``speed`` (rad/s) with the gains of
         ``phase`` (stance, flight or hold); the stance sweep and its speed are scaled per side by the turn."""
-        c, g = self.ctl, self.ctl.gains
-        side = 1.0 + c.turn * LEFT_SIDE[self.legs]
-        c.target[self.legs] = angle + swept * side
-        c.target_speed[self.legs] = speed * side
-        c.kp[self.legs] = getattr(g, f"{phase}_kp")
-        c.kd[self.legs] = getattr(g, f"{phase}_kd")
+        c, legs = self.ctl, self.index
+        side = 1.0 + c.turn * self.side
+        c.target[legs] = angle + swept * side
+        c.target_speed[legs] = speed * side
+        c.kp[legs], c.kd[legs] = self.phase_gains[phase]
 
     def hold_straight(self) -> str | None:
         self.servo(0.0, 0.0, "hold")
         c = self.ctl
-        stopping = c.stop_time is not None and c.time >= c.stop_time
-        return "start" if c.time >= c.start_time and not stopping else None
+        return "start" if c.time >= c.start_time and not c.stopping() else None
 
     def crouching(self) -> str | None:
         s = min((self.ctl.time - self.t0) / self.ctl.gains.crouch_time, 1.0)
@@ -228,9 +235,8 @@ class _Group:
 
     def flying(self) -> str | None:
         self.servo(-self.gait.touchdown_angle, 0.0, "flight")
-        if np.any(self.ctl.touched[self.legs]):
-            c = self.ctl
-            return "stop" if c.stop_time is not None and c.time >= c.stop_time else "touchdown"
+        if self.ctl.touched[self.index].any():
+            return "stop" if self.ctl.stopping() else "touchdown"
         return None
 
     def landing(self) -> str | None:

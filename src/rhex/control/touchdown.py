@@ -11,6 +11,12 @@ triggering on the retraction transient.
     BLANKED --(blanking time over)--> SETTLING --(|I| < low for settle time)--> ARMED
     ARMED --(|I| > high for n samples)--> TOUCHDOWN;   any --(liftoff)--> BLANKED
 
+Each period, per leg: the timer advances; a blanked leg whose blanking time
+is over starts settling (timer reset); a settling leg's timer is reset while
+|I| >= low, and it is armed once the timer reaches the settle time; an armed
+leg counts consecutive samples with |I| > high (any other sample, or any
+other state, resets the count) and fires when the count reaches n.
+
 The detectors start armed: a robot released in the air with its legs at the
 touchdown angle (a drop, Table 8) has no retraction transient to wait for.
 """
@@ -20,9 +26,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 BLANKED, SETTLING, ARMED, TOUCHDOWN = range(4)
-STATE_NAMES = ("blanked", "settling", "armed", "touchdown")
 
 
 @dataclass(frozen=True)
@@ -35,7 +41,7 @@ class TouchdownSettings:
 
 
 class TouchdownDetector:
-    """Six detectors, vectorised. Feed it estimated currents every control period."""
+    """Six detectors in one compiled loop over the legs. Feed it estimated currents every control period."""
 
     def __init__(self, settings: TouchdownSettings, period: float, n_legs: int = 6):
         self.s = settings
@@ -43,6 +49,7 @@ class TouchdownDetector:
         self.state = np.full(n_legs, ARMED)
         self.timer = np.zeros(n_legs)
         self.count = np.zeros(n_legs, dtype=np.int64)
+        self.fired = np.zeros(n_legs, dtype=bool)
 
     def liftoff(self, legs: np.ndarray) -> None:
         """The controller lifted these legs (bool mask): blank their detectors."""
@@ -51,19 +58,35 @@ class TouchdownDetector:
         self.count[legs] = 0
 
     def update(self, current: np.ndarray) -> np.ndarray:
-        """Advance one period with the estimated currents (A); returns the bool mask of new touchdowns."""
+        """Advance one period with the estimated currents (A); returns the bool mask of new touchdowns.
+
+        The mask returned is updated in place by the next call."""
+        if current.shape != self.state.shape:
+            raise ValueError(f"expected {self.state.size} currents, got an array of shape {current.shape}")
         s = self.s
-        magnitude = np.abs(current)
-        self.timer += self.period
-        blanked_done = (self.state == BLANKED) & (self.timer >= s.blanking_time)
-        self.state[blanked_done] = SETTLING
-        self.timer[blanked_done] = 0.0
-        settling = self.state == SETTLING
-        self.timer[settling & (magnitude >= s.low_current)] = 0.0
-        armed_now = settling & (self.timer >= s.settle_time)
-        self.state[armed_now] = ARMED
-        armed = self.state == ARMED
-        self.count = np.where(armed & (magnitude > s.high_current), self.count + 1, 0)
-        fired = armed & (self.count >= s.samples)
-        self.state[fired] = TOUCHDOWN
-        return fired
+        _update(current, self.period, s.blanking_time, s.low_current, s.settle_time, s.high_current, s.samples,
+                self.state, self.timer, self.count, self.fired)
+        return self.fired
+
+
+@njit(cache=True)
+def _update(current, period, blanking_time, low_current, settle_time, high_current, samples,
+            state, timer, count, fired):  # pragma: no cover - compiled
+    for i in range(state.size):
+        magnitude = abs(current[i])
+        timer[i] += period
+        if state[i] == BLANKED and timer[i] >= blanking_time:
+            state[i] = SETTLING
+            timer[i] = 0.0
+        if state[i] == SETTLING:
+            if magnitude >= low_current:
+                timer[i] = 0.0
+            if timer[i] >= settle_time:
+                state[i] = ARMED
+        if state[i] == ARMED and magnitude > high_current:
+            count[i] += 1
+        else:
+            count[i] = 0
+        fired[i] = state[i] == ARMED and count[i] >= samples
+        if fired[i]:
+            state[i] = TOUCHDOWN
