@@ -32,7 +32,7 @@ drive for a fast retraction and holds the touchdown angle stiffly.
 Known limitation (not solved here): with Table 7 this plant does not pronk;
 it shuffles with ~20-45 ms flights at ~0.6 m/s. The return map
 (:mod:`rhex.experiments.return_map`) says why. Landing level at 1 m/s and
-vz = -0.6 m/s, a stance gives back only 0.61 of the vertical speed, against 0.33
+vz = -0.6 m/s, a stance gives back only 0.61 of the vertical speed, against 0.35
 for passive legs: the legs' damping (16.28 N*s/m per leg, Table 9, damping ratio
 0.16) takes more than the hips put in. A radial-spring leg couples hip torque
 into the vertical spring only through its angle.
