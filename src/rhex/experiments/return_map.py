@@ -5,10 +5,12 @@ took. A robot that lands at v_z = -0.6 m/s (Fig. 45's -0.57 m/s; ~100 ms
 flights, §4.5) must leave at about +0.6 m/s, so its vertical restitution
 (liftoff over touchdown speed) must be 1. Passive legs give the damped
 spring-mass rebound with gravity (:func:`rhex.model.slip.rebound`). With
-Table 9's 16.28 N*s/m per leg (damping ratio 0.16) that is 0.35 from -0.6 m/s. The damping alone would
-return 0.60 per half period. Gravity takes more: the decayed oscillation
-about the loaded spring's equilibrium has less speed left where the leg unloads. The hips must make up the rest, and
-a radial leg couples hip torque into the vertical spring only through its angle.
+Table 9's 16.28 N*s/m per leg (damping ratio 0.16) that is 0.35 from
+-0.6 m/s. The damping alone would return 0.60 per half period. Gravity takes
+more: the decayed oscillation about the loaded spring's equilibrium has less
+speed left where the leg unloads. The hips must make up the rest, and a
+radial leg couples hip torque into the vertical spring only through its
+angle.
 
 This experiment lands the robot at a chosen forward and vertical speed, level,
 with the legs at the Table 7 touchdown angles and the pronking controller in
