@@ -1,22 +1,12 @@
-"""``rhex current validate`` through the real entry point, registered as main.py will register it."""
+"""``rhex current validate`` through the real entry point: its outputs, and bad input refused."""
 
-import argparse
 import csv
 import json
 
 import pytest
 
-from rhex.cli import current
-
 RUN_KEYS = {"rms_error_a", "rms_error_pct_fs", "regression_coefficient", "rms_error_corrected_pct_fs"}
 FIGURES = {f"{run}_{kind}.png" for run in ("walking", "pronking") for kind in ("currents", "error_vs_current", "corrected")}
-
-
-def test_register_adds_current_validate():
-    parser = argparse.ArgumentParser()
-    current.register(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["current", "validate", "--duration", "2", "--seed", "4", "--json"])
-    assert callable(args.func) and args.duration == 2.0 and args.seed == 4 and args.json
 
 
 def test_validate_json_table_csv_and_figures(run, tmp_path):
@@ -46,18 +36,13 @@ def test_validate_json_table_csv_and_figures(run, tmp_path):
     (["--set", "motor.inductance=-1"], ["motor.inductance"]),
     (["--set", "motor.winding=3"], ["motor.winding"]),
 ])
-def test_bad_input_exits_2_with_one_message_and_writes_nothing(run, tmp_path, argv, words):
+def test_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, words):
     out = tmp_path / "never"
-    status, text, err = run("current", "validate", *argv, "--out", out)
-    assert status == 2 and text == ""
-    err = err.strip()
-    assert err.startswith("rhex: error:") and len(err.splitlines()) == 1
-    assert all(w in err for w in words)
-    assert not out.exists()
+    refused(["current", "validate", *argv, "--out", out], words, out)
 
 
-def test_out_that_is_a_file_is_refused(run, tmp_path):
+def test_out_that_is_a_file_is_refused(refused, tmp_path):
     out = tmp_path / "a_file"
     out.write_text("keep me")
-    status, _, err = run("current", "validate", "--out", out)
-    assert status == 2 and "is a file" in err and out.read_text() == "keep me"
+    refused(["current", "validate", "--out", out], ["--out", "is a file"])
+    assert out.read_text() == "keep me"

@@ -4,30 +4,23 @@ it estimates, the regression recovers a known coefficient, and the experiment is
 import numpy as np
 import pytest
 
-from rhex.control import Controller
 from rhex.estimation.motor_current import MotorCurrentEstimator
 from rhex.experiments.current_validation import current_fit, current_validation, plant_input_estimate, robot_estimate
 from rhex.params import RobotParams, load_params
 from rhex.simulation import Simulation
 
 
-class RandomDuty(Controller):
-    """Seeded uniform duties in [-amplitude, amplitude], new every period: the sharpest current steps there are."""
+@pytest.fixture
+def random_run(random_duty):
+    """A run of seeded duties in [-0.4, 0.4], new every period: the sharpest current steps there are."""
 
-    def __init__(self, amplitude, seed=0):
-        super().__init__()
-        self.amplitude = amplitude
-        self.rng = np.random.default_rng(seed)
+    def simulate(params, duration=0.5):
+        return Simulation(params, "3d", seed=1).run(random_duty(0.4), duration)
 
-    def step(self, sensors):
-        return self.rng.uniform(-self.amplitude, self.amplitude, 6)
+    return simulate
 
 
-def random_run(params, duration=0.5):
-    return Simulation(params, "3d", seed=1).run(RandomDuty(0.4), duration)
-
-
-def test_eq10_is_the_plant_current_exactly_without_inductance_and_below_the_limits():
+def test_eq10_is_the_plant_current_exactly_without_inductance_and_below_the_limits(random_run):
     params = load_params(sets=["motor.inductance=0"])
     log = random_run(params)
     current = log.motor[: log.n, 1, :]
@@ -40,7 +33,7 @@ def test_eq10_is_the_plant_current_exactly_without_inductance_and_below_the_limi
     assert np.abs(plant_input_estimate(default, RobotParams()) - default.motor[: default.n, 1, :]).max() > 0.1
 
 
-def test_robot_estimate_is_eq10_of_the_period_just_ended_from_its_readings():
+def test_robot_estimate_is_eq10_of_the_period_just_ended_from_its_readings(random_run):
     fine = load_params(sets=["sensors.encoder_counts=1099511627776", "sensors.voltage_noise=0",
                              "sensors.voltage_resolution=1e-9"])
     log = random_run(fine, duration=0.3)

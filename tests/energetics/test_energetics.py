@@ -2,13 +2,13 @@
 
 import json
 
-from rhex.cli.main import main
 from rhex.params import RobotParams
 
 
-def test_energetics_points_are_specific_resistances(tmp_path, capsys):
-    assert main(["energetics", "--duration", "3", "--settle", "1", "--json", "--out", str(tmp_path)]) == 0
-    result = json.loads(capsys.readouterr().out)
+def test_energetics_points_are_specific_resistances(run, tmp_path):
+    status, stdout, _ = run("energetics", "--duration", 3, "--settle", 1, "--json", "--out", tmp_path)
+    assert status == 0
+    result = json.loads(stdout)
     p = RobotParams()
     gaits = {r["gait"] for r in result["points"]}
     assert gaits == {"walk", "pronk"}
@@ -20,6 +20,6 @@ def test_energetics_points_are_specific_resistances(tmp_path, capsys):
     assert (tmp_path / "energetics.png").stat().st_size > 1000
 
 
-def test_bad_settle_exits_2(tmp_path, capsys):
-    assert main(["energetics", "--duration", "3", "--settle", "5", "--out", str(tmp_path / "x")]) == 2
-    assert "--settle" in capsys.readouterr().err and not (tmp_path / "x").exists()
+def test_bad_settle_exits_2_with_one_message_and_writes_nothing(refused, tmp_path):
+    out = tmp_path / "x"
+    refused(["energetics", "--duration", 3, "--settle", 5, "--out", out], ["--settle", "1 s less than --duration"], out)

@@ -182,14 +182,18 @@ def test_figure_31_roll_then_yaw_gives_pitch_without_pitch_rotation():
     roll_then_yaw = np.zeros((2000, 3))
     roll_then_yaw[:1000, 0] = 45 * DEG  # step 1: roll 45° at 45 °/s about the body x axis
     roll_then_yaw[1000:, 2] = -90 * DEG  # step 2: yaw -90° at -90 °/s about the body z axis
-    quaternion_rpy = euler_rpy_from_quaternion(integrate_quaternion(roll_then_yaw, sample_period_s=dt)[-1]) / DEG
-    dcm_rpy = euler_rpy_from_dcm(integrate_direction_cosine(roll_then_yaw, sample_period_s=dt)[-1]) / DEG
+    quaternion_rpy = euler_rpy_from_quaternion(integrate_quaternion(roll_then_yaw, sample_period_s=dt)) / DEG
+    dcm_rpy = euler_rpy_from_dcm(integrate_direction_cosine(roll_then_yaw, sample_period_s=dt)) / DEG
     # Fig. 31's caption reads "R: 0, P: 45, Y: 90"; after a -90° yaw step the yaw is -90° (the sign is lost in the text)
-    np.testing.assert_allclose(quaternion_rpy, [0.0, 45.0, -90.0], atol=1e-9)
-    np.testing.assert_allclose(dcm_rpy, [0.0, 45.0, -90.0], atol=0.05)
-    single_axis_pitch = np.sum(roll_then_yaw[:, 1] * dt) / DEG  # one gyro on the pitch axis, integrated (§3.4)
-    assert single_axis_pitch == 0.0
-    assert abs(quaternion_rpy[1] - single_axis_pitch) == pytest.approx(45.0, abs=1e-9)
+    np.testing.assert_allclose(quaternion_rpy[-1], [0.0, 45.0, -90.0], atol=1e-9)
+    np.testing.assert_allclose(dcm_rpy[-1], [0.0, 45.0, -90.0], atol=0.05)
+    # The pitch gyro reads zero throughout, yet the pitch grows during the yaw step: body-fixed roll r then yaw y is
+    # Rx(r) Rz(y), whose ZYX pitch is -asin(sin r sin y) (composed in the fixed frame, Rz(y) Rx(r), it would stay 0).
+    t = np.arange(2001) * dt
+    roll, yaw = 45 * DEG * np.minimum(t, 1.0), -90 * DEG * np.clip(t - 1.0, 0.0, None)
+    pitch = -np.arcsin(np.sin(roll) * np.sin(yaw)) / DEG
+    np.testing.assert_allclose(quaternion_rpy[:, 1], pitch, atol=1e-9)   # measured 4e-14 deg
+    np.testing.assert_allclose(dcm_rpy[:, 1], pitch, atol=0.05)          # first order: measured 0.035 deg
 
 
 def test_euler_angles_match_scipy_zyx_both_ways():

@@ -1,6 +1,5 @@
 """The §3.7 trial harness and ``rhex attitude-trials``, on short 3D runs."""
 
-import argparse
 import csv
 import json
 import math
@@ -8,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from rhex.cli import attitude
+from rhex.cli.main import build_parser
 from rhex.control import Controller, HoldPosture
 from rhex.estimation.integrators import integrate_quaternion
 from rhex.experiments.attitude_trials import (
@@ -112,12 +111,15 @@ def test_pronking_trials_report_table5_statistics_and_saturation():
     assert result["reference"]["short"]["pitch_rms_deg"] < 0.1
 
 
-def test_register_adds_the_command_with_its_defaults():
-    parser = argparse.ArgumentParser()
-    attitude.register(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["attitude-trials"])
+def test_the_command_defaults_to_the_section_3_7_protocol_of_the_library():
+    """Without options ``rhex attitude-trials`` is §3.7's protocol, which no other test runs (it takes minutes): every
+    gyro, ten one-minute trials and one ten-minute one, the room pronk; the same trials as AttitudeTrialSettings()."""
+    args = build_parser().parse_args(["attitude-trials"])
     assert (args.gyro, args.trials, args.duration_short, args.duration_long, args.controller) == ("all", 10, 60.0, 600.0, "pronk-room")
-    assert callable(args.func)
+    library = AttitudeTrialSettings()
+    assert (args.trials, args.duration_short, args.duration_long, args.unit_seed, args.seed, args.accelerometer) == (
+        library.trials, library.short_s, library.long_s, library.unit_seed, library.seed, library.accelerometer)
+    assert library.long_trials == 1 and library.spec_limit_deg() == 3.0          # 3 deg per minute, one minute
 
 
 def test_cli_writes_json_csv_and_figure(run, tmp_path):
@@ -153,9 +155,6 @@ def test_cli_writes_json_csv_and_figure(run, tmp_path):
     (["--accelerometer", "adxl"], "unknown accelerometer 'adxl'"),
     (["--seed", "-2"], "--seed = -2 is out of range"),
 ])
-def test_bad_input_exits_2_and_writes_nothing(run, tmp_path, argv, message):
+def test_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, message):
     out = tmp_path / "trials"
-    status, _, err = run("attitude-trials", *argv, "--out", out)
-    assert status == 2
-    assert message in err
-    assert not out.exists()
+    refused(["attitude-trials", *argv, "--out", out], [message], out)

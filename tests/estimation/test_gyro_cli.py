@@ -1,14 +1,11 @@
-"""``rhex gyro`` through the real entry point, with the gyro module registered as main.py will register it."""
+"""``rhex gyro`` through the real entry point: presets, calibration, integration, and bad input refused."""
 
-import argparse
 import csv
 import json
 import math
 
 import numpy as np
 import pytest
-
-from rhex.cli import gyro, main
 
 
 def write_figure_31_log(path, unit="dps"):
@@ -18,13 +15,6 @@ def write_figure_31_log(path, unit="dps"):
         roll, yaw = (45.0, 0.0) if k < 1000 else (0.0, -90.0)
         rows.append(f"{k / 1000:.3f},{roll * scale},0,{yaw * scale}")
     path.write_text("\n".join(rows) + "\n")
-
-
-def test_register_adds_gyro_with_three_subcommands():
-    parser = argparse.ArgumentParser()
-    gyro.register(parser.add_subparsers(dest="command"))
-    for argv in (["gyro", "presets"], ["gyro", "calibrate", "--gyro", "rd2100", "--out", "x.json"], ["gyro", "integrate", "--log", "a", "--out", "b"]):
-        assert callable(parser.parse_args(argv).func)
 
 
 def test_presets_table_and_json(run):
@@ -53,10 +43,9 @@ def test_calibrate_writes_the_file_the_interface_loads(run, tmp_path):
     assert status == 0 and "after rms (°/s)" in table
 
 
-def test_unknown_gyro_exits_2_listing_names_and_writes_nothing(run, tmp_path):
-    status, _, err = run("gyro", "calibrate", "--gyro", "vg941", "--out", tmp_path / "cal.json")
-    assert status == 2
-    assert "unknown gyro 'vg941'; allowed: enc-03j, env-05h, rd2100, vg941-3d" in err
+def test_unknown_gyro_exits_2_listing_names_and_writes_nothing(refused, tmp_path):
+    refused(["gyro", "calibrate", "--gyro", "vg941", "--out", tmp_path / "cal.json"],
+            ["unknown gyro 'vg941'; allowed: enc-03j, env-05h, rd2100, vg941-3d"])
     assert list(tmp_path.iterdir()) == []
 
 
@@ -98,23 +87,22 @@ def test_integrate_with_a_calibration_and_an_initial_attitude(run, tmp_path):
         ("time_s,rate_x_dps,rate_y_dps,rate_z_dps\n0,1,2,3\n0.1,1,2,3\n", ["--initial-rpy-deg", "0", "95", "0"], "pitch within"),
     ],
 )
-def test_bad_logs_exit_2_with_the_line_and_write_nothing(run, tmp_path, log_text, extra, message):
+def test_bad_logs_exit_2_with_the_line_and_write_nothing(refused, tmp_path, log_text, extra, message):
     log = tmp_path / "log.csv"
     log.write_text(log_text)
     out_file = tmp_path / "out" / "attitude.csv"
-    status, _, err = run("gyro", "integrate", "--log", log, "--out", out_file, *[str(tmp_path / e) if e.endswith(".json") else e for e in extra])
-    assert status == 2
-    assert err.startswith("rhex: error:") and message in err
-    assert not out_file.exists() and not out_file.parent.exists()
+    extra = [str(tmp_path / e) if e.endswith(".json") else e for e in extra]
+    # the file's folder is not created either
+    refused(["gyro", "integrate", "--log", log, "--out", out_file, *extra], [message], out_file.parent)
 
 
-def test_quaternion_and_direction_cosine_methods_agree_on_a_constant_rate(tmp_path):
+def test_quaternion_and_direction_cosine_methods_agree_on_a_constant_rate(run, tmp_path):
     """A constant 30 deg/s roll for 2 s ends at 60 deg of roll by both of §3.4's methods."""
     t = np.arange(0, 2.001, 0.001)
     log = tmp_path / "g.csv"
     log.write_text("time_s,rate_x_dps,rate_y_dps,rate_z_dps\n" + "".join(f"{x:.3f},30,0,0\n" for x in t))
     for method in ("quaternion", "dcm"):
         out = tmp_path / f"{method}.csv"
-        assert main.main(["gyro", "integrate", "--log", str(log), "--out", str(out), "--method", method]) == 0
+        assert run("gyro", "integrate", "--log", log, "--out", out, "--method", method)[0] == 0
         last = out.read_text().strip().splitlines()[-1].split(",")
         assert abs(float(last[1]) - 60.0) < 1e-6, (method, last)

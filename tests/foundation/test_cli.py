@@ -4,19 +4,19 @@ import json
 
 import pytest
 
-from rhex.cli.main import main
 
-
-def test_params_show_json(capsys):
-    assert main(["params", "show", "--json", "--set", "leg.stiffness=2000"]) == 0
-    data = json.loads(capsys.readouterr().out)
+def test_params_show_json(run):
+    status, stdout, _ = run("params", "show", "--json", "--set", "leg.stiffness=2000")
+    assert status == 0
+    data = json.loads(stdout)
     assert data["leg"]["stiffness"] == 2000.0 and data["body"]["mass"] == 7.6
 
 
-def test_simulate_writes_log_record_and_figures(tmp_path, capsys):
+def test_simulate_writes_log_record_and_figures(run, tmp_path):
     out = tmp_path / "run"
-    assert main(["simulate", "--model", "3d", "--duration", "0.3", "--out", str(out), "--json", "--seed", "4"]) == 0
-    summary = json.loads(capsys.readouterr().out)
+    status, stdout, _ = run("simulate", "--model", "3d", "--duration", 0.3, "--out", out, "--json", "--seed", 4)
+    assert status == 0
+    summary = json.loads(stdout)
     assert summary["complete"] is True
     record = json.loads((out / "run.json").read_text())
     assert record["seed"] == 4 and record["complete"] and record["params"]["leg"]["stiffness"] == 1879.0
@@ -27,11 +27,11 @@ def test_simulate_writes_log_record_and_figures(tmp_path, capsys):
     assert all((out / f).stat().st_size > 1000 for f in ("body_motion.png", "leg_angles.png", "electrical.png"))
 
 
-def test_diverging_simulation_exits_nonzero_and_marks_the_log(tmp_path, capsys):
+def test_diverging_simulation_exits_nonzero_and_marks_the_log(run, tmp_path):
     out = tmp_path / "run"
-    code = main(["simulate", "--duration", "1", "--out", str(out), "--set", "leg.stiffness=1e9"])
-    assert code == 1
-    assert "diverged at t =" in capsys.readouterr().err
+    status, _, err = run("simulate", "--duration", 1, "--out", out, "--set", "leg.stiffness=1e9")
+    assert status == 1
+    assert "diverged at t =" in err
     record = json.loads((out / "run.json").read_text())
     assert record["complete"] is False and record["failure"]["time_s"] < 1.0
 
@@ -49,18 +49,15 @@ def test_diverging_simulation_exits_nonzero_and_marks_the_log(tmp_path, capsys):
     (["pronk", "--duration", "1", "--stop", "50"], ["--stop", "up to --duration"]),
     (["pronk", "--stop", "inf"], ["--stop"]),
 ])
-def test_bad_input_exits_2_with_one_message_and_writes_nothing(tmp_path, capsys, argv, words):
+def test_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, words):
     out = tmp_path / "never"
-    assert main(argv + ["--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("rhex: error:") and len(err.splitlines()) == 1
-    assert all(w in err for w in words)
-    assert not out.exists()
+    refused([*argv, "--out", out], words, out)
 
 
-def test_drop_test_json(tmp_path, capsys):
-    assert main(["drop-test", "--drops", "2", "--json", "--out", str(tmp_path)]) == 0
-    result = json.loads(capsys.readouterr().out)
+def test_drop_test_json(run, tmp_path):
+    status, stdout, _ = run("drop-test", "--drops", 2, "--json", "--out", tmp_path)
+    assert status == 0
+    result = json.loads(stdout)
     s = result["stance_time_ms"]
     assert set(s) == {"mean", "std", "per_drop"} and len(s["per_drop"]) == 2
     assert (tmp_path / "drop_test.csv").exists()

@@ -1,19 +1,8 @@
 """``rhex drive`` command line: tables, JSON, and bad input → ``rhex: error: ...`` with exit status 2."""
 
-import argparse
 import json
 
 import pytest
-
-from rhex.cli import drive
-
-
-def test_register_adds_three_subcommands_with_callables():
-    parser = argparse.ArgumentParser(prog="rhex")
-    drive.register(parser.add_subparsers(dest="command"))
-    for name in ("pwm", "filter", "heatsink"):
-        args = parser.parse_args(["drive", name])
-        assert callable(args.func)
 
 
 @pytest.mark.parametrize("name", ["pwm", "filter", "heatsink"])
@@ -73,17 +62,13 @@ def test_heatsink_table_and_csv(run, tmp_path):
         (["heatsink", "--test", "bad", "x", "40", "27", "50"], "--test bad T_SINK_C", "must be a number"),
     ],
 )
-def test_bad_input_exits_2_with_one_message_and_writes_nothing(run, tmp_path, argv, option, allowed):
+def test_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, option, allowed):
     target = tmp_path / "out.csv"
-    status, out, err = run("drive", *argv, "--csv", str(target))
-    assert status == 2
-    assert out == ""
-    assert err.startswith(f"rhex: error: {option}") and allowed in err
-    assert len(err.strip().splitlines()) == 1
-    assert not target.exists()
+    err = refused(["drive", *argv, "--csv", target], [allowed], target)
+    assert err.startswith(f"rhex: error: {option}")                    # the message starts with the option
 
 
-def test_a_csv_path_that_is_a_folder_exits_2(run, tmp_path):
-    status, out, err = run("drive", "pwm", "--csv", str(tmp_path))
-    assert status == 2 and out == ""
-    assert err.startswith("rhex: error: --csv") and "folder" in err and len(err.strip().splitlines()) == 1
+def test_a_csv_path_that_is_a_folder_exits_2(refused, tmp_path):
+    err = refused(["drive", "pwm", "--csv", tmp_path], ["folder"])
+    assert err.startswith("rhex: error: --csv")
+    assert list(tmp_path.iterdir()) == []

@@ -1,33 +1,17 @@
 """``rhex pitch-drop``: outputs written; bad input refused with one message, exit 2 and nothing written."""
 
-import argparse
 import csv
 import json
 
 import pytest
 
-import rhex.cli.main as cli
-from rhex.cli import pitch_drop
 
-
-@pytest.fixture
-def rhex_main():
-    return cli.main
-
-
-def test_register_adds_the_command():
-    parser = argparse.ArgumentParser()
-    pitch_drop.register(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["pitch-drop", "--method", "plane", "--planes=-1,0,1", "--middle-angle", "15"])
-    assert (args.method, args.planes, args.middle_angle) == ("plane", "-1,0,1", 15.0) and args.func is pitch_drop.run
-
-
-def test_kinematic_json_csv_and_figures(rhex_main, tmp_path, capsys):
+def test_kinematic_json_csv_and_figures(run, tmp_path):
     out = tmp_path / "k"
-    argv = ["pitch-drop", "--method", "kinematic", "--moments=-100,0,100", "--touchdown-angle", "10", "--json",
-            "--out", str(out)]
-    assert rhex_main(argv) == 0
-    result = json.loads(capsys.readouterr().out)
+    status, stdout, _ = run("pitch-drop", "--method", "kinematic", "--moments=-100,0,100", "--touchdown-angle", 10,
+                            "--json", "--out", out)
+    assert status == 0
+    result = json.loads(stdout)
     assert [r["moment_nm"] for r in result["trials"]] == [-100, 0, 100]
     assert [r["moment_thesis_sign_nm"] for r in result["trials"]] == [100, 0, -100]
     assert result["reaction_factor"]["used"] == pytest.approx(0.360, abs=1e-3)
@@ -41,10 +25,9 @@ def test_kinematic_json_csv_and_figures(rhex_main, tmp_path, capsys):
     assert (out / "pitch_drop_all.png").stat().st_size > 10_000
 
 
-def test_plane_table_says_what_section_5_5_finds(rhex_main, tmp_path, capsys):
-    assert rhex_main(["pitch-drop", "--method", "plane", "--planes=-1,0,1", "--middle-angle", "15",
-                      "--out", str(tmp_path)]) == 0
-    text = capsys.readouterr().out
+def test_plane_table_says_what_section_5_5_finds(run, tmp_path):
+    status, text, _ = run("pitch-drop", "--method", "plane", "--planes=-1,0,1", "--middle-angle", 15, "--out", tmp_path)
+    assert status == 0
     assert "touchdown_front_ms" in text and "§5.5 reports" in text and "controls pitch at liftoff" in text
 
 
@@ -59,10 +42,6 @@ def test_plane_table_says_what_section_5_5_finds(rhex_main, tmp_path, capsys):
     (["--height", "0"], ["--height"]),
     (["--set", "body.mass=0"], ["body.mass"]),
 ])
-def test_bad_input_exits_2_with_one_message_and_writes_nothing(rhex_main, tmp_path, capsys, argv, words):
+def test_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, words):
     out = tmp_path / "never"
-    assert rhex_main(["pitch-drop", *argv, "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("rhex: error:") and len(err.splitlines()) == 1
-    assert all(w in err for w in words), err
-    assert not out.exists()
+    refused(["pitch-drop", *argv, "--out", out], words, out)

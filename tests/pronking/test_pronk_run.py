@@ -6,7 +6,6 @@ import json
 import numpy as np
 import pytest
 
-from rhex.cli.main import main
 from rhex.control.pronk import STATES, PronkController
 from rhex.experiments.drop_test import DropSettings, drop_test
 from rhex.experiments.gait import Hops
@@ -30,6 +29,13 @@ def test_ten_seconds_of_pronking_stay_upright_and_stop_standing():
     assert len(hops.flight) > 20                                         # it leaves the ground, repeatedly
     assert np.all(log.leg_state[-1] == STATES.index("stand"))            # and ends standing
     assert np.all(np.abs(log.qpos[-1, log.robot.hip_qpos]) < np.radians(3))
+    # at rest on its springs: over the last 0.2 s the body sits at the leg length less the static compression
+    # m g / (n k) (6.9 mm; measured within 0.32 mm of it), its fore-aft rocking has died down to below
+    # 0.06 m/s (measured 0.039 m/s; 0.15 m/s at 9.5 s) and every toe is on the floor (all are from 9.47 s)
+    standing = P.leg.length - log.robot.static_compression()
+    assert np.abs(pose["z_m"][-200:] - standing).max() < 2e-3
+    assert np.abs(pose["vx_mps"][-200:]).max() < 0.06
+    assert log.contact()[-200:].all()
 
 
 @pytest.mark.parametrize("gait, words", [
@@ -40,16 +46,15 @@ def test_ten_seconds_of_pronking_stay_upright_and_stop_standing():
     ("middle.split=0.5", ["GROUP front or back"]),
     ("front.split=half", ["not a number"]),
 ])
-def test_bad_gait_parameters_exit_2(tmp_path, capsys, gait, words):
+def test_bad_gait_parameters_exit_2_with_one_message_and_write_nothing(refused, tmp_path, gait, words):
     out = tmp_path / "never"
-    assert main(["pronk", "--gait", gait, "--out", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert all(w in err for w in words) and not out.exists()
+    refused(["pronk", "--gait", gait, "--out", out], words, out)
 
 
-def test_speed_trials_json(tmp_path, capsys):
-    assert main(["speed-trials", "--runs", "2", "--timeout", "10", "--json", "--out", str(tmp_path)]) == 0
-    r = json.loads(capsys.readouterr().out)
+def test_speed_trials_json(run, tmp_path):
+    status, stdout, _ = run("speed-trials", "--runs", 2, "--timeout", 10, "--json", "--out", tmp_path)
+    assert status == 0
+    r = json.loads(stdout)
     assert r["runs"] == 2 == len(r["trials"])
     standby = 6 * P.drive.quiescent_current * 24.0 + P.battery.electronics_power
     timed = [t for t in r["trials"] if "elapsed_s" in t]

@@ -90,6 +90,5 @@ def test_return_map_command(run, tmp_path):
 @pytest.mark.parametrize("argv, words", [(["--damping", "-1"], "--damping"),
                                          (["--vertical-speed", "0.3"], "--vertical-speed"),
                                          (["--forward-speed", "5"], "--forward-speed")])
-def test_return_map_bad_input_exits_2(run, tmp_path, argv, words):
-    status, _, err = run("return-map", *argv, "--out", tmp_path / "x")
-    assert status == 2 and words in err and not (tmp_path / "x").exists()
+def test_return_map_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, words):
+    refused(["return-map", *argv, "--out", tmp_path / "x"], [words], tmp_path / "x")

@@ -1,20 +1,9 @@
-"""``rhex walk`` and ``rhex walk-sweep`` through the real entry point, registered as main.py will register them."""
+"""``rhex walk`` and ``rhex walk-sweep`` through the real entry point: their outputs, and bad input refused."""
 
-import argparse
 import csv
 import json
 
 import pytest
-
-from rhex.cli import walk
-
-
-def test_register_adds_walk_and_walk_sweep():
-    parser = argparse.ArgumentParser()
-    walk.register(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["walk", "--period", "0.5", "--sweep", "45"])
-    assert callable(args.func) and args.period == 0.5 and args.sweep == 45.0
-    assert callable(parser.parse_args(["walk-sweep", "--periods", "0.4,0.5"]).func)
 
 
 def test_walk_writes_the_run_and_prints_the_figures_of_merit(run, tmp_path):
@@ -44,8 +33,12 @@ def test_walk_sweep_table_csv_json_and_speed_map(run, tmp_path):
     assert not fast["feasible"] and "above the rated 31.76 rad/s" in fast["note"]      # 41 rad/s recirculation
     assert slow["feasible"] and slow["speed_mps"] > 0.3
     assert result["thesis"]["speed_mps"] == 0.7
+    # the 0.45 s walk is the only feasible one, and statically stable (support margin measured 50 mm): the fastest
+    assert slow["statically_stable"]
     best = result["fastest_statically_stable"]
-    assert best is None or best["period_s"] == 0.45
+    assert best is not None and {k: best[k] for k in slow} == slow
+    # its legs hardly slip: measured 0.389 m/s against 0.387 m/s for rigid legs rolling over the 40 deg chord
+    assert slow["speed_mps"] == pytest.approx(slow["kinematic_speed_mps"], rel=0.1)
     rows = list(csv.DictReader((out / "walk_sweep.csv").open()))
     assert [r["period_s"] for r in rows] == ["0.3", "0.45"]
     assert json.loads((out / "walk_sweep.json").read_text())["settings"]["duty"] == 0.55
@@ -67,11 +60,6 @@ def test_walk_sweep_table_csv_json_and_speed_map(run, tmp_path):
     (["walk-sweep", "--periods", "0.2,0.25", "--sweeps", "30"], ["no (period, sweep) pair", "recirculation"]),
     (["walk-sweep", "--duty", "1"], ["--duty", "0 < duty < 1"]),
 ])
-def test_bad_gait_parameters_exit_2_with_one_message_and_write_nothing(run, tmp_path, argv, words):
+def test_bad_gait_parameters_exit_2_with_one_message_and_write_nothing(refused, tmp_path, argv, words):
     out = tmp_path / "never"
-    status, _, err = run(*argv, "--out", out)
-    assert status == 2
-    err = err.strip()
-    assert err.startswith("rhex: error:") and len(err.splitlines()) == 1
-    assert all(w in err for w in words), err
-    assert not out.exists()
+    refused([*argv, "--out", out], words, out)

@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 import math
 
-from rhex.cli.common import add_model_option, add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.common import check_positive, add_model_option, add_run_options, check_out_dir, params_from_args, progress_bar
 from rhex.cli.output import dumps_json, format_table, write_csv
-from rhex.control.pitch_pronk import METHODS, PitchGains
+from rhex.control.pitch_pronk import METHODS
 from rhex.errors import InputError
 from rhex.experiments.pitch_pronking import pitch_pronking, plot_pitch, trial_settings
 from rhex.simulation.provenance import run_record
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--runs = {args.runs} is out of range; allowed: 1 to 1000")
     if not (math.isfinite(args.timeout) and 2.0 <= args.timeout <= 600.0):
         raise InputError(f"--timeout = {args.timeout} s is out of range; allowed: 2 to 600 s")
-    PitchGains.of(params).scaled(args.gain_scale)          # checks --gain-scale
+    check_positive("--gain-scale", args.gain_scale, maximum=1000.0)
     check_out_dir(args.out)
     settings = trial_settings(args.runs, timeout=args.timeout, seed=args.seed)
     with progress_bar(args.runs * len(methods), "pitch-pronk trials", "run") as bar:
