@@ -195,9 +195,12 @@ class MotorDuty:
         return np.minimum(np.maximum(duty, -1.0), 1.0), target != current
 
     def add_torque(self, duty: np.ndarray, torque: np.ndarray, sensors: Sensors) -> tuple[np.ndarray, np.ndarray]:
-        """The duty that adds ``torque`` (N*m per motor) to what ``duty`` draws by Eq. 10, and the saturated mask."""
+        """The duty that adds ``torque`` (N*m per motor) to what ``duty`` draws by Eq. 10, and the mask of motors
+        that cannot reach it; a motor given no torque keeps its duty."""
+        acting = torque != 0.0
         base = self.estimator(duty, sensors.bus_voltage, sensors.leg_speed)
-        return self(base + torque * self.amps_per_nm, sensors.bus_voltage, sensors.leg_speed)
+        added, saturated = self(base + torque * self.amps_per_nm, sensors.bus_voltage, sensors.leg_speed)
+        return np.where(acting, added, duty), saturated & acting
 
 
 @dataclass(frozen=True)

@@ -198,10 +198,10 @@ class PitchControlledPronk(PronkController):
         acting = torque != 0.0
         if not acting.any():
             return duty
-        added, saturated = self.motor_duty.add_torque(duty, torque, sensors)
+        duty, saturated = self.motor_duty.add_torque(duty, torque, sensors)
         self.active_steps += 1
-        self.limited_steps += bool(saturated[acting].any())
-        return np.where(acting, added, duty)
+        self.limited_steps += bool(saturated.any())
+        return duty
 
     def _plane(self) -> None:
         angles = None                      # Eq. 34's posture for this step's plane, once both groups need it
