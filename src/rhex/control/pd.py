@@ -6,20 +6,28 @@ import numpy as np
 
 
 class PDServo:
-    """``duty = clip(kp*(theta_d - theta) + kd*(omega_d - omega), -limit, limit)`` per leg.
+    """``duty = clip(kp*(theta_d - theta) + kd*(omega_d - omega) + omega_d * k_e / V, -limit, limit)`` per leg.
 
     Gains are in duty per radian and duty per rad/s. At duty d the hip sees
     about ``d * 6.3 N*m`` at stall (Table 9), so kp = 3 /rad gives 1.9 N*m for
     0.1 rad of error. At d = 0 the drive shorts the motor and back-EMF brakes
     the leg (0.22 N*m per rad/s at the hip), so the servo is damped even with kd = 0.
+
+    ``back_emf`` (k_e, volts per hip rad/s: gear ratio / speed constant, Table 1) feeds forward the duty
+    that holds the target speed against the motor's back-EMF at bus voltage V; it is saturated with the
+    rest. kp and kd may be arrays the caller changes in place (gains per phase).
     """
 
-    def __init__(self, kp: float | np.ndarray, kd: float | np.ndarray, duty_limit: float = 1.0):
+    def __init__(self, kp: float | np.ndarray, kd: float | np.ndarray, duty_limit: float = 1.0, *,
+                 back_emf: float = 0.0):
         self.kp = np.asarray(kp, dtype=float)
         self.kd = np.asarray(kd, dtype=float)
         self.duty_limit = duty_limit
+        self.back_emf = back_emf
 
     def __call__(self, angle: np.ndarray, speed: np.ndarray, target_angle: np.ndarray | float,
-                 target_speed: np.ndarray | float = 0.0) -> np.ndarray:
+                 target_speed: np.ndarray | float = 0.0, bus_voltage: float = 1.0) -> np.ndarray:
         duty = self.kp * (target_angle - angle) + self.kd * (target_speed - speed)
+        if self.back_emf:
+            duty = duty + target_speed * self.back_emf / max(bus_voltage, 1.0)
         return np.minimum(np.maximum(duty, -self.duty_limit), self.duty_limit)

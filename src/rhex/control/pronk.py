@@ -46,6 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rhex.control.interface import Controller, Sensors
+from rhex.control.pd import PDServo
 from rhex.control.state_machine import State, StateMachine
 from rhex.control.touchdown import TouchdownDetector, TouchdownSettings
 from rhex.errors import InputError
@@ -121,11 +122,11 @@ class PronkController(Controller):
         self.detector = TouchdownDetector(touchdown, self.period)
         self.start_time = start_time
         self.stop_time = stop_time
-        self.ff_gain = params.motor.gear_ratio / params.motor.speed_constant   # back-EMF volts per hip rad/s
         self.target = np.zeros(6)
         self.target_speed = np.zeros(6)
-        self.kp = np.full(6, gains.stance_kp)
+        self.kp = np.full(6, gains.stance_kp)      # per leg, set by the groups' states (a view the servo shares)
         self.kd = np.full(6, gains.stance_kd)
+        self.servo = PDServo(self.kp, self.kd, back_emf=params.motor.gear_ratio / params.motor.speed_constant)
         self.touched = np.zeros(6, dtype=bool)
         self.time = 0.0
         self.turn = 0.0
@@ -159,9 +160,7 @@ class PronkController(Controller):
 
     def servo_duty(self, sensors: Sensors) -> np.ndarray:
         """The PD servo with back-EMF feed-forward towards the current targets, saturated at +-1."""
-        duty = (self.kp * (self.target - sensors.leg_angle) + self.kd * (self.target_speed - sensors.leg_speed)
-                + self.target_speed * self.ff_gain / max(sensors.bus_voltage, 1.0))
-        return np.minimum(np.maximum(duty, -1.0), 1.0)
+        return self.servo(sensors.leg_angle, sensors.leg_speed, self.target, self.target_speed, sensors.bus_voltage)
 
 
 class _Group:

@@ -154,8 +154,7 @@ class TripodWalk(Controller):
         super().__init__()
         gait.check(params.motor.max_hip_speed)
         self.gait = gait
-        self.servo = PDServo(gains.kp, gains.kd)
-        self.ff_gain = params.motor.gear_ratio / params.motor.speed_constant   # back-EMF volts per hip rad/s
+        self.servo = PDServo(gains.kp, gains.kd, back_emf=params.motor.gear_ratio / params.motor.speed_constant)
         self.start_time = start_time
         self.stop_time = stop_time
         self.transition_time = gait.period / 2
@@ -191,9 +190,7 @@ class TripodWalk(Controller):
         self.time = sensors.time
         self.machine.step()
         self.leg_state[:] = self.machine.index
-        duty = self.servo(sensors.leg_angle, sensors.leg_speed, self.target, self.target_speed)
-        duty = duty + self.target_speed * self.ff_gain / max(sensors.bus_voltage, 1.0)
-        return np.minimum(np.maximum(duty, -1.0), 1.0)
+        return self.servo(sensors.leg_angle, sensors.leg_speed, self.target, self.target_speed, sensors.bus_voltage)
 
     def stopping(self) -> bool:
         return self.stop_time is not None and self.time >= self.stop_time
