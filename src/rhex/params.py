@@ -23,6 +23,18 @@ from typing import Any
 from rhex.errors import InputError
 
 SURFACE_NAMES = ("linoleum", "tile", "carpet", "snow")
+TABLE9_LEG_DAMPING = 16.28  # N*s/m, Table 9 "Leg damping"
+
+# RHex's leg sets, as overrides of the defaults (``--legs``). "radial" is Table 9's leg as read: a radial
+# spring-damper with 16.28 N*s/m per leg (damping ratio 0.16; with the drop test's mass it gives Table 8's
+# 85.1 ms to 0.1 ms). On it the Table 7 gait does not pronk (README, "Pronking"). "four-bar" is RHex's
+# compliant four-bar leg, "the legs used for pronking" (ch. 6): Table 9's damping read as the six legs'
+# together (ratio 0.027) and the spring's axis tilted forward 0.6 rad (34 deg; chosen: not in the thesis,
+# the middle of the 0.55-0.65 rad band where Table 7 pronks, with the drop test at 83.6 ms against Table 8).
+LEG_SETS: dict[str, dict[str, float]] = {
+    "radial": {},
+    "four-bar": {"leg.damping": TABLE9_LEG_DAMPING / 6, "leg.compliance_angle": 0.6},
+}
 
 
 def _p(default: Any, unit: str, doc: str, *, low: float | None = 0.0, low_open: bool = True,
@@ -49,21 +61,21 @@ class BodyParams:
 
 @dataclass(frozen=True)
 class LegParams:
-    """One compliant leg, modelled as the SLIP leg of Fig. 35: hip hinge, radial spring-damper, toe."""
+    """One compliant leg, the SLIP leg of Fig. 35: hip hinge, spring-damper (tilted as a four-bar's), toe."""
 
-    stiffness: float = _p(1879.0, "N/m", "radial leg stiffness per leg (Table 9)")
-    damping: float = _p(16.28, "N*s/m", "radial leg damping per leg (Table 9)")
+    stiffness: float = _p(1879.0, "N/m", "leg stiffness per leg, along the spring's axis (Table 9)")
+    damping: float = _p(TABLE9_LEG_DAMPING, "N*s/m", "leg damping per leg (Table 9; the four-bar legs read it for all six, LEG_SETS)")
     mass: float = _p(0.076, "kg", "leg mass per leg (Table 9)")
     length: float = _p(0.14, "m", "hip axis to toe contact point, uncompressed (Table 9)")
     toe_mass: float = _p(0.02, "kg", "part of the leg mass below the spring (chosen: the toe and lower four-bar link)")
     toe_radius: float = _p(0.01, "m", "toe contact sphere radius (chosen: RHex's rubber toe)")
-    # Fig. 35 draws RHex's four-bar springy legs: a four-bar's toe compresses along an arc, not
-    # along the hip-toe line. A positive tilt makes a compressing toe move forward (+x at zero
-    # hip angle), so hip thrust (the ground pushing the toe forward) loads the spring, which a
-    # radial leg cannot do. 0 = the radial SLIP leg of Table 9's simulation.
+    # Fig. 35 draws RHex's four-bar springy legs, "the legs used for pronking" (ch. 6): a four-bar's
+    # toe compresses along an arc, not along the hip-toe line. A positive tilt makes a compressing
+    # toe move forward (+x at zero hip angle), so hip thrust (the ground pushing the toe forward)
+    # loads the spring, which a radial leg cannot do. 0 = the radial SLIP leg of Fig. 35.
     compliance_angle: float = _p(0.0, "rad", "tilt of the leg spring's axis from the hip-toe line, + = toe moves forward as it compresses "
-                                 "(chosen: 0, the radial SLIP leg; the four-bar's real tilt is not in the thesis)",
-                                 low=-0.7, low_open=False, high=0.7)
+                                 "(0: the radial SLIP leg; the four-bar legs' tilt, LEG_SETS, is chosen)",
+                                 low=-1.0, low_open=False, high=1.0)
     travel: float = _p(0.06, "m", "spring travel to the compression stop (chosen: well above the 7 mm static and ~35 mm hopping compression)")
     lateral_offset: float = _p(0.03, "m", "3D model: hip plane outside the body side (chosen: legs clear the frame)")
 
@@ -221,9 +233,12 @@ def describe() -> list[dict[str, Any]]:
     return rows
 
 
-def load_params(toml_path: Path | None = None, sets: list[str] | None = None) -> RobotParams:
-    """The defaults, then a TOML file's values, then ``KEY=VALUE`` strings from ``--set``."""
-    overrides: dict[str, Any] = {}
+def load_params(toml_path: Path | None = None, sets: list[str] | None = None, legs: str = "radial") -> RobotParams:
+    """The defaults, then the leg set ``legs`` (a key of LEG_SETS), a TOML file's values, then ``KEY=VALUE``
+    strings from ``--set``."""
+    if legs not in LEG_SETS:
+        raise InputError(f"--legs = {legs!r} is unknown; allowed: {', '.join(LEG_SETS)}")
+    overrides: dict[str, Any] = dict(LEG_SETS[legs])
     if toml_path is not None:
         overrides.update(_read_toml(Path(toml_path)))
     for item in sets or []:

@@ -1,5 +1,7 @@
 """Both MuJoCo models compile, run cleanly and stand the way the spring-mass statics say."""
 
+import math
+
 import mujoco
 import numpy as np
 import pytest
@@ -38,13 +40,17 @@ def test_model_structure():
 
 
 @pytest.mark.parametrize("kind", ["sagittal", "3d"])
-def test_static_compression_is_mg_over_nk(kind):
-    sim = Simulation(P, kind)
+@pytest.mark.parametrize("tilt", [0.0, P.leg.compliance_angle])
+def test_static_compression_is_mg_cos_tilt_over_nk(kind, tilt):
+    """Standing on straight legs, each spring carries its share of the weight's component along its axis."""
+    p = P.with_overrides({"leg.compliance_angle": tilt})
+    sim = Simulation(p, kind)
     log = sim.run(HoldPosture(), 2.0)
-    sprung = P.body.mass + 6 * (P.leg.mass - P.leg.toe_mass)
-    expected = sprung * P.sim.gravity / (6 * P.leg.stiffness)
+    sprung = p.body.mass + 6 * (p.leg.mass - p.leg.toe_mass)
+    expected = sprung * p.sim.gravity * math.cos(tilt) / (6 * p.leg.stiffness)
     compression = log.qpos[log.n - 1, sim.robot.spring_qpos]
-    np.testing.assert_allclose(compression, expected, rtol=0.02)
+    np.testing.assert_allclose(compression, expected, rtol=0.03)      # the rear legs carry 2.5 % more when tilted
+    assert log.body_pose()["z_m"][-1] == pytest.approx(sim.robot.standing_height(), abs=1e-4)
 
 
 def test_toes_do_not_creep_under_static_load_with_splayed_legs():
@@ -60,8 +66,10 @@ def test_toes_do_not_creep_under_static_load_with_splayed_legs():
 
 @pytest.mark.parametrize("kind", ["sagittal", "3d"])
 def test_no_chatter_at_impact(kind):
-    """Each toe touches down once and stays down through the stance: one contact interval per leg."""
-    sim = Simulation(P, kind)
+    """The contact model: a radial leg's toe touches down once and stays down through the stance, one contact
+    interval per leg. (A tilted four-bar leg's toe must slide as its spring compresses and flickers for a
+    sample or two at impact and at liftoff; gait analysis merges such gaps, ``gait.MIN_FLIGHT``.)"""
+    sim = Simulation(P.with_overrides({"leg.compliance_angle": 0.0}), kind)
     drop, log = run_drop(sim, HoldPosture(), height=0.25, pitch=0.0, leg_angle=0.0)
     contact = log.contact()
     for j in range(sim.robot.n_legs):

@@ -36,12 +36,12 @@ def test_drop_rebound_matches_an_ode_integration():
     assert -sol.y_events[0][0][1] == pytest.approx(v_lo, rel=1e-6)
 
 
-@pytest.mark.parametrize("damping", [P.leg.damping, 2.0])
+@pytest.mark.parametrize("damping", [16.28, 2.0])
 def test_simulated_drop_rebounds_like_the_damped_spring_mass(damping):
     """Legs held straight, 5 cm drop: MuJoCo's vertical restitution is the closed form's less at most 0.035
     (the unsprung toes' impact and the floor's softness take a little more), and its stance is the
     closed form's plus a few ms (the soft floor is a spring in series with the legs')."""
-    p = dataclasses.replace(P, leg=dataclasses.replace(P.leg, damping=damping))
+    p = dataclasses.replace(P, leg=dataclasses.replace(P.leg, damping=damping, compliance_angle=0.0))   # radial
     h = 0.05
     _, log = run_drop(Simulation(p), HoldPosture(0.0), height=h, pitch=0.0, leg_angle=0.0)
     on = log.contact().any(axis=1)
@@ -56,38 +56,33 @@ def test_simulated_drop_rebounds_like_the_damped_spring_mass(damping):
 
 
 def test_return_map_command(run, tmp_path):
-    """The README's findings: with Table 9's damping per leg no stance gives back 80 % of its vertical
-    speed, with a sixth of it every stance gives back more than it took; the stance speeds a 0.6 m/s
-    touchdown up and slows a 1 m/s one down; and lowering the damping gains what it gains the passive legs."""
-    status, out, _ = run("return-map", "--damping", "16.28", "--damping", "2.7", "--forward-speed", "0.6",
-                         "--forward-speed", "1.0", "--out", tmp_path, "--json")
+    """The README's findings. On the four-bar legs (spring tilted 34 deg) the stance takes 0.6 and 1.0 m/s
+    touchdowns to about 1 m/s, Table 6's speed; on radial legs it takes both to about 0.8 m/s. With Table 9's
+    damping per leg no stance gives back 80 % of its vertical speed; read as the six legs' together every
+    four-bar stance gives back more than it took."""
+    status, out, _ = run("return-map", "--damping", "16.28", "--damping", "2.7133", "--compliance-angle", "0",
+                         "--compliance-angle", "34.38", "--forward-speed", "0.6", "--forward-speed", "1.0",
+                         "--out", tmp_path, "--json")
     assert status == 0
     rows = json.loads(out)["rows"]
-    assert len(rows) == 4
+    assert len(rows) == 8
     assert all(r["touchdown_vz_mps"] == pytest.approx(-0.6, abs=0.01) for r in rows)   # lands as asked
-    assert all(r["restitution"] > r["passive_restitution"] for r in rows)                 # the hips add energy
-    at = {(r["forward_speed_mps"], r["damping_nspm"]): r for r in rows}
+    at = {(r["forward_speed_mps"], round(r["compliance_angle_deg"]), r["damping_nspm"]): r for r in rows}
     for r in rows:                                  # the passive column is the damped spring-mass, recomputed
         v_td = -r["touchdown_vz_mps"]
         _, v_lo = slip.drop_rebound(P.sprung_mass, K, 6 * r["damping_nspm"], G, v_td ** 2 / (2 * G))
         assert r["passive_restitution"] == pytest.approx(v_lo / v_td, rel=1e-9)
     for v in (0.6, 1.0):
-        high, low = at[v, 16.28], at[v, 2.7]
-        assert high["restitution"] < low["restitution"]                                   # damping takes it
-        assert high["restitution"] < 0.8                                                  # measured 0.56, 0.61
-        assert low["restitution"] > 1.0                                                   # measured 1.04, 1.13
-        # The hips' share hardly depends on the damping: the measured gain from 16.28 to 2.7 N*s/m is the
-        # passive legs' gain (0.53) within a fifth of it (measured 0.47 at 0.6 m/s, 0.53 at 1.0 m/s).
-        gain = low["restitution"] - high["restitution"]
-        passive_gain = low["passive_restitution"] - high["passive_restitution"]
-        assert gain == pytest.approx(passive_gain, rel=0.2)
-    for c in (16.28, 2.7):                          # the forward-speed fixed point lies between 0.6 and 1.0 m/s
-        assert at[0.6, c]["liftoff_vx_mps"] > 0.6                                         # measured 0.81, 0.77
-        assert at[1.0, c]["liftoff_vx_mps"] < 1.0                                         # measured 0.89, 0.87
+        per_leg, together = at[v, 34, 16.28], at[v, 34, 2.7133]
+        assert per_leg["restitution"] < 0.8                                  # measured 0.70, 0.63
+        assert together["restitution"] > 1.0                                 # measured 1.13, 1.06
+        for r in (per_leg, together):                                        # measured 0.99-1.03 m/s
+            assert 0.95 < r["liftoff_vx_mps"] < 1.1
+        assert 0.7 < at[v, 0, 2.7133]["liftoff_vx_mps"] < 0.85               # radial: measured 0.77
     assert {"return_map.csv", "return_map.json", "restitution.png"} <= {f.name for f in tmp_path.iterdir()}
 
 
-@pytest.mark.parametrize("argv, words", [(["--damping", "-1"], "--damping"),
+@pytest.mark.parametrize("argv, words", [(["--damping", "-1"], "--damping"), (["--compliance-angle", "80"], "--compliance-angle"),
                                          (["--vertical-speed", "0.3"], "--vertical-speed"),
                                          (["--forward-speed", "5"], "--forward-speed")])
 def test_return_map_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, words):

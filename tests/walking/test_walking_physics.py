@@ -1,4 +1,9 @@
-"""The tripod walk in the 3D model (§1.3, Fig. 3): speed, attitude, tripod phasing, duty factor, stability, stop."""
+"""The tripod walk in the 3D model (§1.3, Fig. 3): speed, attitude, tripod phasing, duty factor, stability, stop.
+
+§1.3's contact geometry (toes meeting the floor where their reach does) is a radial leg's: these tests walk on
+the default radial legs. On the four-bar pronking legs (``--legs four-bar``), whose spring axis is tilted 34 deg,
+a toe swept back past the friction cone's edge slides and unloads early: the measured duty factor drops to
+0.45-0.54 against RHexLib's 0.62 and the walk is not statically stable."""
 
 import dataclasses
 import math
@@ -106,7 +111,7 @@ def test_walk_stops_back_to_standing_with_legs_down():
     np.testing.assert_allclose(turns, np.round(turns), atol=math.radians(2) / (2 * math.pi))    # straight down
     assert np.all(np.round(turns) >= 4)                                                       # after walking
     pose = log.body_pose()
-    standing = P.leg.length - log.robot.static_compression()
+    standing = log.robot.standing_height()
     assert pose["z_m"][-1] == pytest.approx(standing, abs=3e-3)
     assert abs(pose["vx_mps"][-200:]).max() < 0.01 and pose["x_m"][-1] > 0.6
     assert log.contact()[-200:].all()

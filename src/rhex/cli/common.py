@@ -12,7 +12,7 @@ from tqdm import tqdm
 
 from rhex.errors import InputError
 from rhex.model import MODEL_KINDS
-from rhex.params import RobotParams, load_params
+from rhex.params import LEG_SETS, RobotParams, load_params
 from rhex.simulation import RunLog
 
 
@@ -47,7 +47,14 @@ def params_from_args(args: argparse.Namespace) -> RobotParams:
     """The parameters after --params and --set; also checks --seed where the command has one."""
     if getattr(args, "seed", 0) < 0:
         raise InputError(f"--seed = {args.seed} is out of range; allowed: 0 or more")
-    return load_params(args.params, args.sets)
+    return load_params(args.params, args.sets, getattr(args, "legs", "radial"))
+
+
+def add_legs_option(parser: argparse.ArgumentParser, default: str = "four-bar") -> None:
+    """``--legs``: RHex's leg set (params.LEG_SETS); the pronking commands default to the four-bar legs."""
+    parser.add_argument("--legs", choices=list(LEG_SETS), default=default,
+                        help=f"leg set: four-bar (RHex's pronking legs, ch. 6) or radial (Table 9 as read) "
+                             f"(default {default}); --params and --set apply on top")
 
 
 def check_positive(name: str, value: float, *, maximum: float | None = None, unit: str = "") -> None:

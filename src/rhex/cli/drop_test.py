@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from rhex.cli.common import add_model_option, add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.common import (add_legs_option, add_model_option, add_run_options,
+                             check_out_dir, params_from_args, progress_bar)
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.drop_test import DropSettings, drop_test
@@ -28,6 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--controller", choices=("hold", "pronk"), default="hold",
                         help="hold: hips held at --leg-angle (Table 8); pronk: the pronking controller lands and "
                              "protracts (legs at the Table 7 touchdown angles)")
+    add_legs_option(parser)
     add_run_options(parser, default_out="runs/drop-test")
     parser.set_defaults(func=run)
 

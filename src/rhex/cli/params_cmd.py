@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from rhex.cli.common import add_param_options, params_from_args
+from rhex.cli.common import add_legs_option, add_param_options, params_from_args
 from rhex.cli.output import dumps_json, format_table
 from rhex.params import describe
 
@@ -15,6 +15,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     show = sub.add_parser("show", help="print every parameter with its value, unit, allowed range and source",
                           description="Print every parameter (after any --params/--set overrides) with unit, "
                                       "allowed range and source.")
+    add_legs_option(show, default="radial")
     add_param_options(show)
     show.add_argument("--json", action="store_true", help="print {group: {name: value}} as JSON")
     show.set_defaults(func=run_show)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from rhex.cli.common import exit_status, add_model_option, add_run_options, check_out_dir, check_window, params_from_args, progress_bar
+from rhex.cli.common import (add_legs_option, add_model_option, add_run_options,
+                             check_out_dir, check_window, exit_status, params_from_args, progress_bar)
 from rhex.cli.gait_options import add_gait_option, gait_from_args
 from rhex.cli.output import dumps_json, format_table
 from rhex.control.pronk import STATES, PronkController
@@ -28,6 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--start", type=float, default=0.2, metavar="S", help="start pronking at this time, s (default 0.2)")
     parser.add_argument("--stop", type=float, default=None, metavar="S", help="stop pronking at this time and stand, s")
     add_gait_option(parser)
+    add_legs_option(parser)
     add_run_options(parser, default_out="runs/pronk")
     parser.set_defaults(func=run)
 

@@ -1,35 +1,43 @@
-"""``rhex return-map``: one pronking stance from a chosen touchdown, per leg damping: does it give back its hop?"""
+"""``rhex return-map``: one pronking stance from a chosen touchdown, per leg damping and spring tilt: does it
+give back its hop?"""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 
-from rhex.cli.common import add_model_option, add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.common import (add_legs_option, add_model_option, add_run_options,
+                             check_out_dir, params_from_args, progress_bar)
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.return_map import restitution_figure, return_map
+from rhex.params import TABLE9_LEG_DAMPING, LegParams
 
-COLUMNS = ["forward_speed_mps", "damping_nspm", "damping_ratio", "touchdown_vz_mps", "liftoff_vx_mps",
+COLUMNS = ["forward_speed_mps", "compliance_angle_deg", "damping_nspm", "damping_ratio", "touchdown_vz_mps", "liftoff_vx_mps",
            "liftoff_vz_mps", "liftoff_pitch_deg", "stance_time_ms", "restitution", "passive_restitution"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
-        "return-map", help="one pronking stance from a chosen touchdown per leg damping: liftoff state and "
-                           "vertical restitution",
+        "return-map", help="one pronking stance from a chosen touchdown per leg damping and spring tilt: "
+                           "liftoff state and vertical restitution",
         description="Land the robot level at --forward-speed and --vertical-speed with its legs at the Table 7 "
                     "touchdown angles under the pronking controller and run one stance, once per --damping value "
-                    "(N*s/m per leg; default: Table 9's value, half and a sixth of it). A sustained pronk needs "
-                    "a vertical restitution (liftoff over touchdown speed) of 1 and the forward speed kept; the "
-                    "passive spring-mass rebound is shown beside it.")
+                    "(N*s/m per leg; default: Table 9's 16.28 read per leg, per leg pair and for the six legs "
+                    "together) and --compliance-angle (deg; default: the radial leg and the parameters' tilt). "
+                    "A sustained pronk needs a vertical restitution (liftoff over touchdown speed) of 1 and the "
+                    "forward speed kept; the passive radial spring-mass rebound is shown beside it.")
     parser.add_argument("--forward-speed", type=float, action="append", metavar="M/S",
                         help="forward speed at touchdown, m/s (default 1.0; repeatable)")
     parser.add_argument("--vertical-speed", type=float, default=-0.6, metavar="M/S",
                         help="vertical speed at touchdown, m/s, negative (default -0.6, Fig. 45's -0.57)")
     parser.add_argument("--damping", type=float, action="append", metavar="NS/M",
-                        help="leg damping per leg, N*s/m (repeatable; default Table 9's, half and a sixth of it)")
+                        help="leg damping per leg, N*s/m (repeatable; default 16.28, 8.14 and 2.71)")
+    parser.add_argument("--compliance-angle", type=float, action="append", metavar="DEG",
+                        help="tilt of the leg spring's axis, deg (repeatable; default 0 and the parameters')")
     add_model_option(parser)
+    add_legs_option(parser)
     add_run_options(parser, default_out="runs/return-map")
     parser.set_defaults(func=run)
 
@@ -37,7 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     speeds = args.forward_speed or [1.0]
-    dampings = args.damping or [params.leg.damping, params.leg.damping / 2, params.leg.damping / 6]
+    dampings = args.damping or [TABLE9_LEG_DAMPING, TABLE9_LEG_DAMPING / 2, TABLE9_LEG_DAMPING / 6]
+    tilts_deg = args.compliance_angle or sorted({0.0, math.degrees(params.leg.compliance_angle)})
     for v in speeds:
         if not (math.isfinite(v) and 0.0 <= v <= 2.0):
             raise InputError(f"--forward-speed = {v} m/s is out of range; allowed: 0 to 2 m/s")
@@ -46,10 +55,14 @@ def run(args: argparse.Namespace) -> int:
     for c in dampings:
         if not (math.isfinite(c) and c > 0):
             raise InputError(f"--damping = {c} N*s/m is out of range; allowed: > 0 N*s/m")
+    limit = math.degrees(next(f.metadata["high"] for f in dataclasses.fields(LegParams) if f.name == "compliance_angle"))
+    for tilt in tilts_deg:
+        if not (math.isfinite(tilt) and abs(tilt) <= limit):
+            raise InputError(f"--compliance-angle = {tilt} deg is out of range; allowed: -{limit:.4g} to {limit:.4g} deg")
     check_out_dir(args.out)
-    with progress_bar(len(speeds) * len(dampings), "stances", "stance") as bar:
-        result = return_map(params, dampings, forward_speeds=speeds, vertical_speed=args.vertical_speed,
-                            kind=args.model, progress=lambda i: bar.update(1))
+    with progress_bar(len(speeds) * len(tilts_deg) * len(dampings), "stances", "stance") as bar:
+        result = return_map(params, dampings, tilts=[math.radians(t) for t in tilts_deg], forward_speeds=speeds,
+                            vertical_speed=args.vertical_speed, kind=args.model, progress=lambda i: bar.update(1))
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "return_map.csv", result["rows"], COLUMNS)
     (args.out / "return_map.json").write_text(dumps_json(result) + "\n")

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from rhex.cli.common import add_model_option, add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.common import (add_legs_option, add_model_option, add_run_options,
+                             check_out_dir, params_from_args, progress_bar)
 from rhex.cli.gait_options import add_gait_option, gait_from_args
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
@@ -40,6 +41,7 @@ def _common(parser: argparse.ArgumentParser, out: str) -> None:
     add_model_option(parser)
     parser.add_argument("--timeout", type=float, default=20.0, metavar="S", help="give up on a run after this long, s")
     add_gait_option(parser)
+    add_legs_option(parser)
     add_run_options(parser, default_out=out)
 
 

@@ -19,23 +19,17 @@ How Table 7 is read (hip angle from straight down, positive = toe moving back):
   the sweep 0.33*0.13 s at 560 deg/s + 0.67*0.13 s at 180 deg/s = 39.7 deg is
   about 2*theta_td (Eq. 21) from -18 deg; back legs 36.3 deg from -15 deg.
 
-Servo gains (ServoGains defaults). The sagittal model's leg is rigid across
-its axis, so in stance the PD gain *is* the leg's tangential stiffness: with
-the old stance kp = 4 /rad (~7 kN/m at the toe for the front group) the
-two-speed sweep is imposed kinematically and the toes skid (measured ground
-reaction |Fx/Fz| = 0.70 = linoleum's mu through most of phase II). Stance
-kp = 1 /rad, kd = 0 (the back-EMF of the shorted motor already damps, 0.16
-N*m*s/rad per motor about the commanded speed once the feed-forward is in)
-halves the power and doubles the speed. Flight kp = 10 /rad saturates the
-drive for a fast retraction and holds the touchdown angle stiffly.
+Servo gains (ServoGains defaults; the thesis gives none). Stance kp = 4 /rad,
+kd = 0.04: the legs track the two-speed sweep, and on the four-bar legs
+(``params.LEG_SETS``) the hips' push loads the tilted springs. Flight kp = 4,
+kd = 0.06: the retraction settles at the touchdown angle before the next
+landing and its current settles for the detector. The neighbourhood holds:
+stance kp 3.5-4.5, kd 0.03-0.05, flight kp 3-5, kd 0.05-0.08 and spring tilt
+0.55-0.65 rad each give 20-25 of 25 speed trials.
 
-Known limitation (not solved here): with Table 7 this plant does not pronk;
-it shuffles with ~20-45 ms flights at ~0.6 m/s. The return map
-(:mod:`rhex.experiments.return_map`) says why. Landing level at 1 m/s and
-vz = -0.6 m/s, a stance gives back only 0.61 of the vertical speed, against 0.35
-for passive legs: the legs' damping (16.28 N*s/m per leg, Table 9, damping ratio
-0.16) takes more than the hips put in. A radial-spring leg couples hip torque
-into the vertical spring only through its angle.
+On the radial legs of Table 9 as read (16.28 N*s/m per leg) this plant does
+not pronk with Table 7 at any gains tried: a stance gives back at most ~0.7 of
+its vertical speed and the sweep holds ~0.8 m/s (:mod:`rhex.experiments.return_map`).
 """
 
 from __future__ import annotations
@@ -92,9 +86,9 @@ TABLE7_BACK = GaitParams(math.radians(15), math.radians(480), math.radians(180),
 class ServoGains:
     """PD gains (duty/rad, duty*s/rad) per phase (§4.5): flight gains retract fast and let the current settle."""
 
-    stance_kp: float = 1.0       # the leg's tangential stiffness in stance (see the module docstring)
-    stance_kd: float = 0.0
-    flight_kp: float = 10.0      # saturating retraction, stiff hold at the touchdown angle
+    stance_kp: float = 4.0       # tracks the two-speed sweep (see the module docstring)
+    stance_kd: float = 0.04
+    flight_kp: float = 4.0       # retraction and hold at the touchdown angle
     flight_kd: float = 0.06
     hold_kp: float = 3.0         # standing before and after pronking: the stand controller's gains
     hold_kd: float = 0.05
@@ -124,8 +118,8 @@ class PronkController(Controller):
         self.stop_time = stop_time
         self.target = np.zeros(6)
         self.target_speed = np.zeros(6)
-        self.kp = np.full(6, gains.stance_kp)      # per leg, set by the groups' states (a view the servo shares)
-        self.kd = np.full(6, gains.stance_kd)
+        self.kp = np.full(6, gains.stance_kp, dtype=float)   # per leg, set by the groups' states (a view the servo shares)
+        self.kd = np.full(6, gains.stance_kd, dtype=float)
         self.servo = PDServo(self.kp, self.kd, back_emf=params.motor.gear_ratio / params.motor.speed_constant)
         self.touched = np.zeros(6, dtype=bool)
         self.time = 0.0

@@ -3,19 +3,20 @@
 A pronk is periodic only if each stance gives back the vertical speed it
 took. A robot that lands at v_z = -0.6 m/s (Fig. 45's -0.57 m/s; ~100 ms
 flights, §4.5) must leave at about +0.6 m/s, so its vertical restitution
-(liftoff over touchdown speed) must be 1. Passive legs give the damped
-spring-mass rebound with gravity (:func:`rhex.model.slip.rebound`). With
+(liftoff over touchdown speed) must be 1. Passive radial legs give the damped
+spring-mass rebound with gravity (:func:`rhex.model.slip.rebound`): with
 Table 9's 16.28 N*s/m per leg (damping ratio 0.16) that is 0.35 from
--0.6 m/s. The damping alone would return 0.60 per half period. Gravity takes
-more: the decayed oscillation about the loaded spring's equilibrium has less
-speed left where the leg unloads. The hips must make up the rest, and a
-radial leg couples hip torque into the vertical spring only through its
-angle.
+-0.6 m/s. The damping alone would return 0.60 per half period; gravity takes
+more, as the decayed oscillation about the loaded spring's equilibrium has
+less speed left where the leg unloads. The hips must make up the rest. A
+radial leg couples hip torque into the spring only through its angle; a
+four-bar leg, whose spring axis is tilted (``leg.compliance_angle``), loads
+its spring with the hip's thrust.
 
 This experiment lands the robot at a chosen forward and vertical speed, level,
 with the legs at the Table 7 touchdown angles and the pronking controller in
-flight, and runs one stance. It does this once for each leg damping asked for
-and reports the liftoff state beside the passive rebound.
+flight, and runs one stance, once for each leg damping and spring tilt asked
+for, and reports the liftoff state beside the passive radial leg's rebound.
 """
 
 from __future__ import annotations
@@ -68,56 +69,66 @@ def one_stance(params: RobotParams, *, forward_speed: float, vertical_speed: flo
             "stance_time_s": (b - a) * log.period if left else None}
 
 
-def return_map(params: RobotParams, dampings: Sequence[float], *, forward_speeds: Sequence[float] = (1.0,),
-               vertical_speed: float = -0.6, kind: str = "sagittal",
+def return_map(params: RobotParams, dampings: Sequence[float], *, tilts: Sequence[float] | None = None,
+               forward_speeds: Sequence[float] = (1.0,), vertical_speed: float = -0.6, kind: str = "sagittal",
                progress: Callable[[int], None] | None = None) -> dict:
-    """One stance per forward speed (m/s) and leg damping (N*s/m per leg). Each row compares the measured
-    vertical restitution with the passive spring-mass rebound at the same damping and touchdown speed."""
+    """One stance per forward speed (m/s), spring tilt (rad, default the parameters') and leg damping (N*s/m
+    per leg). Each row compares the measured vertical restitution with the passive radial spring-mass
+    rebound at the same damping and touchdown speed."""
+    tilts = [params.leg.compliance_angle] if tilts is None else list(tilts)
     rows = []
     for v in forward_speeds:
-        for c in dampings:
-            p = params.with_overrides({"leg.damping": float(c)})
-            m, k = p.sprung_mass, p.total_stiffness
-            s = one_stance(p, forward_speed=float(v), vertical_speed=vertical_speed, kind=kind)
-            td, lo = s["touchdown"], s["liftoff"]
-            v_td = td["vertical_speed_mps"]
-            _, v_passive = slip.rebound(m, k, 6 * c, p.sim.gravity, -v_td)
-            rows.append({
-                "forward_speed_mps": float(v),
-                "damping_nspm": float(c),
-                "damping_ratio": 6 * c / (2 * math.sqrt(k * m)),
-                "touchdown_vx_mps": td["forward_speed_mps"], "touchdown_vz_mps": v_td,
-                "liftoff_vx_mps": None if lo is None else lo["forward_speed_mps"],
-                "liftoff_vz_mps": None if lo is None else lo["vertical_speed_mps"],
-                "liftoff_pitch_deg": None if lo is None else lo["pitch_deg"],
-                "stance_time_ms": None if lo is None else s["stance_time_s"] * 1e3,
-                "restitution": None if lo is None else lo["vertical_speed_mps"] / -v_td,
-                "passive_restitution": v_passive / -v_td,
-            })
-            if progress is not None:
-                progress(len(rows))
+        for tilt in tilts:
+            for c in dampings:
+                p = params.with_overrides({"leg.damping": float(c), "leg.compliance_angle": float(tilt)})
+                m, k = p.sprung_mass, p.total_stiffness
+                s = one_stance(p, forward_speed=float(v), vertical_speed=vertical_speed, kind=kind)
+                td, lo = s["touchdown"], s["liftoff"]
+                v_td = td["vertical_speed_mps"]
+                _, v_passive = slip.rebound(m, k, 6 * c, p.sim.gravity, -v_td)
+                rows.append({
+                    "forward_speed_mps": float(v),
+                    "compliance_angle_deg": math.degrees(tilt),
+                    "damping_nspm": float(c),
+                    "damping_ratio": 6 * c / (2 * math.sqrt(k * m)),
+                    "touchdown_vx_mps": td["forward_speed_mps"], "touchdown_vz_mps": v_td,
+                    "liftoff_vx_mps": None if lo is None else lo["forward_speed_mps"],
+                    "liftoff_vz_mps": None if lo is None else lo["vertical_speed_mps"],
+                    "liftoff_pitch_deg": None if lo is None else lo["pitch_deg"],
+                    "stance_time_ms": None if lo is None else s["stance_time_s"] * 1e3,
+                    "restitution": None if lo is None else lo["vertical_speed_mps"] / -v_td,
+                    "passive_restitution": v_passive / -v_td,
+                })
+                if progress is not None:
+                    progress(len(rows))
     return {"rows": rows, "settings": {"forward_speeds_mps": [float(v) for v in forward_speeds],
+                                       "compliance_angles_deg": [math.degrees(t) for t in tilts],
                                        "vertical_speed_mps": vertical_speed, "model": kind,
                                        "stiffness_npm": params.leg.stiffness}}
 
 
 def restitution_figure(result: dict, path: Path) -> None:
-    """Vertical restitution against leg damping, per forward speed, with the passive spring-mass rebound;
-    a sustained pronk needs 1."""
+    """Vertical restitution against leg damping, per forward speed and spring tilt, with the passive radial
+    spring-mass rebound; a sustained pronk needs 1."""
     fig, ax = plt.subplots(figsize=(6, 4))
     rows = result["rows"]
-    speeds = result["settings"]["forward_speeds_mps"]
-    for v in speeds:
-        mine = sorted((r for r in rows if r["forward_speed_mps"] == v), key=lambda r: r["damping_nspm"])
-        ax.plot([r["damping_nspm"] for r in mine], [np.nan if r["restitution"] is None else r["restitution"] for r in mine],
-                "o-", label=f"pronking controller, {v:g} m/s")
-    passive = sorted((r for r in rows if r["forward_speed_mps"] == speeds[0]), key=lambda r: r["damping_nspm"])
+    settings = result["settings"]
+    for v in settings["forward_speeds_mps"]:
+        for tilt in settings["compliance_angles_deg"]:
+            mine = sorted((r for r in rows if r["forward_speed_mps"] == v and r["compliance_angle_deg"] == tilt),
+                          key=lambda r: r["damping_nspm"])
+            ax.plot([r["damping_nspm"] for r in mine],
+                    [np.nan if r["restitution"] is None else r["restitution"] for r in mine],
+                    "o-", label=f"pronking controller, {v:g} m/s, spring tilt {tilt:.0f} deg")
+    first = settings["forward_speeds_mps"][0], settings["compliance_angles_deg"][0]
+    passive = sorted((r for r in rows if (r["forward_speed_mps"], r["compliance_angle_deg"]) == first),
+                     key=lambda r: r["damping_nspm"])
     ax.plot([r["damping_nspm"] for r in passive], [r["passive_restitution"] for r in passive], "k--",
-            label="passive spring-mass legs")
+            label="passive radial spring-mass legs")
     ax.axhline(1.0, color="grey", lw=0.8)
     ax.set_xlabel("leg damping per leg (N s/m)")
     ax.set_ylabel("vertical restitution (1)")
-    ax.legend()
+    ax.legend(fontsize=8)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

@@ -2,8 +2,12 @@
 
 The pronking controller's leg groups leave ``flight`` for ``stance_1`` when a
 detector fires; the log records each leg's controller state. For every
-flight of a group, the true touchdown is the first toe contact of any of its
-legs after the flight began (after the legs have left the floor). Then:
+flight of a group, the true touchdown is the start of the first contact of
+any of its legs, after the flight began, that loads a leg: its spring
+compresses by at least half the standing compression. A lighter contact is a
+toe brushing the floor as its leg retracts (the back legs drag or nearly
+drag, §4.6; measured 0.6-2 mm against ~24 mm in a landing), which the
+detector is blanked for. Then:
 
 * a detection with a true touchdown before it has a *latency* (ms);
 * a detection with no toe on the floor yet is a *false touchdown*;
@@ -17,11 +21,12 @@ from __future__ import annotations
 import numpy as np
 
 from rhex.control.pronk import FRONT, STATES
-from rhex.experiments.gait import Hops
+from rhex.experiments.gait import MIN_FLIGHT, Hops, merge_gaps
 from rhex.simulation import RunLog
 
 FLIGHT, STANCE_1, LAND = STATES.index("flight"), STATES.index("stance_1"), STATES.index("land")
 MISS_WINDOW = 0.1     # s: a touchdown not detected within this is missed (chosen: longer than a stance)
+LANDING_LOAD = 0.5     # of the standing spring compression: a contact loading a leg less is a brush (chosen)
 GROUPS = {"front": np.flatnonzero(FRONT), "back": np.flatnonzero(~FRONT)}   # motors of legs 1, 2, 4, 5 and 3, 6 (§4.6)
 
 
@@ -29,10 +34,14 @@ def touchdown_performance(log: RunLog, *, start: float = 1.0) -> dict:
     """Latency (median, 95th percentile), missed and false touchdowns per 100 hops, from ``start`` (s)."""
     k_start = int(round(start / log.period))
     contact = log.contact()
+    flicker = int(round(MIN_FLIGHT / log.period))
+    loaded = log.qpos[: log.n][:, log.robot.spring_qpos] >= LANDING_LOAD * log.robot.static_compression()
     latencies, false, missed = [], 0, 0
     for motors in GROUPS.values():
         legs = sorted({int(log.robot.motor_to_joint[m]) for m in motors})
-        down = contact[:, legs].any(axis=1)
+        down = np.zeros(log.n, dtype=bool)
+        for a, b in merge_gaps(contact[:, legs].any(axis=1), flicker):   # a landing's bounces are one contact
+            down[a:b] = loaded[a:b][:, legs].any()
         state = log.leg_state[: log.n, motors[0]]
         entries = np.flatnonzero((state[1:] == FLIGHT) & (state[:-1] != FLIGHT)) + 1
         for k in entries:

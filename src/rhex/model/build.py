@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 
 import mujoco
@@ -31,7 +33,7 @@ class RobotModel:
     motor_to_joint: np.ndarray   # (6,) model-leg index driven by each motor
     hip_qpos: np.ndarray         # (n_legs,) qpos addresses of the hip hinges
     hip_dof: np.ndarray          # (n_legs,) dof addresses of the hip hinges
-    spring_qpos: np.ndarray      # (n_legs,) qpos addresses of the radial springs
+    spring_qpos: np.ndarray      # (n_legs,) qpos addresses of the leg springs
     spring_dof: np.ndarray
     toe_geoms: np.ndarray        # (n_legs,) geom ids of the toes
     body_geom: int
@@ -58,9 +60,17 @@ class RobotModel:
         return self.model.dof_damping[self.spring_dof].copy()
 
     def static_compression(self) -> float:
-        """Spring compression when standing still on all legs: m*g/(n*k), m the mass above the springs."""
+        """Spring compression when standing still on straight legs: m*g*cos(tilt)/(n*k), m the mass above
+        the springs and tilt the spring axis's (``leg.compliance_angle``), which carries the weight's share
+        along it."""
         p = self.params
-        return p.sprung_mass * p.sim.gravity / p.total_stiffness
+        return p.sprung_mass * p.sim.gravity * math.cos(p.leg.compliance_angle) / p.total_stiffness
+
+    def standing_height(self) -> float:
+        """Body centre height standing still on straight legs: the leg length less the toe's rise,
+        the static compression times cos(tilt)."""
+        p = self.params
+        return p.leg.length - self.static_compression() * math.cos(p.leg.compliance_angle)
 
     def set_standing(self, data: mujoco.MjData, *, hip_angles: np.ndarray | float = 0.0, height: float | None = None,
                      pitch: float = 0.0, velocity: tuple[float, float] = (0.0, 0.0), pitch_rate: float = 0.0) -> None:
@@ -69,7 +79,7 @@ class RobotModel:
         mujoco.mj_resetData(self.model, data)
         q = np.broadcast_to(np.asarray(hip_angles, dtype=float), (self.n_legs,))
         compression = self.static_compression() if height is None else 0.0
-        z = self.params.leg.length - compression if height is None else height
+        z = self.standing_height() if height is None else height
         data.qpos[self.hip_qpos] = q
         data.qpos[self.spring_qpos] = compression
         if self.kind == "sagittal":
