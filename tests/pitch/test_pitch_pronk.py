@@ -11,10 +11,10 @@ from rhex.control.pitch_pronk import BIAS_WINDOW, GyroPitch, PitchControlledPron
 from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT
 from rhex.errors import InputError
 from rhex.experiments.pitch_pronking import factory, timed_trial, trial_settings
-from rhex.params import RobotParams
+from rhex.params import LEG_SETS, RobotParams
 from rhex.sensing.gyro import gyro_preset
 
-PARAMS = RobotParams()
+PARAMS = RobotParams().with_overrides(LEG_SETS["four-bar"])    # pitch-pronk's default legs
 SPEC = gyro_preset("vg941-3d")
 
 
@@ -54,7 +54,8 @@ def test_estimate_tracks_true_pitch_over_a_5_s_pronk():
              + SPEC.quantisation_step_rad_s / 2 * duration + 2 * dt * fast + dt ** 2 / 12 * jerk)
     delayed_error = np.abs(estimate[k0 + lag:] - pitch[k0:n - lag]).max()
     assert delayed_error < bound
-    assert bound < math.radians(1.0)          # meaningful against a pronk's ~8 deg pitch range
+    span = pitch[k0:].max() - pitch[k0:].min()
+    assert bound < 0.1 * span                 # meaningful against the pronk's pitch range (measured 1.06 of 19.8 deg)
     swing = np.abs(pitch[k0:] - pitch[k0 - lag:n - lag]).max()      # the largest pitch change over L
     assert np.abs(estimate[k0:] - pitch[k0:]).max() < bound + swing
 

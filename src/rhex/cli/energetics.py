@@ -8,6 +8,7 @@ from rhex.cli.common import add_run_options, check_out_dir, check_positive, para
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.energetics import PRONK_ANGLE_SHIFTS, WALK_PERIODS, energetics, energetics_figure
+from rhex.params import LEG_SETS, load_params
 
 COLUMNS = ["gait", "parameters", "speed_mps", "power_w", "specific_resistance", "failure"]
 
@@ -20,19 +21,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--duration", type=float, default=8.0, metavar="S", help="simulated time per gait, s (default 8)")
     parser.add_argument("--settle", type=float, default=2.0, metavar="S",
                         help="measure from this long after the start, s (default 2)")
+    parser.add_argument("--legs", choices=list(LEG_SETS), default="four-bar",
+                        help="leg set of the pronking points (default four-bar, RHex's pronking legs, ch. 6); "
+                             "the walking points use the radial legs")
     add_run_options(parser, default_out="runs/energetics")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    params = params_from_args(args)
+    params = load_params(args.params, args.sets)              # walking: the radial legs
+    pronk_params = params_from_args(args)                      # pronking: --legs
     check_positive("--duration", args.duration, maximum=600.0, unit="s")
     if not 0.5 <= args.settle < args.duration - 1.0:
         raise InputError(f"--settle = {args.settle} s is out of range; allowed: 0.5 s to 1 s less than --duration")
     check_out_dir(args.out)
     total = len(WALK_PERIODS) + 1 + len(PRONK_ANGLE_SHIFTS)
     with progress_bar(total, "energetics", "gait") as bar:
-        result = energetics(params, duration=args.duration, settle=args.settle, seed=args.seed,
+        result = energetics(params, pronk_params=pronk_params, duration=args.duration, settle=args.settle, seed=args.seed,
                             progress=lambda i: bar.update(1))
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "energetics.csv", result["points"], COLUMNS)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from rhex.cli.common import check_positive, add_model_option, add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.common import add_legs_option, add_model_option, add_run_options, check_out_dir, check_positive, params_from_args, progress_bar
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.control.pitch_pronk import METHODS
 from rhex.errors import InputError
@@ -39,6 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="give up on a run this long after release, s (default 20)")
     parser.add_argument("--gain-scale", type=float, default=1.0, metavar="X",
                         help="multiply every feedback gain by X (default 1: the physically chosen gains)")
+    add_legs_option(parser)
     add_run_options(parser, default_out="runs/pitch-pronk")
     parser.set_defaults(func=run)
 

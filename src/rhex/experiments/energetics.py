@@ -35,9 +35,11 @@ PRONK_ANGLE_SHIFTS = (-4.0, -2.0, 0.0, 2.0, 4.0)  # deg added to Table 7's touch
 THESIS_PRONK_EPSILON = 1.85                      # Table 6 mean (§4.6)
 
 
-def energetics(params: RobotParams, *, duration: float = 8.0, settle: float = 2.0, seed: int = 0,
-               progress: Callable[[int], None] | None = None) -> dict:
-    """Walking and pronking points (speed, power, ε) and the comparison the thesis draws (§4.8)."""
+def energetics(params: RobotParams, *, pronk_params: RobotParams | None = None, duration: float = 8.0,
+               settle: float = 2.0, seed: int = 0, progress: Callable[[int], None] | None = None) -> dict:
+    """Walking (on ``params``) and pronking (on ``pronk_params``, default ``params``: RHex pronked on its
+    four-bar legs, ch. 6) points (speed, power, ε) and the comparison the thesis draws (§4.8)."""
+    pronk_params = params if pronk_params is None else pronk_params
     rows = []
     walks = [("walk", f"period {T:g} s, duty 0.5, sweep 45 deg", TripodGait(T, 0.5, math.radians(45), 0.0))
              for T in WALK_PERIODS] + [("walk", "RHexLib (0.53 s, duty 0.6226, sweep 40 deg)", RHEXLIB_GAIT)]
@@ -49,7 +51,7 @@ def energetics(params: RobotParams, *, duration: float = 8.0, settle: float = 2.
     for shift in PRONK_ANGLE_SHIFTS:
         front = replace(TABLE7_FRONT, touchdown_angle=TABLE7_FRONT.touchdown_angle + math.radians(shift))
         back = replace(TABLE7_BACK, touchdown_angle=TABLE7_BACK.touchdown_angle + math.radians(shift))
-        log = Simulation(params, "3d", seed=seed).run(PronkController(params, front, back), duration)
+        log = Simulation(pronk_params, "3d", seed=seed).run(PronkController(pronk_params, front, back), duration)
         summary = gait_summary(log, start=settle)
         label = "Table 7" if shift == 0 else f"Table 7, touchdown angles {shift:+g} deg"
         rows.append(_row("pronk", label, summary))

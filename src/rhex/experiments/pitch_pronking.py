@@ -24,15 +24,13 @@ run after the start if it never crossed both lines):
 * disturbed sweep: a front or rear leg's contact during which its hip turns
   forwards (toe moving ahead) faster than ``REVERSAL_SPEED``.
 
-What it shows (``rhex pitch-pronk --runs 10``, seed 0; with ``--set leg.damping=8.14 --set
-leg.stiffness=2076``): no feedback 0 / 10 (4 / 10), kinematic 0 / 10 (2 / 10), plane 0 / 10
-(0 / 10). Kinematic feedback at these gains asks |N| ~ 3-5 N*m, a few tenths of a N*m per hip: the
-gait barely changes, sweep reversals rise a little (0.23 -> 0.30 of front/rear stances on the
-variant). The plane feedback dives nose down (pitch ranges 50-150 deg; the body strikes the
-floor, flips or stalls): in the pronk a constant front-toes-first plane pitches the robot nose
-DOWN (+1 deg: mean pitch +4 deg), the reverse of the drop test, so the drop test's sign is
-positive feedback here. Toe slip hardly
-changes (skids ~1-2 % of contacts for every method).
+What it shows (``rhex pitch-pronk --runs 10``, seed 0, on the four-bar pronking legs): no
+feedback 10 / 10 at 1.00 m/s, kinematic 10 / 10 at 1.01 m/s, plane 9 / 10 at 0.78 m/s. Kinematic
+feedback at these gains asks |N| ~ 4.6 N*m, a few tenths of a N*m per hip: the pitch range hardly
+changes (-0.4 deg of 17 deg) and sweep reversals rise a little (0.07 -> 0.10 of front/rear
+stances). The plane feedback narrows the pitch range by 3.3 deg, but slows the gait by a fifth
+and loses a run; reversals rise to 0.12. Toe slip hardly changes (skids 0.4-2 % of contacts for
+every method). As in §5.5, neither method makes the open-loop pronk better.
 """
 
 from __future__ import annotations
