@@ -19,7 +19,7 @@ from rhex.experiments.attitude_trials import (
     attitude_trials,
     room_trial_log,
 )
-from rhex.params import RobotParams
+from rhex.params import LEG_SETS, RobotParams
 from rhex.simulation import Simulation
 
 DEG = math.pi / 180
@@ -84,15 +84,16 @@ def test_trial_truth_needs_a_3d_log():
 
 
 def test_pronking_trials_report_table5_statistics_and_saturation():
-    settings = AttitudeTrialSettings(trials=2, short_s=5.0, long_s=6.0)
-    result, curves = attitude_trials(RobotParams(), motion=MOTIONS["pronk"][0], gyros=["env-05h", "vg941-3d"],
+    settings = AttitudeTrialSettings(trials=2, short_s=5.0, long_s=20.0)
+    four_bar = RobotParams().with_overrides(LEG_SETS["four-bar"])         # the pronking legs, the command's default
+    result, curves = attitude_trials(four_bar, motion=MOTIONS["pronk"][0], gyros=["env-05h", "vg941-3d"],
                                      settings=settings, motion_name="pronk")
     assert [t["duration_s"] for t in result["trials"]["short"]] == [5.0, 5.0]
     assert result["spec_limit_deg"] == pytest.approx(0.25)
     for slug in ("env-05h", "vg941-3d"):
         gyro = result["gyros"][slug]
         for variant in VARIANTS:
-            for length, duration in (("short", 5.0), ("long", 6.0)):
+            for length, duration in (("short", 5.0), ("long", 20.0)):
                 entry = gyro[variant][length]
                 assert entry["duration_s"] == duration
                 assert {"pitch_rms_deg", "yaw_rms_deg", "roll_rms_deg", "tilt_rms_deg", "pitch_max_deg"} <= set(entry)
@@ -105,8 +106,9 @@ def test_pronking_trials_report_table5_statistics_and_saturation():
     assert max(env["saturation"]["short"]["peak_dps"]) > 80.0
     assert env["uncalibrated"]["meets_spec"] is False
     assert any("range:" in reason for reason in env["uncalibrated"]["failure_reasons"])
-    # The fusion keeps the ENV-05H's tilt far below the integration's.
-    assert env["fusion"]["short"]["tilt_max_deg"] < env["calibrated"]["short"]["tilt_max_deg"]
+    # Over the 20 s trial the fusion keeps the ENV-05H's tilt far below the integration's (measured 3.4 against
+    # 68 deg at the end; over the 5 s trials the two are alike, the windowed gravity update needs time).
+    assert env["fusion"]["long"]["tilt_rms_deg"] < 0.2 * env["calibrated"]["long"]["tilt_rms_deg"]
     # The floor: integrating the true rates.
     assert result["reference"]["short"]["pitch_rms_deg"] < 0.1
 

@@ -20,6 +20,7 @@ from rhex.experiments.attitude_trials import (
     attitude_trials,
     plot_error_growth,
 )
+from rhex.params import LEG_SETS
 from rhex.sensing.accelerometer import ACCELEROMETER_PRESETS, accelerometer_preset
 from rhex.sensing.gyro import PRESETS, gyro_preset
 
@@ -49,6 +50,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--accelerometer", default="mems-10g", metavar="NAME",
                         help=f"accelerometer preset for the fusion ({', '.join(ACCELEROMETER_PRESETS)}; default mems-10g)")
     parser.add_argument("--unit-seed", type=int, default=0, help="which manufactured gyro and accelerometer units (default 0)")
+    parser.add_argument("--legs", choices=list(LEG_SETS), default=None,
+                        help="leg set (default: four-bar, RHex's pronking legs, for the pronking motions; radial for "
+                             "stand and tripod)")
     add_run_options(parser, default_out="runs/attitude-trials")
     parser.set_defaults(func=run)
 
@@ -60,6 +64,8 @@ def _gyros(name: str) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.legs is None:
+        args.legs = "four-bar" if args.controller.startswith("pronk") else "radial"
     params = params_from_args(args)
     gyros = _gyros(args.gyro)
     accelerometer_preset(args.accelerometer)

@@ -24,7 +24,8 @@ to the robot's, so each omission of Eq. 10 and each reading is priced.
 Walking: ``rhex.control.tripod.TripodWalk(params)`` (the alternating tripod
 on a Buehler clock, §1.3, Fig. 3) with its defaults on the 3D model.
 Pronking: ``rhex.control.pronk.PronkController(params)`` with its defaults on
-the sagittal model. Both start standing and are under way by ANALYSIS_START.
+the sagittal model, on the pronking run's own parameters (RHex pronked on its
+four-bar legs, ch. 6). Both start standing and are under way by ANALYSIS_START.
 """
 
 from __future__ import annotations
@@ -63,13 +64,14 @@ FIGURE_WINDOW = 1.0      # s of leg 1 on the time plots (chosen: a few strides, 
 RUNS: dict[str, tuple[str, type[Controller]]] = {"walking": ("3d", TripodWalk), "pronking": ("sagittal", PronkController)}
 
 
-def record_runs(params: RobotParams, duration: float, seed: int,
+def record_runs(params: dict[str, RobotParams], duration: float, seed: int,
                 progress: Callable[[float], None] | None = None) -> dict[str, RunLog]:
-    """Simulate the walking and the pronking run (``duration`` s each); ``progress`` gets simulated seconds so far."""
+    """Simulate the walking and the pronking run (``duration`` s each, each on its ``params[name]``);
+    ``progress`` gets simulated seconds so far."""
     logs = {}
     for i, (name, (kind, controller)) in enumerate(RUNS.items()):
         report = None if progress is None else (lambda t, done=i * duration: progress(done + t))
-        logs[name] = Simulation(params, kind, seed=seed).run(controller(params), duration, progress=report)
+        logs[name] = Simulation(params[name], kind, seed=seed).run(controller(params[name]), duration, progress=report)
     return logs
 
 
@@ -185,10 +187,13 @@ def analyse_run(name: str, log: RunLog, params: RobotParams, sensor: HallCurrent
 
 
 def current_validation(params: RobotParams, duration: float = 5.0, seed: int = 0,
-                       progress: Callable[[float], None] | None = None) -> tuple[dict[str, RunAnalysis], dict[str, RunLog]]:
-    """Both runs, recorded and analysed; each run's sensors draw from their own seeded stream."""
-    logs = record_runs(params, duration, seed, progress)
-    analyses = {name: analyse_run(name, log, params, HallCurrentSensor(rng=np.random.default_rng([seed, i])))
+                       progress: Callable[[float], None] | None = None, *, pronk_params: RobotParams | None = None
+                       ) -> tuple[dict[str, RunAnalysis], dict[str, RunLog]]:
+    """Both runs (the pronk on ``pronk_params``, default ``params``), recorded and analysed; each run's
+    sensors draw from their own seeded stream."""
+    runs = {"walking": params, "pronking": params if pronk_params is None else pronk_params}
+    logs = record_runs(runs, duration, seed, progress)
+    analyses = {name: analyse_run(name, log, runs[name], HallCurrentSensor(rng=np.random.default_rng([seed, i])))
                 for i, (name, log) in enumerate(logs.items())}
     return analyses, logs
 
