@@ -8,7 +8,7 @@ import pytest
 
 from rhex.control.pronk import STATES, PronkController
 from rhex.experiments.drop_test import DropSettings, drop_test
-from rhex.experiments.gait import Hops
+from rhex.experiments.gait import Hops, toe_stubs
 from rhex.experiments.stance_energy import stance_energy
 from rhex.experiments.touchdown_eval import touchdown_performance
 from rhex.model import slip
@@ -29,6 +29,8 @@ def test_ten_seconds_of_pronking_stay_upright_and_stop_standing():
     assert speed == pytest.approx(0.97, rel=0.2)                         # Table 6's 0.97 m/s +- 20 %; measured 0.99
     hops = Hops.of(log, 1.0)
     assert len(hops.flight) > 20                                         # it leaves the ground, repeatedly
+    stubs = [k * log.period for k in toe_stubs(log) if k * log.period < 9.0]   # pronking, before the stop:
+    assert len(stubs) == 1 and stubs[0] < 1.0                            # one stub, at 0.77 s in the start-up
     assert np.all(log.leg_state[-1] == STATES.index("stand"))            # and ends standing
     assert np.all(np.abs(log.qpos[-1, log.robot.hip_qpos]) < np.radians(3))
     # at rest on its springs: over the last 0.2 s the body sits at its standing height (the leg length less

@@ -86,6 +86,6 @@ def run(args: argparse.Namespace) -> int:
             ]
         print(format_table(rows, ["quantity", "value", "unit"],
                            title=f"rhex pronk: {args.model} model, {summary['window_s']:.1f} s after start-up"))
-        print(f"failure: {summary['failure'] or 'none'}")
+        print(f"failure: {summary['failure'] or 'none'} ({summary['toe_stubs']} toe stubs in the run)")
         print(f"wrote {args.out}/timeseries.csv, run.json and 4 figures")
     return exit_status(log, args.out)

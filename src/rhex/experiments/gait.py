@@ -99,9 +99,9 @@ def failure(log: RunLog, after: float = 0.0, stubs_after: float | None = None) -
     struck = np.flatnonzero(log.body_clearance()[k_after:] <= 0.0) + k_after
     if struck.size:
         events.append((struck[0], "the body hit the floor"))
-    stub = _first_stub(log, pose["vx_mps"], k_stubs)
-    if stub is not None:
-        events.append((stub, "toe stub: a retracting toe hit the floor and cost over 0.15 m/s of forward speed"))
+    stubs = toe_stubs(log, k_stubs)
+    if stubs:
+        events.append((stubs[0], "toe stub: a retracting toe hit the floor and cost over 0.15 m/s of forward speed"))
     if not log.complete:
         events.append((n - 1, str(log.failure)))
     if not events:
@@ -110,20 +110,30 @@ def failure(log: RunLog, after: float = 0.0, stubs_after: float | None = None) -
     return k * log.period, why
 
 
-def _first_stub(log: RunLog, vx: np.ndarray, start: int = 0) -> int | None:
-    """Index of the first toe stub at or after ``start``, or None."""
+def toe_stubs(log: RunLog, start: int = 0) -> list[int]:
+    """Log rows where a toe stub begins, at or after row ``start``, in time order (module docstring). A toe
+    chattering on the floor touches it many times in one stub: touches less than MIN_FLIGHT after the
+    previous one are the same stub."""
     rob = log.robot
+    vx = log.body_pose()["vx_mps"]
     hip_speed = log.qvel[: log.n][:, rob.hip_dof]
     contact = log.contact()
-    first = None
+    flicker = int(round(MIN_FLIGHT / log.period))
+    touches = []
     for j in range(rob.n_legs):
         for a, b in intervals(contact[:, j]):
             if a < start or hip_speed[a:b, j].min() >= SWING_SPEED:
                 continue
-            after = min(b + int(round(MIN_FLIGHT / log.period)), log.n)
-            if vx[a] - vx[a:after].min() > STUB_SPEED_LOSS and (first is None or a < first):
-                first = a
-    return first
+            after = min(b + flicker, log.n)
+            if vx[a] - vx[a:after].min() > STUB_SPEED_LOSS:
+                touches.append(a)
+    stubs: list[int] = []
+    last = -flicker
+    for a in sorted(touches):
+        if not stubs or a - last >= flicker:
+            stubs.append(a)
+        last = a
+    return stubs
 
 
 def describe_failure(found: tuple[float, str] | None) -> str:
@@ -156,6 +166,7 @@ def gait_summary(log: RunLog, *, start: float = 1.0, end: float | None = None) -
         "pitch_deg": value_range(np.degrees(pose["pitch_rad"][k0:n])),
         **(_lateral(pose, k0, n, duration) if log.robot.kind == "3d" else {}),
         "failure": describe_failure(failure(log)),
+        "toe_stubs": len(toe_stubs(log)),                    # over the whole run, as the failure
     }
 
 
