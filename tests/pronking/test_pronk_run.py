@@ -6,7 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from rhex.control.pronk import STATES, PronkController
+from rhex.control.interface import Sensors
+from rhex.control.pronk import STATES, PronkController, ServoGains
 from rhex.experiments.drop_test import DropSettings, drop_test
 from rhex.experiments.gait import Hops, toe_stubs
 from rhex.experiments.stance_energy import stance_energy
@@ -110,3 +111,14 @@ def test_stance_energy_balance_creates_no_energy():
     assert balance["damping_loss_j"]["mean"] > 0.5                         # the legs' dampers do take energy
     assert balance["other_losses_j"]["mean"] > -0.05
     assert balance["touchdown_vertical_speed_mps"]["mean"] < 0 < balance["liftoff_vertical_speed_mps"]["mean"]
+
+
+def test_integer_gains_keep_their_fractional_phases():
+    """ServoGains given as whole numbers still switch to a phase's fractional gains (the per-leg gain arrays
+    are float: integer arrays used to truncate every kd to 0)."""
+    ctl = PronkController(P, gains=ServoGains(stance_kp=4, stance_kd=0, flight_kp=4, flight_kd=0.06), airborne=True)
+    sensors = Sensors()
+    sensors.bus_voltage = 24.0
+    ctl.reset(sensors)
+    ctl.step(sensors)                                    # airborne: both groups in flight
+    assert np.all(ctl.kd == 0.06) and np.all(ctl.kp == 4.0)

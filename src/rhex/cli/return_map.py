@@ -14,8 +14,8 @@ from rhex.errors import InputError
 from rhex.experiments.return_map import restitution_figure, return_map
 from rhex.params import TABLE9_LEG_DAMPING, LegParams
 
-COLUMNS = ["forward_speed_mps", "compliance_angle_deg", "damping_nspm", "damping_ratio", "touchdown_vz_mps", "liftoff_vx_mps",
-           "liftoff_vz_mps", "liftoff_pitch_deg", "stance_time_ms", "restitution", "passive_restitution"]
+COLUMNS = ["forward_speed_mps", "compliance_angle_deg", "damping_nspm", "damping_ratio", "touchdown_vz_mps",
+           "liftoff_vx_mps", "liftoff_vz_mps", "liftoff_pitch_deg", "stance_time_ms", "restitution", "passive_restitution"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

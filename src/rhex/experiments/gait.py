@@ -130,7 +130,7 @@ def toe_stubs(log: RunLog, start: int = 0) -> list[int]:
     stubs: list[int] = []
     last = -flicker
     for a in sorted(touches):
-        if not stubs or a - last >= flicker:
+        if a - last >= flicker:
             stubs.append(a)
         last = a
     return stubs

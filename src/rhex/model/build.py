@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 
 import mujoco
@@ -61,8 +60,8 @@ class RobotModel:
 
     def static_compression(self) -> float:
         """Spring compression when standing still on straight legs: m*g*cos(tilt)/(n*k), m the mass above
-        the springs and tilt the spring axis's (``leg.compliance_angle``), which carries the weight's share
-        along it."""
+        the springs and tilt the spring axis's tilt (``leg.compliance_angle``): each spring carries its
+        share of the weight's component along its axis."""
         p = self.params
         return p.sprung_mass * p.sim.gravity * math.cos(p.leg.compliance_angle) / p.total_stiffness
 
