@@ -10,7 +10,7 @@ from rhex.control import HoldPosture
 from rhex.experiments.drop_test import run_drop
 from rhex.model import build_model
 from rhex.model.surfaces import SURFACES
-from rhex.params import RobotParams
+from rhex.params import LEG_SETS, RobotParams
 from rhex.simulation import InitialState, Simulation
 
 P = RobotParams()
@@ -40,7 +40,7 @@ def test_model_structure():
 
 
 @pytest.mark.parametrize("kind", ["sagittal", "3d"])
-@pytest.mark.parametrize("tilt", [0.0, P.leg.compliance_angle])
+@pytest.mark.parametrize("tilt", [0.0, LEG_SETS["four-bar"]["leg.compliance_angle"]])
 def test_static_compression_is_mg_cos_tilt_over_nk(kind, tilt):
     """Standing on straight legs, each spring carries its share of the weight's component along its axis."""
     p = P.with_overrides({"leg.compliance_angle": tilt})
@@ -49,7 +49,7 @@ def test_static_compression_is_mg_cos_tilt_over_nk(kind, tilt):
     sprung = p.body.mass + 6 * (p.leg.mass - p.leg.toe_mass)
     expected = sprung * p.sim.gravity * math.cos(tilt) / (6 * p.leg.stiffness)
     compression = log.qpos[log.n - 1, sim.robot.spring_qpos]
-    np.testing.assert_allclose(compression, expected, rtol=0.03)      # the rear legs carry 2.5 % more when tilted
+    np.testing.assert_allclose(compression, expected, rtol=0.03)      # tilted, the legs differ by up to 2.2 %
     assert log.body_pose()["z_m"][-1] == pytest.approx(sim.robot.standing_height(), abs=1e-4)
 
 

@@ -51,7 +51,7 @@ def test_radial_leg_drop_stance_time_matches_eq20_and_the_damped_spring_mass():
     stance = np.array(result["stance_time_ms"]["per_drop"])
     eq20 = slip.stance_time(P.total_mass, 6 * P.leg.stiffness) * 1e3
     assert result["eq20_ms"] == pytest.approx(eq20)
-    assert abs(stance.mean() - eq20) / eq20 < 0.10                    # measured +7.9 %: gravity lengthens it
+    assert abs(stance.mean() - eq20) / eq20 < 0.05                    # measured +3.5 %
     assert np.all((stance >= 82) & (stance <= 94))                    # Table 8's range
     damped = np.array([d["damped_model_ms"] for d in result["drops"]])
     np.testing.assert_allclose(stance, damped, rtol=0.05)            # spring-mass with gravity and damping

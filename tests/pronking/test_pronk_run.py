@@ -35,7 +35,7 @@ def test_ten_seconds_of_pronking_stay_upright_and_stop_standing():
     assert np.all(log.leg_state[-1] == STATES.index("stand"))            # and ends standing
     assert np.all(np.abs(log.qpos[-1, log.robot.hip_qpos]) < np.radians(3))
     # at rest on its springs: over the last 0.2 s the body sits at its standing height (the leg length less
-    # the toe's static rise, 5.3 mm * cos(tilt)), its fore-aft rocking has died down to below 0.06 m/s
+    # the toe's static rise, 5.7 mm * cos(tilt) = 4.7 mm), its fore-aft rocking has died down to below 0.06 m/s
     # and every toe is on the floor
     standing = log.robot.standing_height()
     assert np.abs(pose["z_m"][-200:] - standing).max() < 2e-3
@@ -94,11 +94,15 @@ def test_touchdown_detection_against_true_contact():
     assert perf["latency_ms"]["median"] <= perf["latency_ms"]["p95"] < stance_ms        # measured 70 ms
 
 
-def test_drop_test_under_the_pronking_stance_controller_lies_in_table8():
-    """Landing from a drop, the controller detects touchdown and protracts; the stance stays spring-mass-like."""
-    result = drop_test(P, DropSettings(drops=3), controller="pronk")
+@pytest.mark.parametrize("legs, low, high", [("radial", 82.0, 94.0),                  # Table 8's range
+                                             ("four-bar", 0.9 * 85.1, 1.1 * 85.1)])     # Table 8's mean +- 10 %
+def test_drop_test_under_the_pronking_stance_controller_stays_near_table8(legs, low, high):
+    """Landing from a drop, the controller detects touchdown and protracts; the stance stays spring-mass-like.
+    Radial legs: within Table 8's 82-94 ms (measured 82.0-88.5 ms over ten drops). Four-bar legs: their tilted
+    springs slide the toes as they unload and end the stance sooner, 78-84 ms; the issue's +-10 % band."""
+    result = drop_test(RobotParams().with_overrides(LEG_SETS[legs]), DropSettings(drops=3), controller="pronk")
     stance = np.array(result["stance_time_ms"]["per_drop"])
-    assert np.all(np.abs(stance - 85.1) < 0.1 * 85.1)                  # Table 8's 85.1 ms +- 10 %; measured 78-84 ms
+    assert np.all((stance >= low) & (stance <= high)), stance
     assert result["settings"]["controller"] == "pronk"
 
 

@@ -57,9 +57,10 @@ def test_simulated_drop_rebounds_like_the_damped_spring_mass(damping):
 
 def test_return_map_command(run, tmp_path):
     """The README's findings. On the four-bar legs (spring tilted 34 deg) the stance takes 0.6 and 1.0 m/s
-    touchdowns to about 1 m/s, Table 6's speed; on radial legs it takes both to about 0.8 m/s. With Table 9's
-    damping per leg no stance gives back 80 % of its vertical speed; read as the six legs' together every
-    four-bar stance gives back more than it took."""
+    touchdowns to about 1 m/s, Table 6's speed; on radial legs it takes both to about 0.8 m/s (with Table 9's
+    damping per leg, from 1 m/s the robot falls back). With Table 9's damping per leg no stance gives back
+    80 % of its vertical speed; read as the six legs' together every four-bar stance gives back more than it
+    took. Every stance that holds its speed gives back more than passive radial legs would."""
     status, out, _ = run("return-map", "--damping", "16.28", "--damping", "2.7133", "--compliance-angle", "0",
                          "--compliance-angle", "34.38", "--forward-speed", "0.6", "--forward-speed", "1.0",
                          "--out", tmp_path, "--json")
@@ -79,6 +80,11 @@ def test_return_map_command(run, tmp_path):
         for r in (per_leg, together):                                        # measured 0.99-1.03 m/s
             assert 0.95 < r["liftoff_vx_mps"] < 1.1
         assert 0.7 < at[v, 0, 2.7133]["liftoff_vx_mps"] < 0.85               # radial: measured 0.77
+    held = [r for r in rows if r["liftoff_vx_mps"] is not None and r["liftoff_vx_mps"] > 0.5]
+    assert len(held) == 7 and all(r["restitution"] > r["passive_restitution"] for r in held)   # the hips add
+    radial = at[0.6, 0, 16.28]                                   # Table 9's radial leg: the hop dies, ~0.8 m/s
+    assert radial["restitution"] < 0.8 and 0.7 < radial["liftoff_vx_mps"] < 0.9       # measured 0.63, 0.82
+    assert at[1.0, 0, 16.28]["liftoff_vx_mps"] < 0.5             # from 1 m/s it falls back (measured -0.55 m/s)
     assert {"return_map.csv", "return_map.json", "restitution.png"} <= {f.name for f in tmp_path.iterdir()}
 
 

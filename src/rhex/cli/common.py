@@ -44,7 +44,8 @@ def exit_status(log: RunLog, out: Path) -> int:
 
 
 def params_from_args(args: argparse.Namespace) -> RobotParams:
-    """The parameters after --params and --set; also checks --seed where the command has one."""
+    """The parameters: the defaults, the --legs set where the command has one (else radial), then --params
+    and --set; also checks --seed where the command has one."""
     if getattr(args, "seed", 0) < 0:
         raise InputError(f"--seed = {args.seed} is out of range; allowed: 0 or more")
     return load_params(args.params, args.sets, getattr(args, "legs", "radial"))

@@ -70,7 +70,8 @@ def run_validate(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "current_validation.csv", [{**r, **b} for r, b in zip(rows, budget_rows)],
               COLUMNS + BUDGET_COLUMNS[1:])
-    record = {**result, "record": run_record(params, seed=args.seed)}
+    record = {**result, "record": run_record(params, seed=args.seed, pronking_params=pronk_params.to_dict(),
+                                             pronking_legs=args.legs)}
     (args.out / "current_validation.json").write_text(dumps_json(record) + "\n")
     figures = write_figures(analyses, args.out, args.seed)
     if args.json:

@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(result["drops"], COLUMNS, title="Drop test (Table 8): stance time from toe contact"))
     s = result["stance_time_ms"]
     print(f"stance time {s['mean']:.1f} +- {s['std']:.1f} ms (std); Eq. 20 pi*sqrt(m/k) = {result['eq20_ms']:.1f} ms; "
-          f"damped spring-mass with gravity = {result['damped_model_ms']['mean']:.1f} ms; "
-          f"Table 8: {result['table8_ms']['mean']:.1f} +- {result['table8_ms']['std']:.1f} ms")
+          + (f"damped spring-mass with gravity = {result['damped_model_ms']['mean']:.1f} ms; "
+             if result["damped_model_ms"]["mean"] is not None else "damped spring-mass: radial legs only; ")
+          + f"Table 8: {result['table8_ms']['mean']:.1f} +- {result['table8_ms']['std']:.1f} ms")
     return 0

@@ -13,7 +13,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("params", help="show the robot's parameters", description="The robot's parameter set.")
     sub = parser.add_subparsers(dest="params_command", metavar="SUBCOMMAND", required=True)
     show = sub.add_parser("show", help="print every parameter with its value, unit, allowed range and source",
-                          description="Print every parameter (after any --params/--set overrides) with unit, "
+                          description="Print every parameter (after the --legs set and any --params/--set overrides) with unit, "
                                       "allowed range and source.")
     add_legs_option(show, default="radial")
     add_param_options(show)

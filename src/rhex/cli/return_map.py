@@ -25,7 +25,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Land the robot level at --forward-speed and --vertical-speed with its legs at the Table 7 "
                     "touchdown angles under the pronking controller and run one stance, once per --damping value "
                     "(N*s/m per leg; default: Table 9's 16.28 read per leg, per leg pair and for the six legs "
-                    "together) and --compliance-angle (deg; default: the radial leg and the parameters' tilt). "
+                    "together, and the parameters' own) and --compliance-angle (deg; default: the radial leg and "
+                    "the parameters' tilt); each replaces the parameters' value for its stance. "
                     "A sustained pronk needs a vertical restitution (liftoff over touchdown speed) of 1 and the "
                     "forward speed kept; the passive radial spring-mass rebound is shown beside it.")
     parser.add_argument("--forward-speed", type=float, action="append", metavar="M/S",
@@ -33,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--vertical-speed", type=float, default=-0.6, metavar="M/S",
                         help="vertical speed at touchdown, m/s, negative (default -0.6, Fig. 45's -0.57)")
     parser.add_argument("--damping", type=float, action="append", metavar="NS/M",
-                        help="leg damping per leg, N*s/m (repeatable; default 16.28, 8.14 and 2.71)")
+                        help="leg damping per leg, N*s/m (repeatable; default 16.28, 8.14, 2.71 and the parameters')")
     parser.add_argument("--compliance-angle", type=float, action="append", metavar="DEG",
                         help="tilt of the leg spring's axis, deg (repeatable; default 0 and the parameters')")
     add_model_option(parser)
@@ -45,7 +46,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     speeds = args.forward_speed or [1.0]
-    dampings = args.damping or [TABLE9_LEG_DAMPING, TABLE9_LEG_DAMPING / 2, TABLE9_LEG_DAMPING / 6]
+    dampings = args.damping or sorted({TABLE9_LEG_DAMPING, TABLE9_LEG_DAMPING / 2, TABLE9_LEG_DAMPING / 6,
+                                        params.leg.damping}, reverse=True)
     tilts_deg = args.compliance_angle or sorted({0.0, math.degrees(params.leg.compliance_angle)})
     for v in speeds:
         if not (math.isfinite(v) and 0.0 <= v <= 2.0):

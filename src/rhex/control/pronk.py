@@ -28,7 +28,7 @@ stance kp 3.5-4.5, kd 0.03-0.05, flight kp 3-5, kd 0.05-0.08 and spring tilt
 0.55-0.65 rad each give 20-25 of 25 speed trials.
 
 On the radial legs of Table 9 as read (16.28 N*s/m per leg) this plant does
-not pronk with Table 7 at any gains tried: a stance gives back at most ~0.7 of
+not pronk with Table 7 at any gains tried: a stance gives back at most ~0.6 of
 its vertical speed and the sweep holds ~0.8 m/s (:mod:`rhex.experiments.return_map`).
 """
 

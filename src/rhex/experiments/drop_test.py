@@ -5,7 +5,8 @@ angle; the stance time runs from the first toe touching the floor to the last
 toe leaving it (the thesis read both from 1000 frame/s video). Each drop
 varies the height and pitch a little (seeded). The drop height matters:
 gravity lengthens the stance and damping shortens it, which Eq. 20 leaves out;
-from 5 cm the damped spring-mass with gravity gives 96 ms, from 40 cm 82 ms,
+for radial legs with Table 9's damping per leg, the damped spring-mass with
+gravity gives 96 ms from 5 cm and 82 ms from 40 cm,
 so Table 8's 82-94 ms spread is what a hand-held drop's height spread gives.
 The default, 25 +- 5 cm, is a short drop whose gravity correction is small.
 """
@@ -120,7 +121,7 @@ def run_drop(sim: Simulation, controller: Controller, *, height: float, pitch: f
 
 def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, kind: str = "sagittal",
               controller: str = "hold", progress: Callable[[int], None] | None = None) -> dict:
-    """Run the drops and compare their stance time with Eq. 20, the damped model and Table 8.
+    """Run the drops and compare their stance time with Eq. 20, the damped model (radial legs) and Table 8.
 
     ``controller``: "hold" keeps the hips at ``settings.leg_angle``; "pronk" drops the robot with the
     pronking controller in flight, legs at the Table 7 touchdown angles, so the stance is its
@@ -149,8 +150,9 @@ def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, k
             progress(i + 1)
     stance_ms = np.array([d.stance_time * 1e3 for d in drops])
     k_total = params.total_stiffness
+    radial = params.leg.compliance_angle == 0.0        # the damped spring-mass describes a radial leg only
     damped = [slip.drop_stance_time(params.sprung_mass, k_total, 6 * params.leg.damping, params.sim.gravity, d.height) * 1e3
-              for d in drops]
+              if radial else None for d in drops]
     return {
         "drops": [{"drop": i + 1, "height_m": d.height, "pitch_deg": math.degrees(d.pitch),
                    "touchdown_ms": d.touchdown * 1e3, "liftoff_ms": d.liftoff * 1e3,
@@ -158,7 +160,7 @@ def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, k
                   for i, (d, m) in enumerate(zip(drops, damped))],
         "stance_time_ms": {**{k: v for k, v in mean_std(stance_ms).items() if k != "n"}, "per_drop": stance_ms.tolist()},
         "eq20_ms": slip.stance_time(params.total_mass, k_total) * 1e3,
-        "damped_model_ms": {"mean": float(np.mean(damped))},
+        "damped_model_ms": {"mean": float(np.mean(damped)) if radial else None},
         "table8_ms": {**mean_std(TABLE8_STANCE_MS), "min": min(TABLE8_STANCE_MS), "max": max(TABLE8_STANCE_MS)},
         "settings": {"drops": settings.drops, "height_m": settings.height, "height_spread_m": settings.height_spread,
                      "pitch_spread_deg": math.degrees(settings.pitch_spread),

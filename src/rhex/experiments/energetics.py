@@ -64,7 +64,9 @@ def energetics(params: RobotParams, *, pronk_params: RobotParams | None = None, 
             "pronking_cheaper": bool(best_pronk < best_walk), "thesis": {"pronking_epsilon": THESIS_PRONK_EPSILON,
                                                                         "pronking_cheaper": True},
             "settings": {"model": "3d", "surface": params.ground.surface, "duration_s": duration,
-                         "settle_s": settle, "seed": seed}}
+                         "settle_s": settle, "seed": seed,
+                         "pronking_leg": {"damping_nspm": pronk_params.leg.damping,
+                                          "compliance_angle_deg": math.degrees(pronk_params.leg.compliance_angle)}}}
 
 
 def _row(gait: str, label: str, summary: dict) -> dict:
