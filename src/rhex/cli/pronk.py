@@ -86,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
             ]
         print(format_table(rows, ["quantity", "value", "unit"],
                            title=f"rhex pronk: {args.model} model, {summary['window_s']:.1f} s after start-up"))
-        print(f"failure: {summary['failure'] or 'none'} ({summary['toe_stubs']} toe stubs in the run)")
+        stubs = summary["toe_stubs"]
+        print(f"failure: {summary['failure'] or 'none'} ({stubs} toe stub{'' if stubs == 1 else 's'} in the run)")
         print(f"wrote {args.out}/timeseries.csv, run.json and 4 figures")
     return exit_status(log, args.out)
