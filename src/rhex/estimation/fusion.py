@@ -26,7 +26,7 @@ the vertical bias from noise.
 
 The gravity measurement. A pronking robot's specific force is gravity only on
 average: in flight it reads 0 g, in stance up to 3 g, and the samples that
-happen to read 1 g are not gravity-aligned either (on the simulated 3D pronk,
+happen to read 1 g are not gravity-aligned either (on the radial legs' 3D pronk,
 even the samples within 5 % of g and 2° of the true vertical are biased
 0.45° in pitch, and that bias grows to 3° with looser gates, because they
 come from one part of the stance). Averaged over whole hops, though, the
@@ -99,9 +99,11 @@ class FusionSettings:
     rate_error_fraction: float = 0.01                 # chosen: ε, twice Table 4's best nonlinearity (0.5 % FS)
     rate_error_time_s: float = 0.1                    # chosen: τ_ε, half a hop of the Table 7 pronk
     window_s: float = 1.0                             # chosen: five hops of the Table 7 pronk (5.3 Hz) per gravity update
-    dynamic_tilt_rad_per_g: float = 0.023             # chosen: κ, measured on the 3D pronk: 1.3° rms at s = 0.97 g
+    dynamic_tilt_rad_per_g: float = 0.023             # chosen: κ, measured on the radial legs' 3D pronk: 1.3° rms at s = 0.97 g
+                                                      # (the four-bar legs' pronk: 0.72-0.89° rms at s = 1.5 g, κ ≈ 0.010)
     turn_speed_m_s: float = 1.0                       # chosen: v, about Table 6's pronking speed 0.97 m/s
     magnitude_gate: float = 0.1                       # chosen: the 3D pronk's 1 s windows depart at most 6.8 % from g
+                                                      # (radial legs; 3.4 % on the four-bar legs)
     innovation_gate: float = CHI2_2DOF_999            # chosen: reject one window in a thousand when the model holds
     divergence_s: float = 3.0                         # chosen: 3 s of steady windows all χ²-rejected mean divergence
     initial_attitude_std_rad: float = 0.01            # chosen: the known starting orientation (§3.7) to about 0.6°
