@@ -242,8 +242,9 @@ class RoomCircuit(PronkController):
     right then left by the same amount, so each cycle ends heading the way it began.
 
     Schedule per ``cycle`` s: straight, turn right, straight, turn left, each a quarter. With the
-    default turn of 0.15 the 3D model yaws about 5 deg/s while turning (measured), so each turn is
-    about 30 deg."""
+    default turn of 0.15 the 3D model on the four-bar legs yaws about 1.5 deg/s while turning
+    (measured), so each turn is about 9 deg; the turns disturb the gait (23 toe stubs in 48 s,
+    against one in a straight run)."""
 
     name = "pronk-room"
 

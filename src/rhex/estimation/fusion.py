@@ -98,7 +98,7 @@ class FusionSettings:
     gravity_m_s2: float = 9.8062                      # Table 9
     rate_error_fraction: float = 0.01                 # chosen: ε, twice Table 4's best nonlinearity (0.5 % FS)
     rate_error_time_s: float = 0.1                    # chosen: τ_ε, half a hop of the Table 7 pronk
-    window_s: float = 1.0                             # chosen: five hops of the Table 7 pronk (5.3 Hz) per gravity update
+    window_s: float = 1.0                             # chosen: five hops of the Table 7 pronk (5.1-5.3 Hz) per gravity update
     dynamic_tilt_rad_per_g: float = 0.023             # chosen: κ, measured on the radial legs' 3D pronk: 1.3° rms at s = 0.97 g
                                                       # (the four-bar legs' pronk: 0.72-0.89° rms at s = 1.5 g, κ ≈ 0.010)
     turn_speed_m_s: float = 1.0                       # chosen: v, about Table 6's pronking speed 0.97 m/s

@@ -110,7 +110,7 @@ def _pronk_room(params: RobotParams, duration_s: float, seed: int) -> Controller
 
 
 MOTIONS: dict[str, tuple[MotionFactory, str]] = {
-    "pronk-room": (_pronk_room, "pronk around the room (§3.7): straight runs and ~30 deg turns right and left, "
+    "pronk-room": (_pronk_room, "pronk around the room (§3.7): straight runs and ~9 deg turns right and left, "
                                 "stopping 2 s before the end"),
     "pronk": (_pronk, "pronk straight ahead with the Table 7 gait, stopping 2 s before the end"),
     "stand": (_stand, "stand still throughout (bias and noise only)"),
