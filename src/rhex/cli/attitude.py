@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 
-from rhex.cli.common import add_run_options, check_out_dir, check_positive, params_from_args, progress_bar
+from rhex.cli.common import add_legs_option, add_run_options, check_out_dir, check_positive, params_from_args, progress_bar
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.attitude_trials import (
@@ -20,7 +20,6 @@ from rhex.experiments.attitude_trials import (
     attitude_trials,
     plot_error_growth,
 )
-from rhex.params import LEG_SETS
 from rhex.sensing.accelerometer import ACCELEROMETER_PRESETS, accelerometer_preset
 from rhex.sensing.gyro import PRESETS, gyro_preset
 
@@ -50,9 +49,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--accelerometer", default="mems-10g", metavar="NAME",
                         help=f"accelerometer preset for the fusion ({', '.join(ACCELEROMETER_PRESETS)}; default mems-10g)")
     parser.add_argument("--unit-seed", type=int, default=0, help="which manufactured gyro and accelerometer units (default 0)")
-    parser.add_argument("--legs", choices=list(LEG_SETS), default=None,
-                        help="leg set (default: four-bar, RHex's pronking legs, for the pronking motions; radial for "
-                             "stand and tripod)")
+    add_legs_option(parser, None, help="leg set (default: four-bar, RHex's pronking legs, for the pronking motions; "
+                                       "radial for stand and tripod)")
     add_run_options(parser, default_out="runs/attitude-trials")
     parser.set_defaults(func=run)
 

@@ -51,11 +51,18 @@ def params_from_args(args: argparse.Namespace) -> RobotParams:
     return load_params(args.params, args.sets, getattr(args, "legs", "radial"))
 
 
-def add_legs_option(parser: argparse.ArgumentParser, default: str = "four-bar") -> None:
+def add_legs_option(parser: argparse.ArgumentParser, default: str | None = "four-bar", *,
+                    help: str | None = None) -> None:
     """``--legs``: RHex's leg set (params.LEG_SETS); the pronking commands default to the four-bar legs."""
     parser.add_argument("--legs", choices=list(LEG_SETS), default=default,
-                        help=f"leg set: four-bar (RHex's pronking legs, ch. 6) or radial (Table 9 as read) "
-                             f"(default {default}); --params and --set apply on top")
+                        help=help or f"leg set: four-bar (RHex's pronking legs, ch. 6) or radial (Table 9 as read) "
+                                     f"(default {default}); --params and --set apply on top")
+
+
+def walk_and_pronk_params(args: argparse.Namespace) -> tuple[RobotParams, RobotParams]:
+    """A command that walks and pronks: the walking runs' parameters (radial legs) and the pronking runs'
+    (--legs), each after --params and --set."""
+    return load_params(args.params, args.sets), params_from_args(args)
 
 
 def check_positive(name: str, value: float, *, maximum: float | None = None, unit: str = "") -> None:

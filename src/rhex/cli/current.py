@@ -6,11 +6,10 @@ import argparse
 import math
 import sys
 
-from rhex.cli.common import add_run_options, check_out_dir, params_from_args, progress_bar
+from rhex.cli.common import add_legs_option, add_run_options, check_out_dir, progress_bar, walk_and_pronk_params
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.current_validation import ANALYSIS_START, current_validation, sensor_summary, write_figures
-from rhex.params import LEG_SETS, load_params
 from rhex.simulation.provenance import run_record
 
 MAX_DURATION_S = 600.0
@@ -43,16 +42,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "current_validation.csv, current_validation.json and the figures (PNG) of Fig. 8-12.")
     validate.add_argument("--duration", type=float, default=5.0, metavar="S",
                           help=f"simulated time of each run, s (default 5; the first {ANALYSIS_START:g} s are start-up)")
-    validate.add_argument("--legs", choices=list(LEG_SETS), default="four-bar",
-                          help="leg set of the pronking run (default four-bar, RHex's pronking legs, ch. 6); the "
-                               "walking run uses the radial legs")
+    add_legs_option(validate, help="leg set of the pronking run (default four-bar, RHex's pronking legs, ch. 6); "
+                                   "the walking run uses the radial legs")
     add_run_options(validate, default_out="runs/current")
     validate.set_defaults(func=run_validate)
 
 
 def run_validate(args: argparse.Namespace) -> int:
-    params = load_params(args.params, args.sets)              # walking: the radial legs
-    pronk_params = params_from_args(args)                      # pronking: --legs
+    params, pronk_params = walk_and_pronk_params(args)
     if not (math.isfinite(args.duration) and MIN_DURATION_S <= args.duration <= MAX_DURATION_S):
         raise InputError(f"--duration = {args.duration} s is out of range; allowed: {MIN_DURATION_S:g} to "
                          f"{MAX_DURATION_S:g} s")

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import argparse
 
-from rhex.cli.common import add_run_options, check_out_dir, check_positive, params_from_args, progress_bar
+from rhex.cli.common import (add_legs_option, add_run_options, check_out_dir, check_positive, progress_bar,
+                             walk_and_pronk_params)
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.energetics import PRONK_ANGLE_SHIFTS, WALK_PERIODS, energetics, energetics_figure
-from rhex.params import LEG_SETS, load_params
 
 COLUMNS = ["gait", "parameters", "speed_mps", "power_w", "specific_resistance", "failure"]
 
@@ -21,16 +21,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--duration", type=float, default=8.0, metavar="S", help="simulated time per gait, s (default 8)")
     parser.add_argument("--settle", type=float, default=2.0, metavar="S",
                         help="measure from this long after the start, s (default 2)")
-    parser.add_argument("--legs", choices=list(LEG_SETS), default="four-bar",
-                        help="leg set of the pronking points (default four-bar, RHex's pronking legs, ch. 6); "
-                             "the walking points use the radial legs")
+    add_legs_option(parser, help="leg set of the pronking points (default four-bar, RHex's pronking legs, ch. 6); "
+                                   "the walking points use the radial legs")
     add_run_options(parser, default_out="runs/energetics")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    params = load_params(args.params, args.sets)              # walking: the radial legs
-    pronk_params = params_from_args(args)                      # pronking: --legs
+    params, pronk_params = walk_and_pronk_params(args)
     check_positive("--duration", args.duration, maximum=600.0, unit="s")
     if not 0.5 <= args.settle < args.duration - 1.0:
         raise InputError(f"--settle = {args.settle} s is out of range; allowed: 0.5 s to 1 s less than --duration")
