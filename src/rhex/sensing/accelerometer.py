@@ -29,13 +29,13 @@ standard deviation D·√(f/2) before the output filter and D·√(1.11·B) afte
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rhex.errors import InputError
-from rhex.sensing.gyro import band_limit, draw_axis_errors, three_axis_samples
+from rhex.sensing.gyro import SensorUnit, band_limit, three_axis_samples
 
 STANDARD_GRAVITY = 9.80665  # m/s² per g (the unit "g" of data sheets; the robot's local g is params.sim.gravity)
 
@@ -91,19 +91,10 @@ def accelerometer_preset(slug: str) -> AccelerometerSpec:
 
 
 @dataclass(frozen=True, eq=False)
-class AccelerometerUnit:
-    """One manufactured unit of an :class:`AccelerometerSpec`: its fixed misalignment and scale-factor errors."""
+class AccelerometerUnit(SensorUnit):
+    """One manufactured unit of an :class:`AccelerometerSpec`."""
 
     spec: AccelerometerSpec
-    unit_seed: int
-    misalignment_matrix: NDArray[np.float64] = field(repr=False)  # rows: sensing axes in body coordinates
-    scale_factor_errors: NDArray[np.float64] = field(repr=False)  # per sensing axis (fraction)
-
-    @classmethod
-    def draw(cls, spec: AccelerometerSpec, *, unit_seed: int) -> AccelerometerUnit:
-        """The unit numbered ``unit_seed``: the same seed always gives the same unit."""
-        axes, scale_errors = draw_axis_errors(unit_seed, spec.misalignment_std_rad, spec.scale_factor_error_std)
-        return cls(spec=spec, unit_seed=unit_seed, misalignment_matrix=axes, scale_factor_errors=scale_errors)
 
     def measure(
         self, true_specific_force_m_s2: ArrayLike, *, sample_rate_hz: float, rng: np.random.Generator

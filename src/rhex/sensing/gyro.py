@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any, Self
 
 import numpy as np
 from numpy.polynomial import polynomial
@@ -212,19 +213,27 @@ def band_limit(values: NDArray[np.float64], bandwidth_hz: float, sample_rate_hz:
 
 
 @dataclass(frozen=True, eq=False)
-class GyroUnit:
-    """One manufactured unit of a :class:`GyroSpec`: its fixed axis misalignment and scale-factor errors."""
+class SensorUnit:
+    """One manufactured unit of a three-axis sensor spec (any spec with ``misalignment_std_rad`` and
+    ``scale_factor_error_std``): its fixed axis misalignment and scale-factor errors."""
 
-    spec: GyroSpec
+    spec: Any
     unit_seed: int
     misalignment_matrix: NDArray[np.float64] = field(repr=False)  # rows: sensing axes in body coordinates
     scale_factor_errors: NDArray[np.float64] = field(repr=False)  # per sensing axis (fraction)
 
     @classmethod
-    def draw(cls, spec: GyroSpec, *, unit_seed: int) -> GyroUnit:
+    def draw(cls, spec: Any, *, unit_seed: int) -> Self:
         """The unit numbered ``unit_seed``: the same seed always gives the same unit."""
         axes, scale_errors = draw_axis_errors(unit_seed, spec.misalignment_std_rad, spec.scale_factor_error_std)
         return cls(spec=spec, unit_seed=unit_seed, misalignment_matrix=axes, scale_factor_errors=scale_errors)
+
+
+@dataclass(frozen=True, eq=False)
+class GyroUnit(SensorUnit):
+    """One manufactured unit of a :class:`GyroSpec`."""
+
+    spec: GyroSpec
 
     @cached_property
     def decoupling_matrix(self) -> NDArray[np.float64]:
