@@ -72,6 +72,7 @@ from rhex.params import RobotParams
 from rhex.sensing.accelerometer import STANDARD_GRAVITY, AccelerometerUnit, accelerometer_preset
 from rhex.sensing.gyro import DEG, PRESETS, GyroSpec, GyroUnit, gyro_preset
 from rhex.simulation import RunLog, Simulation
+from rhex.experiments.figures import save_figure  # noqa: E402
 
 VARIANTS = ("uncalibrated", "calibrated", "fusion")
 LENGTHS = ("short", "long")
@@ -522,7 +523,4 @@ def plot_error_growth(curves: dict, path: Path, *, length: str = "long", title: 
             ax.set_ylabel("error (deg)")
     axes[0, 0].legend(fontsize="small")
     fig.suptitle(title or f"Attitude error growth, first {length} trial (dashed: §3.7's 3°)")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save_figure(fig, path, dpi=100)

@@ -48,6 +48,7 @@ from rhex.experiments.statistics import rms  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.sensing.current_sensor import HallCurrentSensor, HallSensorSpec  # noqa: E402
 from rhex.simulation import RunLog, Simulation  # noqa: E402
+from rhex.experiments.figures import save_figure  # noqa: E402
 
 # §2.3: RMS error 0.68 A = 6.8 % FS walking, 0.87 A = 8.7 % FS pronking; regression coefficient
 # "between 0.8 and 0.82" for both runs; after correction 0.57 A = 5.7 % and 0.75 A = 7.5 %.
@@ -243,7 +244,7 @@ def _currents_figure(a: RunAnalysis, path: Path) -> None:
     ax.set_xlabel("time (s)")
     ax.set_ylabel("motor current (A)")
     ax.legend(fontsize="small")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def _error_figure(a: RunAnalysis, path: Path) -> None:
@@ -262,7 +263,7 @@ def _error_figure(a: RunAnalysis, path: Path) -> None:
     ax.set_xlabel("measured current (A)")
     ax.set_ylabel("estimate - measured (A)")
     ax.set_title(f"{a.name}: error against current (§2.3)")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def _corrected_figure(a: RunAnalysis, path: Path) -> None:
@@ -288,7 +289,7 @@ def _corrected_figure(a: RunAnalysis, path: Path) -> None:
     fig.suptitle(f"{a.name}: RMS error {s['rms_error_pct_fs']:.1f} % FS before, {s['rms_error_corrected_pct_fs']:.1f} % "
                  f"after correction (thesis {s['thesis']['rms_error_pct_fs']} / "
                  f"{s['thesis']['rms_error_corrected_pct_fs']} %), cf. Fig. {10 if a.name == 'walking' else 11}")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def _sensor_figure(path: Path, rng: np.random.Generator, spec: HallSensorSpec = HallSensorSpec()) -> None:
@@ -304,10 +305,6 @@ def _sensor_figure(path: Path, rng: np.random.Generator, spec: HallSensorSpec = 
     ax.set_title(f"Hall sensor at a constant {spec.reference_current:.1f} A: {noise:.3f} A RMS "
                  f"(thesis up to {spec.noise_at_reference} A, Fig. 12)")
     ax.legend(fontsize="small")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
-def _save(fig, path: Path) -> None:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)

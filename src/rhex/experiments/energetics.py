@@ -29,6 +29,7 @@ from rhex.experiments.gait import gait_summary  # noqa: E402
 from rhex.experiments.walking import WalkSettings, walk  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.simulation import Simulation  # noqa: E402
+from rhex.experiments.figures import save_figure  # noqa: E402
 
 WALK_PERIODS = (0.35, 0.45, 0.6, 0.8)            # s, duty 0.5, sweep 45 deg, offset 0
 PRONK_ANGLE_SHIFTS = (-4.0, -2.0, 0.0, 2.0, 4.0)  # deg added to Table 7's touchdown angles
@@ -93,6 +94,4 @@ def energetics_figure(result: dict, path: Path) -> None:
     ax.set_yscale("log")
     ax.set_title(f"Energetics of walking and pronking, 3D model on {result['settings']['surface']} (cf. Fig. 44)")
     ax.legend(fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)

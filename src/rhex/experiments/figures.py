@@ -23,7 +23,7 @@ def body_motion(log: RunLog, path: Path) -> None:
     ax2.set_ylabel("pitch (deg, + nose down)")
     ax2.set_xlabel("time (s)")
     fig.suptitle(f"Body motion ({log.robot.kind} model)")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def leg_angles(log: RunLog, path: Path) -> None:
@@ -35,7 +35,7 @@ def leg_angles(log: RunLog, path: Path) -> None:
     ax.set_xlabel("time (s)")
     ax.set_ylabel("hip angle (deg, 0 = down)")
     ax.legend(ncol=6, fontsize="small")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def electrical(log: RunLog, path: Path) -> None:
@@ -53,7 +53,7 @@ def electrical(log: RunLog, path: Path) -> None:
     axes[2].plot(log.time, p)
     axes[2].set_ylabel("power (W)")
     axes[2].set_xlabel("time (s)")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def leg_trajectory(log: RunLog, path: Path, *, leg: int = 1, state_names: tuple[str, ...] = ()) -> None:
@@ -72,7 +72,7 @@ def leg_trajectory(log: RunLog, path: Path, *, leg: int = 1, state_names: tuple[
     ax.set_xlabel("time (s)")
     ax.set_ylabel(f"leg {leg} hip angle (deg, 0 = down)")
     ax.set_title(f"Leg {leg} trajectory with controller state (cf. Fig. 40)")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def vertical_orbit(log: RunLog, path: Path, *, start: float = 1.0) -> None:
@@ -88,7 +88,7 @@ def vertical_orbit(log: RunLog, path: Path, *, start: float = 1.0) -> None:
     ax.set_ylabel("body height (cm)")
     ax.set_title("Vertical orbit (cf. Fig. 42, 45)")
     ax.legend(markerscale=6)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def horizontal_motion(log: RunLog, path: Path) -> None:
@@ -101,7 +101,7 @@ def horizontal_motion(log: RunLog, path: Path) -> None:
     ax2.set_ylabel("forward speed (m/s)")
     ax2.set_xlabel("time (s)")
     fig.suptitle("Horizontal position and speed (cf. Fig. 46)")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def _runs(values: np.ndarray) -> list[tuple[int, int]]:
@@ -110,8 +110,9 @@ def _runs(values: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(bounds[:-1].tolist(), bounds[1:].tolist()))
 
 
-def _save(fig, path: Path) -> None:
+def save_figure(fig, path: Path, dpi: int = 110) -> None:
+    """Lay out, write (PNG, making the folder) and close a figure."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)

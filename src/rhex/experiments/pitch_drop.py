@@ -55,6 +55,7 @@ from rhex.experiments.drop_test import release_height  # noqa: E402
 from rhex.experiments.gait import crossing_time  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.simulation import InitialState, RunLog, Simulation  # noqa: E402
+from rhex.experiments.figures import save_figure  # noqa: E402
 
 METHODS = ("kinematic", "plane")
 THESIS_MOMENTS = (-100.0, 0.0, 100.0)        # N*m (§5.4; symmetric, so the same set in the thesis's sign and ours)
@@ -278,7 +279,7 @@ def plot_trial(trial: Trial, path: Path) -> None:
     axes[0].legend(fontsize="small", loc="best")
     method = "Kinematic pitch control" if trial.method == "kinematic" else "Touchdown plane control"
     fig.suptitle(f"{method}, {legend(trial)} (cf. Fig. {'53-55' if trial.method == 'kinematic' else '56-58'})")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_overlay(trials: Sequence[Trial], path: Path) -> None:
@@ -289,7 +290,7 @@ def plot_overlay(trials: Sequence[Trial], path: Path) -> None:
     axes[0].legend(fontsize="small", loc="best")
     method = "Kinematic pitch control" if trials[0].method == "kinematic" else "Touchdown plane control"
     fig.suptitle(f"{method}: every command (cf. Fig. {'53-55' if trials[0].method == 'kinematic' else '56-58'})")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def _draw(axes, trial: Trial, colour: str, name: str | None = None) -> None:
@@ -305,8 +306,3 @@ def _draw(axes, trial: Trial, colour: str, name: str | None = None) -> None:
     axes[1].set_xlabel("time after touchdown (s); dotted: liftoff")
 
 
-def _save(fig, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)

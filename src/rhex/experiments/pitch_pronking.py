@@ -54,6 +54,7 @@ from rhex.experiments.statistics import mean_std  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.sensing.gyro import gyro_preset  # noqa: E402
 from rhex.simulation import RunLog  # noqa: E402
+from rhex.experiments.figures import save_figure  # noqa: E402
 
 GYRO = "vg941-3d"
 START_DELAY = 1.4                  # s: 0.4 s settling + §3.3's 1 s bias average (module docstring)
@@ -220,7 +221,4 @@ def plot_pitch(examples: dict, path: Path, title: str) -> None:
     ax.set_ylabel("pitch (deg, + nose down)")
     ax.set_title(title, fontsize="medium")
     ax.legend(fontsize="x-small", ncol=2, loc="best")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)

@@ -38,6 +38,7 @@ from rhex.experiments.gait import MIN_FLIGHT, merge_gaps  # noqa: E402
 from rhex.model import slip  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.simulation import Simulation  # noqa: E402
+from rhex.experiments.figures import save_figure  # noqa: E402
 
 RELEASE_CLEARANCE = 0.002   # m: toes this far above the floor at release (chosen: lands within 2 ms)
 MAX_STANCE = 0.5            # s: a stance this long is no hop (the robot has stalled or is shuffling); the run ends
@@ -129,7 +130,4 @@ def restitution_figure(result: dict, path: Path) -> None:
     ax.set_xlabel("leg damping per leg (N s/m)")
     ax.set_ylabel("vertical restitution (1)")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)

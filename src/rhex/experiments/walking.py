@@ -48,6 +48,7 @@ from rhex.errors import InputError  # noqa: E402
 from rhex.experiments.gait import describe_failure, failure, merge_gaps, specific_resistance, value_range  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
 from rhex.simulation import RunLog, Simulation  # noqa: E402
+from rhex.experiments.figures import save_figure  # noqa: E402
 
 THESIS_SPEED_MPS = 0.7            # §1.4: "maximum walking speed of approximately 0.7 m/s"
 THESIS_RECIRCULATION_S = 0.2      # §1.4: "~300 degree arc (approximately 200 ms ...)"
@@ -334,6 +335,4 @@ def speed_map(result: dict, path) -> None:
     ax.set_title(f"Tripod walk speed, duty {settings['duty']:g}, offset {settings['offset_deg']:g} deg\n"
                  "S: statically stable; red box: fastest of those; grey: beyond the rated hip speed", fontsize="medium")
     fig.colorbar(image, ax=ax, label="forward speed (m/s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
