@@ -80,10 +80,11 @@ class Hops:
         return np.array([(b - a) * period for a, b in self.flight])
 
 
-def failure(log: RunLog, after: float = 0.0, stubs_after: float | None = None) -> tuple[float, str] | None:
+def failure(log: RunLog, after: float = 0.0, stubs_after: float | None = None,
+            stubs: list[int] | None = None) -> tuple[float, str] | None:
     """When (s) and why a pronking run failed (flip, body strike, toe stub, divergence), or None.
     The first failure at or after ``after`` (s) wins; toe stubs count only from ``stubs_after``
-    (default: ``after``)."""
+    (default: ``after``). ``stubs``: the run's :func:`toe_stubs`, if already found."""
     n = log.n
     k_after = int(round(after / log.period))
     k_stubs = k_after if stubs_after is None else int(round(stubs_after / log.period))
@@ -99,9 +100,9 @@ def failure(log: RunLog, after: float = 0.0, stubs_after: float | None = None) -
     struck = np.flatnonzero(log.body_clearance()[k_after:] <= 0.0) + k_after
     if struck.size:
         events.append((struck[0], "the body hit the floor"))
-    stubs = toe_stubs(log, k_stubs)
-    if stubs:
-        events.append((stubs[0], "toe stub: a retracting toe hit the floor and cost over 0.15 m/s of forward speed"))
+    later = [k for k in (toe_stubs(log) if stubs is None else stubs) if k >= k_stubs]
+    if later:
+        events.append((later[0], "toe stub: a retracting toe hit the floor and cost over 0.15 m/s of forward speed"))
     if not log.complete:
         events.append((n - 1, str(log.failure)))
     if not events:
@@ -149,6 +150,7 @@ def gait_summary(log: RunLog, *, start: float = 1.0, end: float | None = None) -
     hops = Hops.of(log, start)
     hops = Hops([h for h in hops.stance if h[1] <= n], [h for h in hops.flight if h[1] <= n])
     duration = (n - 1 - k0) * log.period
+    stubs = toe_stubs(log)
     speed = float((pose["x_m"][n - 1] - pose["x_m"][k0]) / duration) if duration > 0 else float("nan")
     power = float(log.scalars[k0:n, 3].mean()) if n > k0 else float("nan")
     stance, flight = hops.stance_times(log.period), hops.flight_times(log.period)
@@ -165,8 +167,8 @@ def gait_summary(log: RunLog, *, start: float = 1.0, end: float | None = None) -
         "ground_clearance_m": mean_std(clearance),
         "pitch_deg": value_range(np.degrees(pose["pitch_rad"][k0:n])),
         **(_lateral(pose, k0, n, duration) if log.robot.kind == "3d" else {}),
-        "failure": describe_failure(failure(log)),
-        "toe_stubs": len(toe_stubs(log)),                    # over the whole run, as the failure
+        "failure": describe_failure(failure(log, stubs=stubs)),
+        "toe_stubs": len(stubs),                             # over the whole run, as the failure
     }
 
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from rhex.control.interface import Controller
 from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController
-from rhex.experiments.gait import Hops, crossing_time, describe_failure, failure, specific_resistance
+from rhex.experiments.gait import Hops, crossing_time, describe_failure, failure, specific_resistance, toe_stubs
 from rhex.experiments.statistics import mean_std
 from rhex.model import slip
 from rhex.params import RobotParams
@@ -83,12 +83,13 @@ def timed_run(params: RobotParams, index: int, settings: TrialSettings,
     x = log.body_pose()["x_m"]
     t1 = line_crossing(log.time, x, settings.run_up)
     t2 = line_crossing(log.time, x, finish)
-    found = failure(log)
+    stubs = toe_stubs(log)
+    found = failure(log, stubs=stubs)
     startup = ""
     if found is not None and found[1].startswith("toe stub") and (t1 is None or found[0] < t1):
         # a stub in the run-up is reported apart; flips and strikes count from the start, stubs from line 1
         startup = describe_failure(found)
-        found = failure(log, stubs_after=t1 if t1 is not None else log.duration)
+        found = failure(log, stubs_after=t1 if t1 is not None else log.duration, stubs=stubs)
     if found is not None and t2 is not None and found[0] > t2:
         found = None                           # after the finish line: not part of the trial
     why = describe_failure(found)
