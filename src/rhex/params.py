@@ -100,6 +100,11 @@ class MotorParams:
     # for, so gaits are checked against it rather than the plant clamped to it.
     max_hip_speed: float = _p(31.76, "rad/s", "rated maximum hip speed, used to check gaits (Table 9, §1.4)")
 
+    @property
+    def back_emf_constant(self) -> float:
+        """Back-EMF volts per hip rad/s, N / K_s (Eq. 9); also the hip torque per amp, N*m/A."""
+        return self.gear_ratio / self.speed_constant
+
 
 @dataclass(frozen=True)
 class DriveParams:

@@ -120,7 +120,7 @@ class PronkController(Controller):
         self.target_speed = np.zeros(6)
         self.kp = np.full(6, gains.stance_kp, dtype=float)   # per leg, set by the groups' states (a view the servo shares)
         self.kd = np.full(6, gains.stance_kd, dtype=float)
-        self.servo = PDServo(self.kp, self.kd, back_emf=params.motor.gear_ratio / params.motor.speed_constant)
+        self.servo = PDServo(self.kp, self.kd, back_emf=params.motor.back_emf_constant)
         self.touched = np.zeros(6, dtype=bool)
         self.time = 0.0
         self.turn = 0.0

@@ -154,7 +154,7 @@ class TripodWalk(Controller):
         super().__init__()
         gait.check(params.motor.max_hip_speed)
         self.gait = gait
-        self.servo = PDServo(gains.kp, gains.kd, back_emf=params.motor.gear_ratio / params.motor.speed_constant)
+        self.servo = PDServo(gains.kp, gains.kd, back_emf=params.motor.back_emf_constant)
         self.start_time = start_time
         self.stop_time = stop_time
         self.transition_time = gait.period / 2
