@@ -1,8 +1,11 @@
 """The touchdown detector against synthetic current streams (§4.5, Fig. 36)."""
 
 import numpy as np
+import pytest
 
+from rhex.control.pronk import ServoGains
 from rhex.control.touchdown import ARMED, TOUCHDOWN, TouchdownDetector, TouchdownSettings
+from rhex.errors import InputError
 from rhex.estimation.motor_current import MotorCurrentEstimator
 from rhex.params import RobotParams
 
@@ -45,3 +48,12 @@ def test_estimated_current_is_eq10():
     d, v, w = 0.5, 24.0, 3.0
     expected = (d * v - w * p.motor.gear_ratio / 61.26) / (1.33 + d * d * 0.45)     # Eq. 10, Table 1
     assert np.isclose(est(np.array([d]), v, np.array([w]))[0], expected)
+
+
+@pytest.mark.parametrize("make", [lambda: TouchdownSettings(samples=0), lambda: TouchdownSettings(low_current=3.0),
+                                  lambda: TouchdownSettings(blanking_time=float("nan")),
+                                  lambda: ServoGains(crouch_time=0.0), lambda: ServoGains(stance_kp=float("nan")),
+                                  lambda: ServoGains(flight_kd=-0.1)])
+def test_bad_detector_settings_and_servo_gains_are_refused_with_what_is_allowed(make):
+    with pytest.raises(InputError, match="out of range; allowed"):
+        make()

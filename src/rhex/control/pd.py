@@ -26,8 +26,10 @@ class PDServo:
         self.back_emf = back_emf
 
     def __call__(self, angle: np.ndarray, speed: np.ndarray, target_angle: np.ndarray | float,
-                 target_speed: np.ndarray | float = 0.0, bus_voltage: float = 1.0) -> np.ndarray:
+                 target_speed: np.ndarray | float = 0.0, bus_voltage: float | None = None) -> np.ndarray:
         duty = self.kp * (target_angle - angle) + self.kd * (target_speed - speed)
         if self.back_emf:
+            if bus_voltage is None:
+                raise ValueError("a servo with back-EMF feed-forward needs the bus voltage")
             duty = duty + target_speed * self.back_emf / max(bus_voltage, 1.0)
         return np.minimum(np.maximum(duty, -self.duty_limit), self.duty_limit)

@@ -34,6 +34,7 @@ its vertical speed and the sweep holds ~0.8 m/s (:mod:`rhex.experiments.return_m
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -94,6 +95,12 @@ class ServoGains:
     hold_kd: float = 0.05
     crouch_time: float = 0.4     # s to lower the legs to the touchdown angle before the first hop
     land_time: float = 0.4       # s holding legs straight after the last touchdown
+
+    def __post_init__(self) -> None:
+        values = dataclasses.astuple(self)
+        if not (all(math.isfinite(v) and v >= 0.0 for v in values) and self.crouch_time > 0.0):
+            raise InputError(f"servo gains {self} are out of range; allowed: finite gains >= 0, crouch_time > 0 s, "
+                             "land_time >= 0 s")
 
 
 class PronkController(Controller):

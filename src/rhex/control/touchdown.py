@@ -23,10 +23,13 @@ touchdown angle (a drop, Table 8) has no retraction transient to wait for.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+
+from rhex.errors import InputError
 
 BLANKED, SETTLING, ARMED, TOUCHDOWN = range(4)
 
@@ -38,6 +41,16 @@ class TouchdownSettings:
     blanking_time: float = 0.03   # s after liftoff during which the current is ignored (chosen)
     settle_time: float = 0.005    # s below the low threshold before arming (chosen)
     samples: int = 2              # consecutive samples above the high threshold (chosen)
+
+    def __post_init__(self) -> None:
+        ok = (math.isfinite(self.high_current) and math.isfinite(self.low_current)
+              and 0.0 < self.low_current < self.high_current
+              and math.isfinite(self.blanking_time) and self.blanking_time >= 0.0
+              and math.isfinite(self.settle_time) and self.settle_time >= 0.0
+              and isinstance(self.samples, int) and self.samples >= 1)
+        if not ok:
+            raise InputError(f"touchdown settings {self} are out of range; allowed: 0 < low_current < high_current (A), "
+                             "blanking_time and settle_time >= 0 s, samples a whole number >= 1")
 
 
 class TouchdownDetector:
