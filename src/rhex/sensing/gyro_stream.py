@@ -3,10 +3,12 @@
 The batch model of :mod:`rhex.sensing.gyro` filters whole recordings; a
 controller needs each reading as it happens. This streaming reading keeps the
 errors that matter within a hop: the power-up bias (drawn once, seeded),
-white rate noise at the preset's angle random walk, the output latency (the
-VG941-3D's unexplained 11 ms of §3.6, as a delay line), saturation at the
-input range and the output quantisation. The scale-factor and nonlinearity
-errors, bandwidth and bias wander are left to the batch model.
+white rate noise at the preset's angle random walk, the output latency as a
+delay line (``GyroSpec.latency_s``: for the VG941-3D the 9 ms of §3.6's 11 ms
+apparent delay that its update hold and filter do not explain), saturation of
+the true rate at the input range and the output quantisation. The scale-factor
+and nonlinearity errors, the bandwidth and update hold (the other 2 ms) and
+bias wander are left to the batch model.
 """
 
 from __future__ import annotations
