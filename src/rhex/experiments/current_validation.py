@@ -45,7 +45,7 @@ from rhex.control.pronk import PronkController  # noqa: E402
 from rhex.control.tripod import TripodWalk  # noqa: E402
 from rhex.estimation.motor_current import MotorCurrentEstimator  # noqa: E402
 from rhex.experiments.statistics import rms  # noqa: E402
-from rhex.params import RobotParams  # noqa: E402
+from rhex.params import LEG_SETS, RobotParams  # noqa: E402
 from rhex.sensing.current_sensor import HallCurrentSensor, HallSensorSpec  # noqa: E402
 from rhex.simulation import RunLog, Simulation  # noqa: E402
 from rhex.experiments.figures import save_figure  # noqa: E402
@@ -190,9 +190,10 @@ def analyse_run(name: str, log: RunLog, params: RobotParams, sensor: HallCurrent
 def current_validation(params: RobotParams, duration: float = 5.0, seed: int = 0,
                        progress: Callable[[float], None] | None = None, *, pronk_params: RobotParams | None = None
                        ) -> tuple[dict[str, RunAnalysis], dict[str, RunLog]]:
-    """Both runs (the pronk on ``pronk_params``, default ``params``), recorded and analysed; each run's
-    sensors draw from their own seeded stream."""
-    runs = {"walking": params, "pronking": params if pronk_params is None else pronk_params}
+    """Both runs (the pronk on ``pronk_params``, default ``params`` on the four-bar legs), recorded and
+    analysed; each run's sensors draw from their own seeded stream."""
+    runs = {"walking": params,
+            "pronking": params.with_overrides(LEG_SETS["four-bar"]) if pronk_params is None else pronk_params}
     logs = record_runs(runs, duration, seed, progress)
     analyses = {name: analyse_run(name, log, runs[name], HallCurrentSensor(rng=np.random.default_rng([seed, i])))
                 for i, (name, log) in enumerate(logs.items())}

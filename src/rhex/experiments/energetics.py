@@ -27,7 +27,7 @@ from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, PronkController  # noq
 from rhex.control.tripod import RHEXLIB_GAIT, TripodGait  # noqa: E402
 from rhex.experiments.gait import gait_summary  # noqa: E402
 from rhex.experiments.walking import WalkSettings, walk  # noqa: E402
-from rhex.params import RobotParams  # noqa: E402
+from rhex.params import LEG_SETS, RobotParams  # noqa: E402
 from rhex.simulation import Simulation  # noqa: E402
 from rhex.experiments.figures import save_figure  # noqa: E402
 
@@ -38,9 +38,9 @@ THESIS_PRONK_EPSILON = 1.85                      # Table 6 mean (§4.6)
 
 def energetics(params: RobotParams, *, pronk_params: RobotParams | None = None, duration: float = 8.0,
                settle: float = 2.0, seed: int = 0, progress: Callable[[int], None] | None = None) -> dict:
-    """Walking (on ``params``) and pronking (on ``pronk_params``, default ``params``: RHex pronked on its
-    four-bar legs, ch. 6) points (speed, power, ε) and the comparison the thesis draws (§4.8)."""
-    pronk_params = params if pronk_params is None else pronk_params
+    """Walking (on ``params``) and pronking (on ``pronk_params``, default ``params`` on the four-bar legs:
+    RHex pronked on them, ch. 6) points (speed, power, ε) and the comparison the thesis draws (§4.8)."""
+    pronk_params = params.with_overrides(LEG_SETS["four-bar"]) if pronk_params is None else pronk_params
     rows = []
     walks = [("walk", f"period {T:g} s, duty 0.5, sweep 45 deg", TripodGait(T, 0.5, math.radians(45), 0.0))
              for T in WALK_PERIODS] + [("walk", "RHexLib (0.53 s, duty 0.6226, sweep 40 deg)", RHEXLIB_GAIT)]
