@@ -130,7 +130,7 @@ class PronkController(Controller):
         self.servo = PDServo(self.kp, self.kd, back_emf=params.motor.back_emf_constant)
         self.touched = np.zeros(6, dtype=bool)
         self.time = 0.0
-        self.turn = 0.0
+        self._steer(0.0)
         initial = "flight" if airborne else "stand"
         self.groups = [_Group(self, FRONT, front, initial), _Group(self, ~FRONT, back, initial)]
 
@@ -139,7 +139,11 @@ class PronkController(Controller):
         1 - turn, so a positive turn pushes harder on the left and yaws the robot right; |turn| <= 0.5."""
         if not (math.isfinite(turn) and abs(turn) <= 0.5):
             raise InputError(f"pronking turn = {turn} is out of range; allowed: -0.5 to 0.5")
+        self._steer(turn)
+
+    def _steer(self, turn: float) -> None:
         self.turn = turn
+        self.sweep_scale = 1.0 + turn * LEFT_SIDE      # per motor: the stance sweep's scale
 
     def step(self, sensors: Sensors) -> np.ndarray:
         self.run_machines(sensors)
@@ -170,7 +174,6 @@ class _Group:
     def __init__(self, ctl: PronkController, legs: np.ndarray, gait: GaitParams, initial: str):
         self.ctl, self.legs, self.gait = ctl, legs, gait
         self.index = np.flatnonzero(legs)           # the group's legs (motor indices)
-        self.side = LEFT_SIDE[self.index]           # +1 left, -1 right
         g = ctl.gains
         self.phase_gains = {phase: (getattr(g, f"{phase}_kp"), getattr(g, f"{phase}_kd"))
                             for phase in ("stance", "flight", "hold")}
@@ -206,7 +209,7 @@ class _Group:
         """Servo the group's legs to ``angle`` + ``swept`` (rad) at ``speed`` (rad/s) with the gains of
         ``phase`` (stance, flight or hold); the stance sweep and its speed are scaled per side by the turn."""
         c, legs = self.ctl, self.index
-        side = 1.0 + c.turn * self.side
+        side = c.sweep_scale[legs]
         c.target[legs] = angle + swept * side
         c.target_speed[legs] = speed * side
         c.kp[legs], c.kd[legs] = self.phase_gains[phase]
@@ -260,10 +263,10 @@ class RoomCircuit(PronkController):
         if not (math.isfinite(cycle) and cycle > 0):
             raise InputError(f"room circuit cycle = {cycle} s is out of range; allowed: > 0 s")
         self.set_turn(turn)                      # checks the course's turn
-        self.course_turn, self.cycle = turn, cycle
+        self.course, self.cycle = (0.0, turn, 0.0, -turn), cycle    # per quarter
         self.set_turn(0.0)
 
     def step(self, sensors: Sensors) -> np.ndarray:
         quarter = int(((sensors.time - self.start_time) % self.cycle) // (self.cycle / 4))
-        self.set_turn({1: self.course_turn, 3: -self.course_turn}.get(quarter, 0.0))
+        self._steer(self.course[quarter])
         return super().step(sensors)
