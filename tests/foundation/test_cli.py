@@ -48,6 +48,12 @@ def test_diverging_simulation_exits_nonzero_and_marks_the_log(run, tmp_path):
     (["simulate", "--params", "."], ["parameter file", "cannot be read"]),
     (["pronk", "--duration", "1", "--stop", "50"], ["--stop", "up to --duration"]),
     (["pronk", "--stop", "inf"], ["--stop"]),
+    (["pronk", "--duration", "0.3"], ["--duration", "too short"]),
+    (["pronk", "--duration", "3", "--stop", "0.5"], ["--stop", "too short"]),
+    (["drop-test", "--controller", "pronk", "--leg-angle", "25"], ["--leg-angle", "--controller hold"]),
+    (["energetics", "--duration", "1"], ["--duration", "above 1.5 s"]),
+    (["energetics", "--duration", "3", "--settle", "2.5"], ["--settle"]),
+    (["return-map", "--legs", "springy"], ["--legs", "invalid choice"]),
 ])
 def test_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, words):
     out = tmp_path / "never"

@@ -71,9 +71,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--trials = {args.trials} is out of range; allowed: 1 to {MAX_TRIALS}")
     check_positive("--duration-short", args.duration_short, maximum=MAX_DURATION_S, unit="s")
     check_positive("--duration-long", args.duration_long, maximum=MAX_DURATION_S, unit="s")
-    for option, value in (("--unit-seed", args.unit_seed), ("--seed", args.seed)):
-        if value < 0:
-            raise InputError(f"{option} = {value} is out of range; allowed: 0 or more")
+    if args.unit_seed < 0:                      # --seed is checked with the parameters
+        raise InputError(f"--unit-seed = {args.unit_seed} is out of range; allowed: 0 or more")
     check_out_dir(args.out)
     settings = AttitudeTrialSettings(trials=args.trials, short_s=args.duration_short, long_s=args.duration_long,
                                      unit_seed=args.unit_seed, seed=args.seed, accelerometer=args.accelerometer.strip().lower())

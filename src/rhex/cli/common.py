@@ -71,13 +71,19 @@ def check_positive(name: str, value: float, *, maximum: float | None = None, uni
         raise InputError(f"{name} = {value} {unit} is out of range; allowed: {allowed}".replace("  ", " "))
 
 
-def check_window(duration: float, start: float, stop: float | None, *, maximum: float) -> None:
-    """A run of ``duration`` s that starts its gait at ``start`` and may stop it at ``stop`` (s)."""
+def check_window(duration: float, start: float, stop: float | None, *, maximum: float, needed: float = 0.0,
+                 why: str = "") -> None:
+    """A run of ``duration`` s that starts its gait at ``start`` and may stop it at ``stop`` (s), and runs the
+    gait for at least ``needed`` s (``why``: what that time is for)."""
     check_positive("--duration", duration, maximum=maximum, unit="s")
     if not (math.isfinite(start) and 0.0 <= start < duration):
         raise InputError(f"--start = {start} s is out of range; allowed: 0 to below --duration")
     if stop is not None and not (math.isfinite(stop) and start < stop <= duration):
         raise InputError(f"--stop = {stop} s is out of range; allowed: after --start = {start} s, up to --duration")
+    end, name = (duration, "--duration") if stop is None else (stop, "--stop")
+    if end < start + needed:
+        raise InputError(f"{name} = {end} s is too short: the gait needs at least {start + needed:.4g} s "
+                         f"(--start, then {why})")
 
 
 def check_out_dir(path: Path) -> None:

@@ -24,7 +24,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="release height of the toes above the floor, cm (default 25)")
     parser.add_argument("--height-spread", type=float, default=5.0, metavar="CM",
                         help="uniform +- variation of the height between drops, cm (default 5)")
-    parser.add_argument("--leg-angle", type=float, default=0.0, metavar="DEG", help="hip angle held, degrees (default 0)")
+    parser.add_argument("--leg-angle", type=float, default=None, metavar="DEG",
+                        help="hip angle held, degrees (default 0; --controller hold only)")
     add_model_option(parser)
     parser.add_argument("--controller", choices=("hold", "pronk"), default="hold",
                         help="hold: hips held at --leg-angle (Table 8); pronk: the pronking controller lands and "
@@ -42,11 +43,15 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--height = {args.height} cm is out of range; allowed: 1 to 100 cm")
     if not (math.isfinite(args.height_spread) and 0.0 <= args.height_spread < args.height):
         raise InputError(f"--height-spread = {args.height_spread} cm is out of range; allowed: 0 to below --height")
-    if not (math.isfinite(args.leg_angle) and abs(args.leg_angle) <= 30):
-        raise InputError(f"--leg-angle = {args.leg_angle} deg is out of range; allowed: -30 to 30 deg")
+    if args.leg_angle is not None and args.controller != "hold":
+        raise InputError("--leg-angle is for --controller hold; the pronking controller lands at the Table 7 "
+                         "touchdown angles")
+    leg_angle = 0.0 if args.leg_angle is None else args.leg_angle
+    if not (math.isfinite(leg_angle) and abs(leg_angle) <= 30):
+        raise InputError(f"--leg-angle = {leg_angle} deg is out of range; allowed: -30 to 30 deg")
     check_out_dir(args.out)
     settings = DropSettings(drops=args.drops, height=args.height / 100, height_spread=args.height_spread / 100,
-                            leg_angle=math.radians(args.leg_angle), seed=args.seed)
+                            leg_angle=math.radians(leg_angle), seed=args.seed)
     with progress_bar(args.drops, "drops", "drop") as bar:
         result = drop_test(params, settings, kind=args.model, controller=args.controller,
                            progress=lambda i: bar.update(1))

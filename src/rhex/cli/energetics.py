@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import math
 
-from rhex.cli.common import (add_legs_option, add_run_options, check_out_dir, check_positive, progress_bar,
+from rhex.cli.common import (add_legs_option, add_run_options, check_out_dir, progress_bar,
                              walk_and_pronk_params)
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
@@ -29,8 +30,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     params, pronk_params = walk_and_pronk_params(args)
-    check_positive("--duration", args.duration, maximum=600.0, unit="s")
-    if not 0.5 <= args.settle < args.duration - 1.0:
+    if not (math.isfinite(args.duration) and 1.5 < args.duration <= 600.0):
+        raise InputError(f"--duration = {args.duration} s is out of range; allowed: above 1.5 s (0.5 s settling "
+                         "and 1 s measured), at most 600 s")
+    if not (math.isfinite(args.settle) and 0.5 <= args.settle < args.duration - 1.0):
         raise InputError(f"--settle = {args.settle} s is out of range; allowed: 0.5 s to 1 s less than --duration")
     check_out_dir(args.out)
     total = len(WALK_PERIODS) + 1 + len(PRONK_ANGLE_SHIFTS)

@@ -2,8 +2,9 @@
 
 Every command module exposes ``register(subparsers)``, which adds its parser and
 sets ``func`` to a callable ``(args) -> int``. Bad input raises
-:class:`rhex.errors.InputError`; it is printed as one line and the command
-exits with status 2, having written nothing.
+:class:`rhex.errors.InputError`, and a command line argparse cannot parse
+raises its error; either is printed as one line and the command exits with
+status 2, having written nothing.
 """
 
 from __future__ import annotations
@@ -34,8 +35,19 @@ COMMAND_MODULES = (
 )
 
 
+class _UsageError(Exception):
+    """A command line argparse cannot parse (an unknown option, a non-number, a choice not offered)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors raised (main prints them as one line) instead of a usage block and exit."""
+
+    def error(self, message: str):
+        raise _UsageError(f"{message}; see '{self.prog} --help'")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="rhex",
         description="Simulate, control and estimate the RHex hexapod (thesis: Towards pronking with a hexapod robot).",
     )
@@ -48,10 +60,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = parser.parse_args(argv)
         return int(args.func(args) or 0)
-    except InputError as exc:
+    except (InputError, _UsageError) as exc:
         print(f"rhex: error: {exc}", file=sys.stderr)
         return 2
     except (SimulationDiverged, ExperimentFailed) as exc:

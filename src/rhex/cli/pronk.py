@@ -17,6 +17,7 @@ from rhex.simulation import Simulation
 from rhex.simulation.record import write_run
 
 SETTLE_S = 1.0   # the summary skips the start-up
+MEASURE_S = 1.0  # s of pronking at least to measure (chosen: about five hops)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -37,7 +38,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     front, back = gait_from_args(args.gait)
-    check_window(args.duration, args.start, args.stop, maximum=3600.0)
+    check_window(args.duration, args.start, args.stop, maximum=3600.0, needed=SETTLE_S + MEASURE_S,
+                 why=f"{SETTLE_S:g} s of start-up and {MEASURE_S:g} s to measure")
     check_out_dir(args.out)
     sim = Simulation(params, args.model, seed=args.seed)
     controller = PronkController(params, front, back, start_time=args.start, stop_time=args.stop)

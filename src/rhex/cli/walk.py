@@ -72,12 +72,8 @@ def _gait_options(parser: argparse.ArgumentParser) -> None:
 
 def _settings(duration: float, start: float, stop: float | None, seed: int, longest_period: float) -> WalkSettings:
     """Check the timing: the run must reach at least one whole clock cycle after the settling time."""
-    check_window(duration, start, stop, maximum=MAX_DURATION_S)
-    needed = start + longest_period / 2 + SETTLE_S + longest_period
-    end, name = (duration, "--duration") if stop is None else (stop, "--stop")
-    if end < needed:
-        raise InputError(f"{name} = {end} s is too short: walking needs at least {needed:.4g} s (start, half a cycle "
-                         f"to lift a tripod, {SETTLE_S:g} s settling and one whole cycle to measure)")
+    check_window(duration, start, stop, maximum=MAX_DURATION_S, needed=longest_period / 2 + SETTLE_S + longest_period,
+                 why=f"half a cycle to lift a tripod, {SETTLE_S:g} s settling and one whole cycle to measure")
     return WalkSettings(duration=duration, start=start, stop=stop, settle=SETTLE_S, seed=seed)
 
 
