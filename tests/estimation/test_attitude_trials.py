@@ -115,12 +115,11 @@ def test_pronking_trials_report_table5_statistics_and_saturation():
 
 def test_the_command_defaults_to_the_section_3_7_protocol_of_the_library():
     """Without options ``rhex attitude-trials`` is §3.7's protocol, which no other test runs (it takes minutes): every
-    gyro, ten one-minute trials and one ten-minute one, the room pronk; the same trials as AttitudeTrialSettings()."""
+    gyro, ten one-minute trials and one ten-minute one, the room pronk (the command takes its trials from
+    AttitudeTrialSettings())."""
     args = build_parser().parse_args(["attitude-trials"])
     assert (args.gyro, args.trials, args.duration_short, args.duration_long, args.controller) == ("all", 10, 60.0, 600.0, "pronk-room")
     library = AttitudeTrialSettings()
-    assert (args.trials, args.duration_short, args.duration_long, args.unit_seed, args.seed, args.accelerometer) == (
-        library.trials, library.short_s, library.long_s, library.unit_seed, library.seed, library.accelerometer)
     assert library.long_trials == 1 and library.spec_limit_deg() == 3.0          # 3 deg per minute, one minute
 
 

@@ -49,7 +49,7 @@ def test_static_compression_is_mg_cos_tilt_over_nk(kind, tilt):
     sprung = p.body.mass + 6 * (p.leg.mass - p.leg.toe_mass)
     expected = sprung * p.sim.gravity * math.cos(tilt) / (6 * p.leg.stiffness)
     compression = log.qpos[log.n - 1, sim.robot.spring_qpos]
-    np.testing.assert_allclose(compression, expected, rtol=0.03)      # tilted, the legs differ by up to 2.2 %
+    np.testing.assert_allclose(compression, expected, rtol=0.02 if tilt == 0 else 0.03)   # tilted: legs differ by 2.2 %
     assert log.body_pose()["z_m"][-1] == pytest.approx(sim.robot.standing_height(), abs=1e-4)
 
 

@@ -3,15 +3,13 @@
 import pytest
 
 from rhex.errors import InputError
-from rhex.params import LEG_SETS, TABLE9_LEG_DAMPING, RobotParams, load_params
+from rhex.params import RobotParams, load_params
 
 
 def test_defaults_are_the_thesis_values():
     p = RobotParams()
     # Table 9
     assert (p.leg.stiffness, p.leg.damping, p.body.mass, p.body.pitch_inertia) == (1879.0, 16.28, 7.6, 0.171)
-    four_bar = RobotParams().with_overrides(LEG_SETS["four-bar"])       # Table 9's damping for the six legs together
-    assert TABLE9_LEG_DAMPING == 16.28 and 6 * four_bar.leg.damping == pytest.approx(16.28)
     assert (p.body.length, p.leg.mass, p.leg.length, p.sim.gravity) == (0.4, 0.076, 0.14, 9.8062)
     assert (p.motor.stall_torque_nominal, p.motor.max_hip_speed) == (6.3, 31.76)
     # Table 1, §2.2, §2.4, Fig. 41

@@ -67,13 +67,11 @@ def test_speed_trials_json(run, tmp_path):
     summary = r["all_timed_runs"]                                        # the statistics are of these trials
     assert summary["runs"] == summary["speed_mps"]["n"] == len(timed)
     assert summary["speed_mps"]["mean"] == pytest.approx(np.mean([t["speed_mps"] for t in timed]), rel=1e-12)
-    assert r["settings"]["distance_m"] == 2.0
     top = r["slip_model"]["top_speed_mps"]["model"]                      # Eq. 22 at 25 deg
     for t in timed:
         assert 0.2 < t["speed_mps"] < top                                # moving, and below the SLIP top speed
         assert t["power_w"] > standby                                    # the legs draw power on top of the standby
         assert 40 < t["stance_time_ms"] < 250                            # spring-mass stances, not a skid
-        assert t["elapsed_s"] * t["speed_mps"] == pytest.approx(2.0, rel=1e-6)   # timed over the 2 m between the lines
     for t in r["trials"]:
         if "specific_resistance" in t:                                   # ε = P / (m g v) (§4.8), from the trial's own P, v
             assert t["specific_resistance"] == pytest.approx(

@@ -39,16 +39,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "errors against the simulation's true attitude (degrees, as Table 5) and why a variant misses §3.7's "
                     "3 degrees per minute; writes attitude_trials.json, attitude_trials.csv and error_growth.png to --out.")
     parser.add_argument("--gyro", default="all", metavar="NAME|all", help=f"gyro preset ({', '.join(PRESETS)}) or all (default)")
-    parser.add_argument("--trials", type=int, default=10, metavar="N", help="number of short trials (default 10, §3.7)")
-    parser.add_argument("--duration-short", type=float, default=60.0, metavar="S",
-                        help="motion time of a short trial, s (default 60, §3.7)")
-    parser.add_argument("--duration-long", type=float, default=600.0, metavar="S",
-                        help="motion time of the one long trial, s (default 600, §3.7)")
+    protocol = AttitudeTrialSettings()        # §3.7
+    parser.add_argument("--trials", type=int, default=protocol.trials, metavar="N",
+                        help=f"number of short trials (default {protocol.trials}, §3.7)")
+    parser.add_argument("--duration-short", type=float, default=protocol.short_s, metavar="S",
+                        help=f"motion time of a short trial, s (default {protocol.short_s:g}, §3.7)")
+    parser.add_argument("--duration-long", type=float, default=protocol.long_s, metavar="S",
+                        help=f"motion time of the one long trial, s (default {protocol.long_s:g}, §3.7)")
     parser.add_argument("--controller", choices=sorted(MOTIONS), default="pronk-room",
                         help="the motion after the rest; " + "; ".join(f"{k}: {v[1]}" for k, v in MOTIONS.items()))
-    parser.add_argument("--accelerometer", default="mems-10g", metavar="NAME",
-                        help=f"accelerometer preset for the fusion ({', '.join(ACCELEROMETER_PRESETS)}; default mems-10g)")
-    parser.add_argument("--unit-seed", type=int, default=0, help="which manufactured gyro and accelerometer units (default 0)")
+    parser.add_argument("--accelerometer", default=protocol.accelerometer, metavar="NAME",
+                        help=f"accelerometer preset for the fusion ({', '.join(ACCELEROMETER_PRESETS)}; "
+                             f"default {protocol.accelerometer})")
+    parser.add_argument("--unit-seed", type=int, default=protocol.unit_seed,
+                        help=f"which manufactured gyro and accelerometer units (default {protocol.unit_seed})")
     add_legs_option(parser, None, help="leg set (default: four-bar, RHex's pronking legs, for the pronking motions; "
                                        "radial for stand and tripod)")
     add_run_options(parser, default_out="runs/attitude-trials")
