@@ -65,6 +65,20 @@ def walk_and_pronk_params(args: argparse.Namespace) -> tuple[RobotParams, RobotP
     return load_params(args.params, args.sets), params_from_args(args)
 
 
+def add_trial_options(parser: argparse.ArgumentParser, *, runs: int, runs_help: str) -> None:
+    """``--runs`` and ``--timeout`` of the timed pronking trials (speed trials, surfaces, pitch feedback)."""
+    parser.add_argument("--runs", type=int, default=runs, help=runs_help)
+    parser.add_argument("--timeout", type=float, default=20.0, metavar="S",
+                        help="give up on a run this long after release, s (default 20)")
+
+
+def check_trials(args: argparse.Namespace) -> None:
+    if not 1 <= args.runs <= 1000:
+        raise InputError(f"--runs = {args.runs} is out of range; allowed: 1 to 1000")
+    if not (math.isfinite(args.timeout) and 2.0 <= args.timeout <= 600.0):
+        raise InputError(f"--timeout = {args.timeout} s is out of range; allowed: 2 to 600 s")
+
+
 def check_positive(name: str, value: float, *, maximum: float | None = None, unit: str = "") -> None:
     if not (math.isfinite(value) and value > 0 and (maximum is None or value <= maximum)):
         allowed = f"> 0{' and <= ' + format(maximum, 'g') if maximum is not None else ''} {unit}".strip()

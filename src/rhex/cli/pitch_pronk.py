@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import math
 
-from rhex.cli.common import add_legs_option, add_model_option, add_run_options, check_out_dir, check_positive, params_from_args, progress_bar
+from rhex.cli.common import (add_legs_option, add_model_option, add_run_options, add_trial_options, check_out_dir,
+                             check_positive, check_trials, params_from_args, progress_bar)
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.control.pitch_pronk import METHODS
 from rhex.errors import InputError
@@ -31,12 +31,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "plane = k pitch). Per method: successes, speed, power, specific resistance, pitch range, "
                     "toe slip (skidding) and hip reversals in stance, against §5.5. Signs: pitch and N positive "
                     "nose down (the thesis's are nose up); plane positive = front toes lower.")
-    parser.add_argument("--runs", type=int, default=10, help="runs per method (default 10)")
+    add_trial_options(parser, runs=10, runs_help="runs per method (default 10)")
     parser.add_argument("--methods", default=",".join(METHODS), metavar="M,M,...",
                         help=f"comma-separated, from {', '.join(METHODS)} (default all)")
     add_model_option(parser)
-    parser.add_argument("--timeout", type=float, default=20.0, metavar="S",
-                        help="give up on a run this long after release, s (default 20)")
     parser.add_argument("--gain-scale", type=float, default=1.0, metavar="X",
                         help="multiply every feedback gain by X (default 1: the physically chosen gains)")
     add_legs_option(parser)
@@ -57,10 +55,7 @@ def _methods(text: str) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     methods = _methods(args.methods)
-    if not 1 <= args.runs <= 1000:
-        raise InputError(f"--runs = {args.runs} is out of range; allowed: 1 to 1000")
-    if not (math.isfinite(args.timeout) and 2.0 <= args.timeout <= 600.0):
-        raise InputError(f"--timeout = {args.timeout} s is out of range; allowed: 2 to 600 s")
+    check_trials(args)
     check_positive("--gain-scale", args.gain_scale, maximum=1000.0)
     check_out_dir(args.out)
     settings = trial_settings(args.runs, timeout=args.timeout, seed=args.seed)

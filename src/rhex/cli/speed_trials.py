@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import math
 
-from rhex.cli.common import (add_legs_option, add_model_option, add_run_options,
-                             check_out_dir, params_from_args, progress_bar)
+from rhex.cli.common import (add_legs_option, add_model_option, add_run_options, add_trial_options, check_out_dir,
+                             check_trials, params_from_args, progress_bar)
 from rhex.cli.gait_options import add_gait_option, gait_from_args
 from rhex.cli.output import dumps_json, format_table, write_csv
-from rhex.errors import InputError
 from rhex.experiments.statistics import mean_std
 from rhex.experiments.speed_trials import TrialSettings, speed_trials
 from rhex.model.surfaces import SURFACES
@@ -37,19 +35,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _common(parser: argparse.ArgumentParser, out: str) -> None:
-    parser.add_argument("--runs", type=int, default=25, help="number of runs (default 25 for speed-trials, 10 per surface)")
+    add_trial_options(parser, runs=25, runs_help="number of runs (default 25 for speed-trials, 10 per surface)")
     add_model_option(parser)
-    parser.add_argument("--timeout", type=float, default=20.0, metavar="S", help="give up on a run after this long, s")
     add_gait_option(parser)
     add_legs_option(parser)
     add_run_options(parser, default_out=out)
 
 
 def _settings(args: argparse.Namespace) -> TrialSettings:
-    if not 1 <= args.runs <= 1000:
-        raise InputError(f"--runs = {args.runs} is out of range; allowed: 1 to 1000")
-    if not (math.isfinite(args.timeout) and 2.0 <= args.timeout <= 600.0):
-        raise InputError(f"--timeout = {args.timeout} s is out of range; allowed: 2 to 600 s")
+    check_trials(args)
     return TrialSettings(runs=args.runs, timeout=args.timeout, seed=args.seed)
 
 
