@@ -95,11 +95,15 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.height) and 1.0 <= args.height <= 100.0):
         raise InputError(f"--height = {args.height} cm is out of range; allowed: 1 to 100 cm")
     check_out_dir(args.out)
+    options = "--moments, --touchdown-angle" if args.method == "kinematic" else "--planes, --middle-angle"
     for command in commands:    # every command is checked before anything runs or is written
-        if args.method == "kinematic":
-            check_moment(command, angle, params)
-        else:
-            touchdown_plane_angles(angle, command, params)
+        try:
+            if args.method == "kinematic":
+                check_moment(command, angle, params)
+            else:
+                touchdown_plane_angles(angle, command, params)
+        except InputError as exc:
+            raise InputError(f"{options}: {exc}") from None
     settings = RigSettings(height=args.height / 100, seed=args.seed)
     try:
         with progress_bar(len(commands), "pitch drops", "drop") as bar:

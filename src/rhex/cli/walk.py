@@ -80,7 +80,7 @@ def _settings(duration: float, start: float, stop: float | None, seed: int, long
 def run_walk(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     gait = TripodGait(period=args.period, duty=args.duty, sweep=math.radians(args.sweep), offset=math.radians(args.offset))
-    gait.check(params.motor.max_hip_speed)
+    gait.check(params.motor.max_hip_speed, label="--")
     settings = _settings(args.duration, args.start, args.stop, args.seed, gait.period)
     check_out_dir(args.out)
     with progress_bar(args.duration, "walk", "s") as bar:

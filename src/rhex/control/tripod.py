@@ -72,18 +72,19 @@ class TripodGait:
         """Hip speed through the ``2*pi - sweep`` recirculation, rad/s."""
         return (TWO_PI - self.sweep) / ((1.0 - self.duty) * self.period)
 
-    def check(self, max_hip_speed: float) -> None:
-        """Raise InputError naming the parameter and its allowed range if the legs cannot follow this gait."""
+    def check(self, max_hip_speed: float, label: str = "tripod gait ") -> None:
+        """Raise InputError naming the parameter (``label`` + its name, e.g. "--" on the command line) and its
+        allowed range if the legs cannot follow this gait."""
         for name, value in (("period", self.period), ("duty", self.duty), ("sweep", self.sweep), ("offset", self.offset)):
             if not math.isfinite(value):
-                raise InputError(f"tripod gait {name} = {value} is not a finite number")
+                raise InputError(f"{label}{name} = {value} is not a finite number")
         if not self.period > 0.0:
-            raise InputError(f"tripod gait period = {self.period:g} s is out of range; allowed: > 0 s")
+            raise InputError(f"{label}period = {self.period:g} s is out of range; allowed: > 0 s")
         if not 0.0 < self.duty < 1.0:
-            raise InputError(f"tripod gait duty = {self.duty:g} is out of range; allowed: 0 < duty < 1")
+            raise InputError(f"{label}duty = {self.duty:g} is out of range; allowed: 0 < duty < 1")
         shortest = TWO_PI / max_hip_speed
         if self.period < shortest:
-            raise InputError(f"tripod gait period = {self.period:g} s is out of range; allowed: >= {shortest:.4g} s, "
+            raise InputError(f"{label}period = {self.period:g} s is out of range; allowed: >= {shortest:.4g} s, "
                              f"one leg turn at the rated hip speed {max_hip_speed:g} rad/s (motor.max_hip_speed, Table 9)")
         # The stance sweep must leave a recirculation the hip can turn at its rated speed, and be turnable itself.
         low = max(0.0, TWO_PI - max_hip_speed * (1.0 - self.duty) * self.period)
@@ -92,16 +93,16 @@ class TripodGait:
                    f"{math.degrees(high):.4g} deg (rated hip speed {max_hip_speed:g} rad/s, motor.max_hip_speed, "
                    f"Table 9), and below 360 deg")
         if not 0.0 < self.sweep < TWO_PI:
-            raise InputError(f"tripod gait sweep = {math.degrees(self.sweep):.4g} deg is out of range; {allowed}")
+            raise InputError(f"{label}sweep = {math.degrees(self.sweep):.4g} deg is out of range; {allowed}")
         if self.recirculation_speed > max_hip_speed:
-            raise InputError(f"tripod gait sweep = {math.degrees(self.sweep):.4g} deg needs a recirculation speed of "
+            raise InputError(f"{label}sweep = {math.degrees(self.sweep):.4g} deg needs a recirculation speed of "
                              f"{self.recirculation_speed:.4g} rad/s; {allowed}")
         if self.stance_speed > max_hip_speed:
-            raise InputError(f"tripod gait sweep = {math.degrees(self.sweep):.4g} deg needs a stance speed of "
+            raise InputError(f"{label}sweep = {math.degrees(self.sweep):.4g} deg needs a stance speed of "
                              f"{self.stance_speed:.4g} rad/s; {allowed}")
         reach = math.pi / 2 - self.sweep / 2
         if abs(self.offset) >= reach:
-            raise InputError(f"tripod gait offset = {math.degrees(self.offset):.4g} deg is out of range; allowed for "
+            raise InputError(f"{label}offset = {math.degrees(self.offset):.4g} deg is out of range; allowed for "
                              f"sweep {math.degrees(self.sweep):.4g} deg: |offset| < {math.degrees(reach):.4g} deg "
                              "(the stance must stay below the hips)")
 
