@@ -51,6 +51,7 @@ from rhex.control.interface import Controller  # noqa: E402
 from rhex.control.pitch_control import (FRONT, REAR, THESIS_EQ32_INERTIA, THESIS_REACTION_FACTOR,  # noqa: E402
                                         KinematicPitchDrop, StanceGeometry, TouchdownPlaneDrop, check_moment,
                                         reaction_factor, touchdown_plane_angles)
+from rhex.errors import ExperimentFailed  # noqa: E402
 from rhex.experiments.drop_test import release_height  # noqa: E402
 from rhex.experiments.gait import crossing_time  # noqa: E402
 from rhex.params import RobotParams  # noqa: E402
@@ -131,7 +132,7 @@ def _events(log: RunLog, *, flew: bool) -> tuple[float, float | None]:
     lowest = log.toe_clearance().min(axis=1)
     down = np.flatnonzero(lowest <= 0.0)
     if down.size == 0:
-        raise ValueError("no toe touched the floor")
+        raise ExperimentFailed("pitch drop: no toe touched the floor")
     touchdown = crossing_time(log.time, lowest, int(down[0]))
     if not flew:
         return touchdown, None
