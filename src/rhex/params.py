@@ -213,6 +213,20 @@ class RobotParams:
         if self.leg.travel >= self.leg.length - 2 * self.leg.toe_radius:
             raise InputError(f"leg.travel = {self.leg.travel} m must be less than leg.length - 2*leg.toe_radius "
                              f"= {self.leg.length - 2 * self.leg.toe_radius:.4g} m")
+        # The robot must be able to stand: its springs carry the weight within their travel, and the body clears
+        # the floor on them (the standing pose every run starts from, RobotModel.set_standing).
+        cos_tilt = math.cos(self.leg.compliance_angle)
+        weight = self.sprung_mass * self.sim.gravity * cos_tilt
+        compression = weight / self.total_stiffness
+        if compression >= self.leg.travel:
+            raise InputError(f"leg.stiffness = {self.leg.stiffness:g} N/m cannot carry the robot: standing compresses the "
+                             f"springs {compression * 1e3:.1f} mm, beyond leg.travel = {self.leg.travel * 1e3:g} mm; "
+                             f"allowed: leg.stiffness above {weight / (6 * self.leg.travel):.4g} N/m with these masses")
+        standing = self.leg.length - compression * cos_tilt
+        if standing <= self.body.height / 2:
+            raise InputError(f"body.height = {self.body.height:g} m does not clear the floor: standing, the body centre "
+                             f"is {standing:.4g} m up (leg.length less the springs' compression); allowed: body.height "
+                             f"below {2 * standing:.4g} m")
         if self.drive.peak_current < self.drive.continuous_current:
             raise InputError(f"drive.peak_current = {self.drive.peak_current} A must be at least "
                              f"drive.continuous_current = {self.drive.continuous_current} A")

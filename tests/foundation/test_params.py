@@ -39,6 +39,9 @@ def test_toml_then_set_overrides(tmp_path):
     ("sensors.encoder_counts=2.5", ["sensors.encoder_counts", "whole number"]),
     ("sim.timestep=0.0003", ["sim.timestep", "whole number of steps"]),
     ("leg.stiffness", ["KEY=VALUE"]),
+    # standing would compress the springs 130 mm, past their 60 mm travel (the robot could not stand)
+    ("leg.stiffness=100", ["leg.stiffness = 100 N/m", "leg.travel = 60 mm", "above 216.2 N/m"]),
+    ("body.height=0.3", ["body.height = 0.3 m", "below 0.2662 m"]),
 ])
 def test_bad_set_names_key_and_allowed_range(item, words):
     with pytest.raises(InputError) as err:
@@ -79,3 +82,17 @@ def test_stall_torque_of_table9_is_the_plants_stall_at_24_volts():
     assert stall(24.0) == pytest.approx(p.motor.stall_torque_nominal, rel=0.01)
     assert stall(25.9) == pytest.approx(6.83, rel=0.01)
     assert p.drive.peak_current * p.motor.gear_ratio / p.motor.speed_constant > 8.0
+
+
+def test_the_softest_legs_allowed_still_stand():
+    """Just above the refused stiffness the robot stands on its springs near the end of their travel, its body
+    off the floor: the limit is where standing stops being possible, not an arbitrary bound."""
+    from rhex.control import HoldPosture
+    from rhex.simulation import Simulation
+
+    soft = RobotParams().with_overrides({"leg.stiffness": 230.0})
+    log = Simulation(soft, "sagittal").run(HoldPosture(), 1.0)
+    assert log.complete
+    compression = log.qpos[log.n - 1][log.robot.spring_qpos]
+    assert 0.05 < compression.max() < soft.leg.travel + 0.5e-3
+    assert log.body_clearance()[-1] > 0.0

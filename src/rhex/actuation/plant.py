@@ -15,12 +15,24 @@ The plant makes torque the way the robot does (§2.2, Fig. 6-7):
 * the battery also feeds each drive's quiescent current (Table 2) and the
   electronics' constant power (taken at V0, as a current).
 
-With one motor this is Eq. 9. Over a control period the duty is held (zero-order
-hold) and the motor speed taken as constant; the winding current then relaxes
-exponentially with ``tau = L/(R_a + d^2 (R_amp + R_b))`` (90 us, much shorter
-than the 1 ms period), and the torque applied over the period is the exact mean
-of that exponential. No MuJoCo here: the plant is numpy with one
-numba-compiled kernel (it runs every millisecond), testable alone.
+With one motor this is Eq. 9. The duty is held over the control period, as a PWM
+drive holds it, and the electrical model advances with every physics substep
+from the state MuJoCo has, in two halves around the substep:
+
+* :meth:`Actuators.drive` (before it): the bus voltage from the speeds MuJoCo
+  has now (quasi-static, all drives on one battery), then each motor's winding
+  current over the substep as the exact solution of Eq. 1 with the bus held,
+  which is affine in the hip speed: ``torque = a - b * omega``. The runner hands
+  ``a`` and ``b`` to MuJoCo as an affine actuator, which its implicit
+  integrator evaluates at the speed the substep ends with;
+* :meth:`Actuators.settle` (after it): the currents at that speed, so the
+  mechanical power ``xi * I`` is the torque MuJoCo applied times the angle it
+  turned, and the battery's energy closes exactly into mechanical output,
+  copper losses (R_a and R_amp), the winding's field energy and the constant
+  load (:attr:`Actuators.energy`).
+
+No MuJoCo here: the plant is numpy with two numba-compiled kernels (they run at
+every physics substep), testable alone through :meth:`Actuators.step`.
 """
 
 from __future__ import annotations
@@ -31,106 +43,223 @@ from numba import njit
 from rhex.params import RobotParams
 
 N_MOTORS = 6
+ENERGY_TERMS = ("battery", "mechanical", "copper", "winding", "constant")
 
 
 class Actuators:
-    """Motors + drives + battery. Call :meth:`step` once per control period.
+    """Motors + drives + battery, advanced one physics substep at a time.
 
     ``joint_of_motor`` says which hip joint each motor drives; motors sharing a
-    joint add their torques (the sagittal model's left/right pairs). After a
-    step, ``outputs`` rows are the period's ``duty``, mean motor ``current`` (A)
-    and mean hip ``torque`` (N*m) per motor; ``joint_torque`` is the torque per
-    joint; ``bus_voltage`` (V), ``battery_current`` (A) and ``power`` (W, what
-    the battery delivers) are floats.
+    joint add their torques (the sagittal model's left/right pairs). A control
+    period is :meth:`command` (the duties to hold), then per substep
+    :meth:`drive`, the physics, :meth:`settle`. After the period, ``outputs``
+    rows are the period's ``duty``, mean motor ``current`` (A) and mean hip
+    ``torque`` (N*m) per motor; ``bus_voltage`` (V, the last substep's, what the
+    voltmeter reads next), and the period's means ``mean_bus_voltage`` (V),
+    ``battery_current`` (A) and ``power`` (W, what the battery delivers) are floats; ``energy`` holds the run's
+    cumulative energies (J) in the order of ``ENERGY_TERMS``: what the battery
+    delivered = mechanical output + copper losses + winding field energy +
+    constant load.
     """
 
-    def __init__(self, params: RobotParams, control_period: float, joint_of_motor: np.ndarray | None = None):
+    def __init__(self, params: RobotParams, control_period: float, joint_of_motor: np.ndarray | None = None,
+                 substeps: int = 1):
         m, dr, b = params.motor, params.drive, params.battery
         self.dt = control_period
+        self.substeps = substeps
+        h = control_period / substeps
         self.joint_of_motor = np.arange(N_MOTORS) if joint_of_motor is None else np.asarray(joint_of_motor, dtype=np.int64)
         auxiliary = N_MOTORS * dr.quiescent_current + b.electronics_power / b.open_circuit_voltage
-        # (K_s, N, R_a, R_amp, R_b, V0, L, I_peak, I_cont, I^2t decay per period, auxiliary bus current)
+        # (K_s, N, R_a, R_amp, R_b, V0, L, I_peak, I_cont, I^2t decay per substep, auxiliary bus current, substep s)
         self.constants = np.array([m.speed_constant, m.gear_ratio, m.resistance, dr.amplifier_resistance,
                                    b.internal_resistance, b.open_circuit_voltage, m.inductance, dr.peak_current,
-                                   dr.continuous_current, np.exp(-control_period / dr.thermal_time_constant), auxiliary])
+                                   dr.continuous_current, np.exp(-h / dr.thermal_time_constant), auxiliary, h])
         self.reset()
 
     def reset(self) -> None:
         """Motors at rest; the bus carries only the drives' quiescent and the electronics' current."""
         self.outputs = np.zeros((3, N_MOTORS))
         self.duty, self.current, self.torque = self.outputs
-        self.joint_torque = np.zeros(int(self.joint_of_motor.max()) + 1)
-        self.identity = np.arange(self.joint_torque.size)
-        self.winding_current = np.zeros(N_MOTORS)   # at the end of the period, A
-        self.heating = np.zeros(N_MOTORS)           # I^2t filter state, A^2
+        n_joints = int(self.joint_of_motor.max()) + 1
+        # Each joint's torque over the substep is joint_force + joint_bias[:, 2] * omega (N*m): MuJoCo's
+        # ctrl and biasprm of an affine actuator (the bias's velocity term is minus the back-EMF damping).
+        self.joint_force = np.zeros(n_joints)
+        self.joint_bias = np.zeros((n_joints, 10))
+        self.identity = np.arange(n_joints)
+        # Per motor: winding current now, I^2t filter state, the substep's mean current and mean square current,
+        # the limited current over the substep (0: the drive does not limit), the period's sums of current and torque.
+        self.motor_state = np.zeros((7, N_MOTORS))
+        # The substep's bus voltage; the period's means of bus voltage, battery current and power; the substeps
+        # done this period.
+        self.bus = np.zeros(5)
+        self.energy = np.zeros(len(ENERGY_TERMS))
         self.battery_current = float(self.constants[10])
         self.bus_voltage = float(self.constants[5] - self.constants[4] * self.battery_current)
+        self.bus[0] = self.mean_bus_voltage = self.bus_voltage
         self.power = self.bus_voltage * self.battery_current
 
-    def step(self, duty: np.ndarray, velocities: np.ndarray, speed_index: np.ndarray | None = None,
-             joint_torque: np.ndarray | None = None) -> None:
-        """Advance one control period with ``duty`` (6,) held.
-
-        Motor i's hip speed (rad/s) is ``velocities[speed_index[joint_of_motor[i]]]`` (``speed_index``
-        defaults to the identity, so ``velocities`` can be the joint speeds). The joint torques are
-        written to ``joint_torque`` if given (e.g. MuJoCo's ``ctrl``), else to ``self.joint_torque``.
-        """
+    def command(self, duty: np.ndarray) -> None:
+        """Hold ``duty`` (6,), clipped to [-1, 1], over the coming control period."""
         if duty.shape != (N_MOTORS,):
             raise ValueError(f"expected {N_MOTORS} duty commands, got an array of shape {duty.shape}")
-        out = self.joint_torque if joint_torque is None else joint_torque
-        index = self.identity if speed_index is None else speed_index
-        self.bus_voltage, self.battery_current = _step(
-            self.constants, self.dt, duty, velocities, index, self.joint_of_motor, self.winding_current,
-            self.heating, self.outputs, out)
-        if self.bus_voltage != self.bus_voltage:
+        if not np.all(np.isfinite(duty)):
             raise ValueError(f"duty commands must be finite numbers, got {duty}")
-        self.power = self.bus_voltage * self.battery_current
+        np.clip(duty, -1.0, 1.0, out=self.duty)
+        self.motor_state[5:7] = 0.0
+        self.bus[1:5] = 0.0
+
+    def drive(self, velocities: np.ndarray, speed_index: np.ndarray | None = None,
+              joint_force: np.ndarray | None = None, joint_bias: np.ndarray | None = None) -> None:
+        """Before a substep: the bus voltage and each joint's torque ``joint_force + joint_bias[:, 2] * omega``
+        over it, from the hip speeds ``velocities[speed_index[joint]]`` (rad/s) MuJoCo has now. ``joint_force``
+        and ``joint_bias`` default to this plant's arrays; the runner passes MuJoCo's ``ctrl`` and
+        ``actuator_biasprm``."""
+        index = self.identity if speed_index is None else speed_index
+        _drive(self.constants, self.duty, velocities, index, self.joint_of_motor, self.motor_state, self.bus,
+               self.joint_force if joint_force is None else joint_force,
+               self.joint_bias if joint_bias is None else joint_bias)
+
+    def settle(self, velocities: np.ndarray, speed_index: np.ndarray | None = None) -> None:
+        """After a substep: the currents at the hip speeds it ended with, and the energy it moved."""
+        index = self.identity if speed_index is None else speed_index
+        _settle(self.constants, self.duty, velocities, index, self.joint_of_motor, self.motor_state, self.bus,
+                self.energy, self.outputs, self.substeps)
+        self.bus_voltage = float(self.bus[0])
+        self.mean_bus_voltage = float(self.bus[1])
+        self.battery_current = float(self.bus[2])
+        self.power = float(self.bus[3])
+
+    def step(self, duty: np.ndarray, velocities: np.ndarray) -> None:
+        """A whole control period at constant hip speeds ``velocities`` (6,), rad/s: the plant alone."""
+        self.command(duty)
+        for _ in range(self.substeps):
+            self.drive(velocities)
+            self.settle(velocities)
+
+    @property
+    def winding_current(self) -> np.ndarray:
+        """(6,) winding current at the end of the last substep, A."""
+        return self.motor_state[0]
 
 
 @njit(cache=True)
-def _step(c, dt, duty, velocities, speed_index, joint_of_motor, winding, heating, out, joint_torque):  # pragma: no cover - compiled
-    ks, gear, r_a, r_amp, r_b, v0, inductance, i_peak, i_cont, heat_decay, i_aux = c
+def _exponential(inductance, r, h):  # pragma: no cover - compiled
+    """For Eq. 1 with constant drive over h: the weights of the start current in the substep's mean (f), in its
+    mean square (f2), and at its end (e)."""
+    if inductance <= 0.0:
+        return 0.0, 0.0, 0.0
+    tau = inductance / r
+    e = np.exp(-h / tau)
+    return (tau / h) * (1.0 - e), (tau / (2.0 * h)) * (1.0 - e * e), e
+
+
+@njit(cache=True)
+def _drive(c, duty, velocities, speed_index, joint_of_motor, state, bus, joint_force, joint_bias):  # pragma: no cover
+    ks, gear, r_a, r_amp, r_b, v0, inductance, i_peak, i_cont, heat_decay, i_aux, h = c
+    ke = gear / ks
     n = duty.size
-    d = np.empty(n)
-    xi = np.empty(n)
-    loop_r = np.empty(n)
-    num, den = v0 - r_b * i_aux, 1.0
+    # Quasi-static bus with all drives on one battery (Eq. 5 and 8, generalised to six motors): a free drive's
+    # mean current is alpha*V + beta; a limiting drive draws its power P from the bus, so
+    # A*V^2 - B*V + C = 0 with A = 1 + r_b*sum(d*alpha), B = V0 - r_b*(i_aux + sum(d*beta)), C = r_b*sum(P).
+    # Which drives limit depends on V: start from the last substep's choice and repeat until it holds.
+    v_bus = bus[0]
+    for _ in range(8):
+        a_sum, b_sum, c_sum = 1.0, v0 - r_b * i_aux, 0.0
+        for i in range(n):
+            d = duty[i]
+            xi = velocities[speed_index[joint_of_motor[i]]] * ke
+            r = r_a + d * d * r_amp
+            if state[4, i] != 0.0:
+                current = state[4, i]
+                c_sum += r_b * ((xi + r_a * current) * current + r_amp * d * d * current * current)
+            else:
+                f, _, _ = _exponential(inductance, r, h)
+                a_sum += r_b * d * (1.0 - f) * d / r
+                b_sum -= r_b * d * (f * state[0, i] - (1.0 - f) * xi / r)
+        disc = b_sum * b_sum - 4.0 * a_sum * c_sum
+        v_bus = (b_sum + np.sqrt(disc if disc > 0.0 else 0.0)) / (2.0 * a_sum)
+        changed = False
+        for i in range(n):
+            d = duty[i]
+            xi = velocities[speed_index[joint_of_motor[i]]] * ke
+            r = r_a + d * d * r_amp
+            f, _, _ = _exponential(inductance, r, h)
+            mean = (1.0 - f) * (d * v_bus - xi) / r + f * state[0, i]     # what it would carry unlimited
+            limit = i_cont if state[1, i] > i_cont * i_cont else i_peak
+            current = 0.0
+            if mean > limit:
+                current = limit
+            elif mean < -limit:
+                current = -limit
+            if current != state[4, i]:
+                state[4, i] = current
+                changed = True
+        if not changed:
+            break
+    bus[0] = v_bus
+    joint_force[:] = 0.0
+    joint_bias[:, 2] = 0.0
     for i in range(n):
-        if not np.isfinite(duty[i]):
-            return np.nan, np.nan
-        d[i] = min(max(duty[i], -1.0), 1.0)
-        xi[i] = velocities[speed_index[joint_of_motor[i]]] * gear / ks
-        loop_r[i] = r_a + d[i] * d[i] * r_amp
-        num += r_b * d[i] * xi[i] / loop_r[i]
-        den += r_b * d[i] * d[i] / loop_r[i]
-    # Quasi-static bus voltage with all drives on one battery (Eq. 5 and 8, generalised to six motors).
-    v_bus = num / den
-    i_bat = i_aux
-    joint_torque[:] = 0.0
-    for i in range(n):
-        i_ss = (d[i] * v_bus - xi[i]) / loop_r[i]
-        if inductance > 0.0:
-            tau = inductance / (loop_r[i] + d[i] * d[i] * r_b)
-            decay = np.exp(-dt / tau)
-            gap = winding[i] - i_ss
-            i_mean = i_ss + gap * (tau / dt) * (1.0 - decay)
-            i_end = i_ss + gap * decay
+        j = joint_of_motor[i]
+        d = duty[i]
+        if state[4, i] != 0.0:
+            joint_force[j] += ke * state[4, i]
         else:
-            i_mean = i_end = i_ss
-        limit = i_cont if heating[i] > i_cont * i_cont else i_peak
-        current = min(max(i_mean, -limit), limit)
-        winding[i] = min(max(i_end, -limit), limit)
-        d_eff = d[i]
-        if current != i_mean:
-            # A limiting drive lowers its output voltage to xi + R_a*I: its effective duty.
-            d_eff = min(max((xi[i] + r_a * current) / (v_bus - r_amp * d[i] * current), -1.0), 1.0)
-        heating[i] = heating[i] * heat_decay + current * current * (1.0 - heat_decay)
-        out[0, i] = d[i]
-        out[1, i] = current
-        out[2, i] = current * gear / ks
-        joint_torque[joint_of_motor[i]] += out[2, i]
-        i_bat += d_eff * current
-    return v0 - r_b * i_bat, i_bat
+            r = r_a + d * d * r_amp
+            f, _, _ = _exponential(inductance, r, h)
+            joint_force[j] += ke * ((1.0 - f) * d * v_bus / r + f * state[0, i])
+            joint_bias[j, 2] -= ke * ke * (1.0 - f) / r
+
+
+@njit(cache=True)
+def _settle(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy, out, substeps):  # pragma: no cover
+    ks, gear, r_a, r_amp, r_b, v0, inductance, i_peak, i_cont, heat_decay, i_aux, h = c
+    ke = gear / ks
+    v_bus = bus[0]
+    i_bat = i_aux
+    for i in range(duty.size):
+        d = duty[i]
+        xi = velocities[speed_index[joint_of_motor[i]]] * ke
+        i0 = state[0, i]
+        if state[4, i] != 0.0:
+            mean = state[4, i]     # the limit, with the sign it had when the substep began
+            square, end = mean * mean, mean
+            field = 0.5 * inductance * (end * end - i0 * i0)
+            # The limiting drive lowers its output voltage to U, what the motor takes: r_amp*I*d^2 - V*d + U = 0.
+            u = xi + r_a * mean + field / (mean * h)
+            disc = v_bus * v_bus - 4.0 * r_amp * mean * u
+            d_eff = 2.0 * u / (v_bus + np.sqrt(disc if disc > 0.0 else 0.0))
+        else:
+            r = r_a + d * d * r_amp
+            f, f2, e = _exponential(inductance, r, h)
+            i_ss = (d * v_bus - xi) / r
+            gap = i0 - i_ss
+            mean = i_ss + gap * f
+            square = i_ss * i_ss + 2.0 * i_ss * gap * f + gap * gap * f2
+            end = i_ss + gap * e
+            field = 0.5 * inductance * (end * end - i0 * i0)
+            d_eff = d
+        state[0, i] = end
+        state[1, i] = state[1, i] * heat_decay + square * (1.0 - heat_decay)
+        state[2, i] = mean
+        state[3, i] = square
+        state[5, i] += mean
+        state[6, i] += mean * ke
+        energy[1] += xi * mean * h
+        energy[2] += (r_a * square + r_amp * d_eff * d_eff * square) * h
+        energy[3] += field
+        i_bat += d_eff * mean
+    energy[0] += v_bus * i_bat * h
+    energy[4] += v_bus * i_aux * h
+    bus[4] += 1.0
+    k = bus[4]
+    bus[1] = (bus[1] * (k - 1.0) + v_bus) / k
+    bus[2] = (bus[2] * (k - 1.0) + i_bat) / k
+    bus[3] = (bus[3] * (k - 1.0) + v_bus * i_bat) / k
+    for i in range(duty.size):
+        out[0, i] = duty[i]
+        out[1, i] = state[5, i] / k
+        out[2, i] = state[6, i] / k
 
 
 def torque_speed_line(params: RobotParams, hip_speed: np.ndarray | float, duty: float = 1.0) -> np.ndarray:

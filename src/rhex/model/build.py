@@ -50,6 +50,14 @@ class RobotModel:
         return self.hip_qpos[self.motor_to_joint]
 
     @property
+    def body_rate_dofs(self) -> tuple[np.ndarray, np.ndarray]:
+        """(qvel addresses, body axes) of the body's angular velocity in body axes, what a gyro at the body's
+        origin reads: the sagittal body turns only in pitch (y); a free joint's angular velocity is in body axes."""
+        if self.kind == "sagittal":
+            return np.array([2]), np.array([1])
+        return np.array([3, 4, 5]), np.array([0, 1, 2])
+
+    @property
     def height_qpos(self) -> int:
         """qpos address of the body's height (z)."""
         return 1 if self.kind == "sagittal" else 2

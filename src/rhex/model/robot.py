@@ -26,6 +26,12 @@ from rhex.params import RobotParams
 SAGITTAL_LEGS = ("front", "middle", "rear")
 LEGS_3D = ("left_front", "left_middle", "left_rear", "right_front", "right_middle", "right_rear")
 
+# The spring's end stops (full extension and ``leg.travel``), MuJoCo's soft limit constraint as
+# (time constant s, damping ratio): 2 ms, twice the 0.5 ms physics step, critically damped, like the hard floors
+# (chosen: the stiffest MuJoCo integrates stably; tests/foundation/test_models.py bounds the overshoot).
+END_STOP_SOLREF = (0.001, 1.0)
+END_STOP_MARGIN = 0.0005
+
 
 def robot_mjcf(params: RobotParams, kind: str) -> str:
     """MJCF text of the robot alone (no floor, no physics options)."""
@@ -54,7 +60,7 @@ def robot_mjcf(params: RobotParams, kind: str) -> str:
         raise ValueError(f"unknown model kind {kind!r}")
 
     legs = "\n".join(_leg_xml(name, x, y, link_len, link_mass, i_link, toe_mass) for name, x, y in hips)
-    actuators = "\n".join(f'    <motor name="{name}_hip" joint="{name}_hip" class="hip_motor"/>' for name, _, _ in hips)
+    actuators = "\n".join(f'    <general name="{name}_hip" joint="{name}_hip" class="hip_motor"/>' for name, _, _ in hips)
 
     return f"""<mujoco model="rhex_{kind}">
   <compiler angle="radian" autolimits="true"/>
@@ -65,11 +71,11 @@ def robot_mjcf(params: RobotParams, kind: str) -> str:
       <default class="hip"><joint type="hinge" axis="0 1 0" armature="{armature:.6g}"/></default>
       <default class="spring">
         <joint type="slide" axis="{math.sin(leg.compliance_angle):.6g} 0 {math.cos(leg.compliance_angle):.6g}" stiffness="{pair * leg.stiffness:.6g}" damping="{pair * leg.damping:.6g}"
-               springref="0" range="0 {leg.travel:.6g}" solreflimit="0.004 1"/>
+               springref="0" limited="true" range="0 {leg.travel:.6g}" solreflimit="{END_STOP_SOLREF[0]:.6g} {END_STOP_SOLREF[1]:.6g}" solimplimit="0.95 0.99 0.001" margin="{END_STOP_MARGIN:.6g}"/>
       </default>
       <default class="toe"><geom type="sphere" size="{leg.toe_radius:.6g}" contype="0" conaffinity="1" condim="3" rgba="0.1 0.1 0.1 1"/></default>
       <default class="visual"><geom contype="0" conaffinity="0" group="2" mass="0"/></default>
-      <default class="hip_motor"><motor gear="1"/></default>
+      <default class="hip_motor"><general gainprm="1" biastype="affine" biasprm="0 0 0"/></default>
     </default>
   </default>
   <worldbody>

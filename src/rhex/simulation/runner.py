@@ -2,11 +2,12 @@
 
 Each control period (1 ms at the thesis's 1 kHz, §4.4):
 
-1. the robot computer reads its encoders and bus voltage (rhex.sensing.onboard);
+1. the robot computer reads its encoders, bus voltage and (when fitted) gyro at t (rhex.sensing);
 2. the controller turns those readings into six duties (rhex.control);
-3. the plant turns duties into hip torques, drawing on the battery (rhex.actuation);
-4. MuJoCo integrates the rigid body, legs and contacts over the period;
-5. the state, the plant's outputs and the readings are logged.
+3. the plant holds the duties over the period and, at every physics substep, turns them
+   into hip torques from the state MuJoCo has, drawing on the battery (rhex.actuation);
+4. MuJoCo integrates the rigid body, legs and contacts over each substep;
+5. the state at t, the plant's outputs over the period and the readings are logged.
 
 The run stops, keeping its partial log marked incomplete, when the state
 stops being physical: a NaN, the body centre through the floor, or mechanical
@@ -25,7 +26,7 @@ import numpy as np
 
 from rhex.actuation import Actuators
 from rhex.control.interface import Controller, Sensors
-from rhex.errors import InputError, SimulationDiverged
+from rhex.errors import InputError, Interrupted, RunInterrupted, SimulationDiverged
 from rhex.model import RobotModel, build_model
 from rhex.params import RobotParams
 from rhex.sensing.gyro import GyroSpec
@@ -75,14 +76,15 @@ class Simulation:
         """Run for ``duration`` s (or until ``stop(data, t)`` is true) and return the log.
 
         A divergence does not raise: the log comes back with ``complete = False``
-        and the cause in ``log.failure``.
+        and the cause in ``log.failure``. Ctrl-C raises :class:`rhex.errors.RunInterrupted` carrying
+        the log so far, likewise marked incomplete.
         """
         rob, m, d = self.robot, self.model, self.data
         rob.set_standing(d, hip_angles=np.asarray(initial.hip_angles, dtype=float), height=initial.height,
                          pitch=initial.pitch, velocity=(initial.forward_speed, initial.vertical_speed),
                          pitch_rate=initial.pitch_rate)
         rng = np.random.default_rng(self.seed)
-        plant = Actuators(self.params, self.control_period, rob.motor_to_joint)
+        plant = Actuators(self.params, self.control_period, rob.motor_to_joint, self.substeps)
         encoders = Encoders(self.params, self.control_period)
         n_steps = int(round(duration / self.control_period))
         if n_steps < 1:
@@ -98,7 +100,6 @@ class Simulation:
         sensors = Sensors()
         duty = np.zeros(6)
         energy0 = float(d.energy[0] + d.energy[1])
-        delivered = 0.0
         report_every = max(1, n_steps // 100)
         failure = None
         MUJOCO_WARNINGS.clear()
@@ -106,34 +107,44 @@ class Simulation:
         period, substeps = self.control_period, self.substeps
         # MjData's arrays are fixed buffers: take their views once, outside the 1 kHz loop.
         qpos, qvel, ctrl, sensordata, energy_now = d.qpos, d.qvel, d.ctrl, d.sensordata, d.energy
-        for k in range(n_steps):
-            t = k * period
-            sensors.time = t
-            sensors.leg_angle, sensors.leg_speed = encoders.read(qpos, hip_q)
-            sensors.bus_voltage = voltmeter.read(plant.bus_voltage, k)
-            sensors.duty = duty
-            if gyro is not None:
-                sensors.gyro = gyro.read(sensordata[imu:imu + 3])
-            if k == 0:
-                controller.reset(sensors)
-            duty = controller.step(sensors)
-            plant.step(duty, qvel, hip_v, ctrl)
-            log.record(k, t, d, plant, sensors.bus_voltage, controller.leg_state)
-            # The first substep's forward pass computes the sensors at t: log them with the state at t.
-            mujoco.mj_step(m, d)
-            log.imu[k] = sensordata[imu:imu + 6]
-            if substeps > 1:
-                mujoco.mj_step(m, d, nstep=substeps - 1)
-            done = k + 1
-            delivered += max(plant.power, 0.0) * period
-            energy = energy_now[0] + energy_now[1]
-            if not (qpos[z_adr] > 0.0 and energy - energy0 < delivered + 1.0 + 0.01 * abs(energy0)):
-                failure = _diagnose(d, z_adr, energy - energy0, delivered, t + period)
-                break
-            if stop is not None and stop(d, t + period):
-                break
-            if progress is not None and k % report_every == 0:
-                progress(t)
+        bias = m.actuator_biasprm
+        rate_dof, rate_axis = rob.body_rate_dofs
+        true_rate = np.zeros(3)
+        try:
+            for k in range(n_steps):
+                t = k * period
+                sensors.time = t
+                sensors.leg_angle, sensors.leg_speed = encoders.read(qpos, hip_q)
+                sensors.bus_voltage = voltmeter.read(plant.bus_voltage, k)
+                sensors.duty = duty
+                if gyro is not None:
+                    true_rate[rate_axis] = qvel[rate_dof]      # the body's rate at t, in body axes
+                    sensors.gyro = gyro.read(true_rate)
+                if k == 0:
+                    controller.reset(sensors)
+                duty = controller.step(sensors)
+                log.record_state(k, t, d, sensors.bus_voltage, controller.leg_state)
+                plant.command(duty)
+                for j in range(substeps):
+                    plant.drive(qvel, hip_v, ctrl, bias)
+                    mujoco.mj_step(m, d)
+                    if j == 0:    # the first substep's forward pass computed the sensors at t: log them with t
+                        log.imu[k] = sensordata[imu:imu + 6]
+                    plant.settle(qvel, hip_v)
+                log.record_plant(k, plant)
+                done = k + 1
+                delivered = plant.energy[0]
+                energy = energy_now[0] + energy_now[1]
+                if not (qpos[z_adr] > 0.0 and energy - energy0 < delivered + 1.0 + 0.01 * abs(energy0)):
+                    failure = _diagnose(d, z_adr, energy - energy0, delivered, t + period)
+                    break
+                if stop is not None and stop(d, t + period):
+                    break
+                if progress is not None and k % report_every == 0:
+                    progress(t)
+        except KeyboardInterrupt:
+            log.finish(done, Interrupted(done * period))
+            raise RunInterrupted(log) from None
         log.finish(done, failure)
         return log
 
