@@ -106,8 +106,8 @@ def test_pronking_trials_report_table5_statistics_and_saturation():
     assert max(env["saturation"]["short"]["peak_dps"]) > 80.0
     assert env["uncalibrated"]["meets_spec"] is False
     assert any("range:" in reason for reason in env["uncalibrated"]["failure_reasons"])
-    # Over the 20 s trial the fusion keeps the ENV-05H's tilt far below the integration's (measured 3.4 against
-    # 68 deg at the end; over the 5 s trials the two are alike, the windowed gravity update needs time).
+    # Over the 20 s trial the fusion keeps the ENV-05H's tilt far below the integration's (measured 4.9 against
+    # 74 deg at the end; over the 5 s trials the two are alike, the windowed gravity update needs time).
     assert env["fusion"]["long"]["tilt_rms_deg"] < 0.2 * env["calibrated"]["long"]["tilt_rms_deg"]
     # The floor: integrating the true rates.
     assert result["reference"]["short"]["pitch_rms_deg"] < 0.1

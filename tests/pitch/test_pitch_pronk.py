@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from numpy.polynomial.polynomial import polyval
 
 from rhex.control.interface import Sensors
 from rhex.control.pitch_pronk import BIAS_WINDOW, GyroPitch, PitchControlledPronk
@@ -12,7 +13,8 @@ from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT
 from rhex.errors import InputError
 from rhex.experiments.pitch_pronking import factory, timed_trial, trial_settings
 from rhex.params import LEG_SETS, RobotParams
-from rhex.sensing.gyro import gyro_preset
+from rhex.sensing.gyro import GyroUnit, band_limit, gyro_preset
+from rhex.sensing.gyro_stream import ROBOT_UNIT_SEED
 
 PARAMS = RobotParams().with_overrides(LEG_SETS["four-bar"])    # pitch-pronk's default legs
 SPEC = gyro_preset("vg941-3d")
@@ -28,36 +30,70 @@ def test_quaternion_estimate_integrates_a_pitch_rate_about_body_y():
     assert g.pitch == pytest.approx(0.2, abs=1e-9) and g.rate == pytest.approx(0.4)
 
 
+def _held_sum_error(angle, rate, dt, k0, lag, phases=36):
+    """The error the VG941-3D's timing alone leaves in a summed rate (an input linear between the log's
+    samples): band-limited (Table 4's 1 kHz Butterworth), sampled at its 279 Hz update rate, read after its
+    latency and held to the host's 1 kHz instants (the gyro model's step 3), summed from row k0 times dt;
+    the largest |sum - angle lag rows earlier| over the run, worst over the gyro's clock phase."""
+    n = len(rate)
+    t = np.arange(n) * dt
+    filtered = band_limit(np.repeat(rate[:, None], 3, axis=1), SPEC.bandwidth_hz, 1 / dt)[:, 0]
+    worst = 0.0
+    for phase in np.arange(phases) / (phases * SPEC.update_rate_hz):
+        newest = np.floor((t[k0:] - SPEC.latency_s - phase) * SPEC.update_rate_hz)
+        summed = np.cumsum(np.interp(phase + newest / SPEC.update_rate_hz, t, filtered)) * dt
+        worst = max(worst, np.abs(summed[lag:] - angle[k0:n - lag]).max())
+    return worst
+
+
 def test_estimate_tracks_true_pitch_over_a_5_s_pronk():
-    """Bound on e = estimate(t) - pitch(t - L), L the preset's latency in control periods, over T = 5 s:
-    bias left after averaging T_w = 1 s at rest, 3 N T / sqrt(T_w), plus the robot's own mean rate in that
-    window times T; angle random walk 3 N sqrt(T); quantisation step / 2 per sample; the rectangle rule and
-    the sensor data's sampling instant, each at most one period of the largest rate, plus the rectangle
-    rule's Euler-Maclaurin remainder, dt^2 / 12 times the total variation of the pitch acceleration (from the
-    log). Then the undelayed error adds the largest pitch change over L."""
+    """The estimate is the pitch L periods earlier plus the drift the gyro's rate errors predict, within a
+    derived bound, over T = 5 s. L: §3.6's 11 ms apparent delay (latency, mean update hold, filter delay).
+    Drift: the fitted unit's raw reading (no §3.5 interface in the loop) has a scale-factor error and the
+    Table 4 nonlinearity; their rate error on the logged true pitch rate, less its mean over the bias
+    window, summed. Bound: bias left after averaging T_w = 1 s at rest, 3 N T / sqrt(T_w), plus the
+    robot's own mean rate in that window times T, plus the bias wander's 3-sigma change over T_w + T
+    times T; angle random walk 3 N sqrt(T); quantisation step / 2 per sample; and the timing error of the
+    update hold, the filter and the 1 kHz rectangle rule, computed from the log for the worst clock phase
+    (_held_sum_error; the gyro reads the true rate at the control instant, as the log records it). The
+    axis tilt's effect on pitch is second order (about 1e-6 rad here) and left out. Then the undelayed
+    error adds the largest pitch change over L."""
     settings = trial_settings(1, timeout=1.4 + 0.05 + 5.0)
     _, log, ctl = timed_trial(PARAMS, 0, settings, factory("none"))
     assert log.complete and log.n == round(settings.timeout / log.period)
     dt, n = log.period, log.n
     k0 = int(math.ceil(ctl.start_time / dt))
-    pitch, rate = log.body_pose()["pitch_rad"], log.body_pose()["pitch_rate_radps"]
+    pitch, rate = log.body_pose()["pitch_rad"][:n], log.body_pose()["pitch_rate_radps"][:n]
     estimate = np.array([h[1] for h in ctl.history])
-    lag = round(SPEC.latency_s / dt)
+    apparent = (SPEC.latency_s + 0.5 / SPEC.update_rate_hz
+                + math.sqrt(2.0) / (2.0 * math.pi * SPEC.bandwidth_hz))   # the gyro model's own figures
+    assert apparent == pytest.approx(0.011)                                  # §3.6
+    lag = round(apparent / dt)
     duration = (n - k0) * dt
     assert duration >= 4.95
-    noise = SPEC.angle_random_walk_rad_s_per_sqrt_hz
+    unit = GyroUnit.draw(SPEC, unit_seed=ROBOT_UNIT_SEED)                 # the unit the simulation fits
+    sensed = unit.misalignment_matrix[1, 1] * rate                          # body y rate on the y sensing axis
+    rate_error = sensed * (1.0 + unit.scale_factor_errors[1]) + polyval(sensed, SPEC.nonlinearity_coefficients) - rate
     window = slice(k0 - round(BIAS_WINDOW / dt), k0)
+    rate_error -= rate_error[window].mean()                                 # what the bias average takes out
+    drift = np.cumsum(rate_error[k0:]) * dt
+    noise = SPEC.angle_random_walk_rad_s_per_sqrt_hz
     moved = abs(pitch[window.stop] - pitch[window.start]) / BIAS_WINDOW
-    fast = np.abs(rate[k0 - lag:]).max()
-    jerk = np.abs(np.diff(np.diff(rate[k0 - lag:]))).sum() / dt      # total variation of the acceleration
-    bound = (3 * noise * duration / math.sqrt(BIAS_WINDOW) + moved * duration + 3 * noise * math.sqrt(duration)
-             + SPEC.quantisation_step_rad_s / 2 * duration + 2 * dt * fast + dt ** 2 / 12 * jerk)
-    delayed_error = np.abs(estimate[k0 + lag:] - pitch[k0:n - lag]).max()
+    wander = 3 * SPEC.bias_instability_rad_s * math.sqrt(2 * (BIAS_WINDOW + duration) / SPEC.bias_correlation_time_s)
+    predicted = pitch.copy()
+    predicted[k0:] += drift                                                 # the angle the noise-free reading sums to
+    timing = _held_sum_error(predicted, rate + rate_error, dt, k0, lag)
+    bound = (3 * noise * duration / math.sqrt(BIAS_WINDOW) + moved * duration + wander * duration
+             + 3 * noise * math.sqrt(duration) + SPEC.quantisation_step_rad_s / 2 * duration + timing)
+    delayed_error = np.abs(estimate[k0 + lag:] - predicted[k0:n - lag]).max()
     assert delayed_error < bound
     span = pitch[k0:].max() - pitch[k0:].min()
-    assert bound < 0.1 * span                 # meaningful against the pronk's pitch range (measured 1.06 of 19.8 deg)
+    assert bound < 0.1 * span                 # meaningful against the pronk's pitch range (measured 0.27 of 17.7 deg)
+    # the residual is measured 0.12 deg; the uncalibrated nonlinearity's even part is the estimate's largest
+    # error (the drift, measured -2.25 deg after 5 s)
+    assert np.abs(drift).max() > bound
     swing = np.abs(pitch[k0:] - pitch[k0 - lag:n - lag]).max()      # the largest pitch change over L
-    assert np.abs(estimate[k0:] - pitch[k0:]).max() < bound + swing
+    assert np.abs(estimate[k0:] - pitch[k0:]).max() < bound + np.abs(drift).max() + swing
 
 
 def _stream(method: str, rate_after_start: float, until: float):

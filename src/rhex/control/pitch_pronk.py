@@ -6,14 +6,17 @@ the package's sign (the thesis's gamma is nose up: gamma = -p, see
 straight down, positive = toe moving back; plane phi positive = front toes lower.
 
 Estimate (only :class:`Sensors`: never true pitch, contact or current). The
-gyro's body rates, less a bias averaged over the last ``BIAS_WINDOW`` s of the
-stand before the pronk starts (§3.3: "the average output of the gyro for a one
-second period at the beginning of the experiment"), are integrated as a
+gyro's readings (raw, as :class:`rhex.sensing.gyro_stream.StreamingGyro`
+reports them: no §3.5 decoupling or nonlinearity correction), less a bias
+averaged over the last ``BIAS_WINDOW`` s of the stand before the pronk starts
+(§3.3: "the average output of the gyro for a one second period at the
+beginning of the experiment"), are integrated as a
 quaternion, one exponential-map step per control period (Eq. 17), from the
 level stance at the pronk's start (the robot stands on level ground on equal
 straight legs). Pitch is that attitude's z-y'-x'' pitch, pitch rate the
-body y rate. In the sagittal model the x and z rates are noise only, so this is
-the integral of the y rate.
+y reading. In the sagittal model the body's x and z rates are zero and those
+readings are noise plus a few tenths of a percent of the y rate (the unit's
+axis misalignment), so this is the integral of the y reading to second order.
 
 Methods, each acting in a leg group's own phase (Fig. 39):
 

@@ -17,7 +17,13 @@ what the unit reports at the same instants. The chain, in physical order:
 4. scale-factor error and a nonlinear error polynomial in rate (Table 4
    "Nonlinearity", §3.6); bias, the sum of a turn-on value and a first-order
    Gauss-Markov wander; white rate noise of the angle random walk;
-5. saturation at the input range and quantisation of the output.
+5. saturation of the reported rate at the input range and quantisation of it.
+
+:class:`rhex.sensing.gyro_stream.StreamingGyro` runs this same chain one host
+sample at a time (for controllers in the loop): the two share the filter
+coefficients (:func:`bandwidth_filter`), the clock (:class:`GyroClock`), the
+order of the random draws (:class:`GyroPowerUp`) and steps 4-5
+(:meth:`GyroUnit.report`), and give the same readings for the same generator state.
 
 The nonlinearity is error = -NL·FS·(0.8 u³ + 0.2 u²), u = rate/FS: its peak
 over the range is Table 4's figure, it is compressive at both ends (like the
@@ -34,11 +40,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any, Self
 
 import numpy as np
-from numpy.polynomial import polynomial
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
@@ -201,15 +206,114 @@ def three_axis_samples(values: ArrayLike, sample_rate_hz: float, *, name: str, p
     return samples
 
 
+@lru_cache(maxsize=64)
+def bandwidth_filter(bandwidth_hz: float, sample_rate_hz: float
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The low-pass of :func:`band_limit` as ``scipy.signal.lfilter`` coefficients: numerator, denominator
+    (leading 1) and the unit steady state (``lfilter_zi``: times a constant input, the state that holds it).
+    Computed once per (bandwidth, rate), read-only; the streaming gyro advances the same filter one sample
+    at a time."""
+    b, a = signal.butter(2, 2.0 * math.pi * bandwidth_hz, analog=True)
+    num, den, _ = signal.cont2discrete((b, a), 1.0 / sample_rate_hz, method="foh")
+    num, den = np.ravel(num) / den[0], np.ravel(den) / den[0]
+    steady = signal.lfilter_zi(num, den)
+    for array in (num, den, steady):
+        array.setflags(write=False)
+    return num, den, steady
+
+
 def band_limit(values: NDArray[np.float64], bandwidth_hz: float, sample_rate_hz: float) -> NDArray[np.float64]:
     """``values`` (N x 3, samples at ``sample_rate_hz``) through a 2nd-order Butterworth low-pass of -3 dB
     at ``bandwidth_hz``, discretised exactly for an input linear between samples (first-order hold),
     in steady state on the first sample."""
-    b, a = signal.butter(2, 2.0 * math.pi * bandwidth_hz, analog=True)
-    num, den, _ = signal.cont2discrete((b, a), 1.0 / sample_rate_hz, method="foh")
-    num = np.ravel(num)
-    initial = signal.lfilter_zi(num, den)[:, None] * values[0]
-    return signal.lfilter(num, den, values, axis=0, zi=initial)[0]
+    num, den, steady = bandwidth_filter(bandwidth_hz, sample_rate_hz)
+    return signal.lfilter(num, den, values, axis=0, zi=steady[:, None] * values[0])[0]
+
+
+@dataclass(frozen=True)
+class GyroClock:
+    """When a gyro samples and which sample the host reads (step 3 of the module docstring); one power-up's.
+
+    Host sample k is taken at t_k = k / ``host_rate_hz``. A digital gyro's
+    sample n is of the rate at ``phase_s`` + n / ``update_rate_hz`` and can be
+    read from ``latency_s`` after that; the host reads the newest it can. An
+    analog gyro (``update_rate_hz`` None) is sampled by the host's ADC: its
+    sample k is of the rate at t_k - ``latency_s``, read at t_k. Indices may be
+    ints or int arrays.
+    """
+
+    host_rate_hz: float
+    latency_s: float
+    update_rate_hz: float | None = None
+    phase_s: float = 0.0
+
+    @classmethod
+    def start(cls, spec: GyroSpec, host_rate_hz: float, rng: np.random.Generator) -> GyroClock:
+        """A power-up's clock: a digital gyro's sampling phase is uniform over one update period, drawn from ``rng``."""
+        if spec.update_rate_hz is None:
+            return cls(host_rate_hz, spec.latency_s)
+        return cls(host_rate_hz, spec.latency_s, spec.update_rate_hz, rng.uniform(0.0, 1.0 / spec.update_rate_hz))
+
+    @property
+    def rate_hz(self) -> float:
+        """The gyro's own sample rate: its update rate, or the host's for an analog gyro."""
+        return self.host_rate_hz if self.update_rate_hz is None else self.update_rate_hz
+
+    def newest(self, host_index: Any) -> Any:
+        """Index of the gyro sample the host reads at host sample ``host_index``."""
+        if self.update_rate_hz is None:
+            return host_index
+        samples = (host_index / self.host_rate_hz - self.latency_s - self.phase_s) * self.update_rate_hz
+        return np.floor(samples).astype(np.int64) if isinstance(samples, np.ndarray) else math.floor(samples)
+
+    def time(self, sample_index: Any) -> Any:
+        """Instant (s, host time) of the rate in gyro sample ``sample_index``."""
+        if self.update_rate_hz is None:
+            return sample_index / self.host_rate_hz - self.latency_s
+        return self.phase_s + sample_index / self.update_rate_hz
+
+
+DRAWS_PER_SAMPLE = 6  # standard normals per gyro sample: 3 drive the bias wander, then 3 white noise
+
+
+@dataclass(frozen=True, eq=False)
+class GyroPowerUp:
+    """One power-up of a gyro read by a host (step 4's random terms and step 3's clock).
+
+    :meth:`draw` takes, in this order, the clock phase (digital gyros), the
+    turn-on bias and the wander's stationary start from the generator; after
+    that each gyro sample takes ``DRAWS_PER_SAMPLE`` standard normals, in
+    sample order. Both gyro models draw this way, so the same generator state
+    gives the same errors whether a recording is filtered whole or read one
+    sample at a time. The wander at sample 0 is the stationary start (that
+    sample's drive is unused); at sample n it is ``wander_decay`` times that at
+    n - 1 plus ``wander_drive_std`` times the drive.
+    """
+
+    clock: GyroClock
+    turn_on_bias: NDArray[np.float64]   # rad/s, per sensing axis
+    initial_wander: NDArray[np.float64]  # rad/s, the Gauss-Markov wander at the first sample
+    wander_decay: float                 # per gyro sample
+    wander_drive_std: float             # rad/s per unit drive
+    noise_std: float                    # rad/s per gyro sample: N * sqrt(gyro sample rate)
+
+    @classmethod
+    def draw(cls, spec: GyroSpec, host_rate_hz: float, rng: np.random.Generator) -> Self:
+        clock = GyroClock.start(spec, host_rate_hz, rng)
+        turn_on = rng.normal(0.0, spec.bias_turn_on_rad_s, 3)
+        initial = rng.normal(0.0, spec.bias_instability_rad_s, 3)
+        decay = math.exp(-1.0 / (clock.rate_hz * spec.bias_correlation_time_s))
+        return cls(clock=clock, turn_on_bias=turn_on, initial_wander=initial, wander_decay=decay,
+                   wander_drive_std=spec.bias_instability_rad_s * math.sqrt(1.0 - decay * decay),
+                   noise_std=spec.angle_random_walk_rad_s_per_sqrt_hz * math.sqrt(clock.rate_hz))
+
+
+def power_series(x: Any, coefficients: tuple[float, ...]) -> Any:
+    """Σ c_j x^j by Horner's rule, elementwise (numpy's ``polyval`` arithmetic, without its overhead)."""
+    total = coefficients[-1] + 0.0 * x
+    for c in coefficients[-2::-1]:
+        total = c + total * x
+    return total
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,6 +344,45 @@ class GyroUnit(SensorUnit):
         """The matrix that undoes the axis non-orthogonality, as the manufacturer supplies it (§3.5)."""
         return np.linalg.inv(self.misalignment_matrix)
 
+    @cached_property
+    def _gain(self) -> NDArray[np.float64]:
+        return 1.0 + self.scale_factor_errors
+
+    @cached_property
+    def _axis_gains(self) -> tuple[float, ...]:
+        return tuple(self._gain.tolist())
+
+    @cached_property
+    def _nonlinearity(self) -> tuple[float, ...]:
+        return tuple(float(c) for c in self.spec.nonlinearity_coefficients)
+
+    @cached_property
+    def full_scale_rad_s(self) -> float:
+        """The largest reading: the input range, down to a whole quantisation step (an output code)."""
+        limit, step = self.spec.input_range_rad_s, self.spec.quantisation_step_rad_s
+        return math.floor(limit / step) * step if step > 0 and math.isfinite(limit) else limit
+
+    def sense(self, true_body_rate_rad_s: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Step 1: the rate along each sensing axis, for body rates (..., 3, rad/s)."""
+        return true_body_rate_rad_s @ self.misalignment_matrix.T
+
+    def report(self, sensed: Any, bias: Any, noise: Any, axis: int | None = None) -> Any:
+        """Steps 4 and 5 at the gyro's own samples: what it reports for the band-limited sensed rate
+        ``sensed`` (rad/s) with its ``bias`` and white ``noise`` there: the scale-factor error and the
+        nonlinearity, plus bias and noise, then that reported value saturated at the input range and
+        quantised (never beyond :attr:`full_scale_rad_s`). Arrays (..., 3) over the sensing axes, or, with
+        ``axis``, floats of that sensing axis (the streaming gyro's case: the same arithmetic, without
+        numpy's per-call cost on three numbers)."""
+        gain = self._gain if axis is None else self._axis_gains[axis]
+        reported = sensed * gain + power_series(sensed, self._nonlinearity) + bias + noise
+        top, step = self.full_scale_rad_s, self.spec.quantisation_step_rad_s
+        if axis is None:
+            reported = np.minimum(np.maximum(reported, -top), top)
+            return np.round(reported / step) * step if step > 0 else reported
+        reported = min(max(reported, -top), top)
+        counts = reported / step if step > 0 else math.inf
+        return round(counts) * step if math.isfinite(counts) else reported
+
     def measure(
         self, true_body_rate_rad_s: ArrayLike, *, sample_rate_hz: float, rng: np.random.Generator
     ) -> NDArray[np.float64]:
@@ -248,40 +391,26 @@ class GyroUnit(SensorUnit):
         The true rates are point samples of a rate taken linear between them;
         the reported rates are what the host reads at those instants (held
         between the gyro's own updates).
-        ``rng`` draws this power-up's bias, the bias wander, the noise and the
-        phase of the gyro's own sampling clock; same generator state, same result.
+        ``rng`` draws this power-up's clock phase, bias, bias wander and noise
+        (:class:`GyroPowerUp`); same generator state, same result, and the
+        same as :class:`rhex.sensing.gyro_stream.StreamingGyro` reading the
+        rates one at a time.
         Rates before the first sample are taken equal to it (the unit ran before the log began).
         """
         spec = self.spec
         true_rate = three_axis_samples(true_body_rate_rad_s, sample_rate_hz, name="true body rates", plural=True)
         count = true_rate.shape[0]
         host_time = np.arange(count) / sample_rate_hz
-        sensed = band_limit(true_rate @ self.misalignment_matrix.T, spec.bandwidth_hz, sample_rate_hz)
+        sensed = band_limit(self.sense(true_rate), spec.bandwidth_hz, sample_rate_hz)
 
-        if spec.update_rate_hz is None:
-            gyro_rate_hz = sample_rate_hz
-            sample_time = host_time - spec.latency_s
-            held = np.arange(count)
-        else:
-            gyro_rate_hz = spec.update_rate_hz
-            clock_phase = rng.uniform(0.0, 1.0 / gyro_rate_hz)
-            latest = np.floor((host_time - spec.latency_s - clock_phase) * gyro_rate_hz).astype(np.int64)
-            held = latest - latest[0]
-            sample_time = clock_phase + (latest[0] + np.arange(held[-1] + 1)) / gyro_rate_hz
+        power = GyroPowerUp.draw(spec, sample_rate_hz, rng)
+        newest = power.clock.newest(np.arange(count))
+        held = newest - newest[0]
+        sample_time = power.clock.time(newest[0] + np.arange(held[-1] + 1))
         at_samples = np.column_stack([np.interp(sample_time, host_time, sensed[:, axis]) for axis in range(3)])
 
-        reported = at_samples * (1.0 + self.scale_factor_errors) + polynomial.polyval(at_samples, spec.nonlinearity_coefficients)
-        reported += self._bias(len(sample_time), gyro_rate_hz, rng)
-        reported += rng.standard_normal(reported.shape) * (spec.angle_random_walk_rad_s_per_sqrt_hz * math.sqrt(gyro_rate_hz))
-        np.clip(reported, -spec.input_range_rad_s, spec.input_range_rad_s, out=reported)
-        step = spec.quantisation_step_rad_s
-        return (np.round(reported / step) * step)[held]
-
-    def _bias(self, count: int, gyro_rate_hz: float, rng: np.random.Generator) -> NDArray[np.float64]:
-        """Turn-on bias plus a stationary first-order Gauss-Markov wander at the gyro's samples (count x 3)."""
-        spec = self.spec
-        turn_on = rng.normal(0.0, spec.bias_turn_on_rad_s, 3)
-        decay = math.exp(-1.0 / (gyro_rate_hz * spec.bias_correlation_time_s))
-        drive = rng.standard_normal((count, 3)) * (spec.bias_instability_rad_s * math.sqrt(1.0 - decay * decay))
-        drive[0] = rng.normal(0.0, spec.bias_instability_rad_s, 3)
-        return turn_on + signal.lfilter([1.0], [1.0, -decay], drive, axis=0)
+        draws = rng.standard_normal((sample_time.size, DRAWS_PER_SAMPLE))
+        drive = draws[:, :3] * power.wander_drive_std
+        drive[0] = power.initial_wander
+        bias = power.turn_on_bias + signal.lfilter([1.0], [1.0, -power.wander_decay], drive, axis=0)
+        return self.report(at_samples, bias, draws[:, 3:] * power.noise_std)[held]
