@@ -4,16 +4,20 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 from tqdm import tqdm
 
-from rhex.errors import InputError
+from rhex.cli.output import OutputFolder, check_output_file, output_path
+from rhex.errors import InputError, RunInterrupted
 from rhex.model import MODEL_KINDS
 from rhex.params import LEG_SETS, RobotParams, load_params
 from rhex.simulation import RunLog
+
+T = TypeVar("T")
 
 
 def add_param_options(parser: argparse.ArgumentParser) -> None:
@@ -25,8 +29,9 @@ def add_param_options(parser: argparse.ArgumentParser) -> None:
 def add_run_options(parser: argparse.ArgumentParser, *, default_out: str) -> None:
     add_param_options(parser)
     parser.add_argument("--seed", type=int, default=0, help="random seed for sensor noise and trial variations (default 0)")
-    parser.add_argument("--out", type=Path, default=Path(default_out), metavar="DIR",
-                        help=f"output folder for logs, tables and figures (default {default_out})")
+    parser.add_argument("--out", type=output_path, default=Path(default_out), metavar="DIR",
+                        help=f"output folder for logs, tables and figures (default {default_out}); a new or empty "
+                             f"folder, or one rhex wrote, whose earlier files are replaced")
     parser.add_argument("--json", action="store_true", help="print the result as JSON instead of a table")
 
 
@@ -100,26 +105,26 @@ def check_window(duration: float, start: float, stop: float | None, *, maximum: 
                          f"(--start, then {why})")
 
 
-def check_out_dir(path: Path) -> None:
-    """The output folder may exist (files in it are replaced) but must not be a file."""
-    if path.exists() and not path.is_dir():
-        raise InputError(f"--out {path} is a file; give a folder")
-    _check_writable_parent("--out", path)
+def check_out_dir(path: Path) -> OutputFolder:
+    """The output folder, checked (see :class:`rhex.cli.output.OutputFolder`); ``start()`` it once every input
+    check has passed."""
+    return OutputFolder(path)
 
 
 def check_out_file(option: str, path: Path) -> None:
     """An output file may exist (it is replaced) but must not be a folder."""
-    if path.is_dir():
-        raise InputError(f"{option} {path} is a folder; give a file name")
-    _check_writable_parent(option, path)
+    check_output_file(option, path)
 
 
-def _check_writable_parent(option: str, path: Path) -> None:
-    parent = path.resolve().parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK):
-        raise InputError(f"{option} {path}: cannot write under {parent}")
+def keep_interrupted(run: Callable[[], T], keep: Callable[[RunLog], None], out: Path) -> T:
+    """``run()``; on Ctrl-C in a simulation (:class:`RunInterrupted`) first ``keep(the partial log)`` (it
+    writes the log, marked incomplete), then let the interrupt go on to the command line, which exits 130."""
+    try:
+        return run()
+    except RunInterrupted as exc:
+        keep(exc.log)
+        exc.add_note(f"the partial log in {out} is marked incomplete")
+        raise
 
 
 def progress_bar(total: float, desc: str, unit: str) -> tqdm:

@@ -4,7 +4,9 @@ Every command module exposes ``register(subparsers)``, which adds its parser and
 sets ``func`` to a callable ``(args) -> int``. Bad input raises
 :class:`rhex.errors.InputError`, and a command line argparse cannot parse
 raises its error; either is printed as one line and the command exits with
-status 2, having written nothing.
+status 2, having written nothing. Ctrl-C prints one line ``rhex: interrupted ...``
+and exits with status 130 (a command that runs one simulation first writes its
+partial log, marked incomplete).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import importlib
 import sys
 
 from rhex import __version__
+from rhex.cli.output import OutputFolder
 from rhex.errors import ExperimentFailed, InputError, SimulationDiverged
 
 COMMAND_MODULES = (
@@ -59,8 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
     try:
+        parser = build_parser()
         args = parser.parse_args(argv)
         return int(args.func(args) or 0)
     except (InputError, _UsageError) as exc:
@@ -72,6 +75,13 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`
         sys.stderr.close()
         return 0
+    except KeyboardInterrupt as exc:  # Ctrl-C; the notes say what was kept
+        what = str(exc) if str(exc).startswith("interrupted") else " ".join(["interrupted", str(exc)]).strip()
+        why = "; ".join([what, *getattr(exc, "__notes__", [])])
+        print(f"rhex: {why}", file=sys.stderr)
+        return 130
+    finally:
+        OutputFolder.stop_recording()
 
 
 if __name__ == "__main__":

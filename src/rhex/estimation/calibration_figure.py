@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after choosing the file-only backend)
 
+from rhex import files  # noqa: E402
 from rhex.estimation.calibration import AxisResiduals  # noqa: E402
 from rhex.estimation.calibration_file import AXIS_NAMES  # noqa: E402
 from rhex.experiments.statistics import rms  # noqa: E402
@@ -35,8 +36,11 @@ def plot_calibration_residuals(residuals: Sequence[AxisResiduals], path: Path, *
             if column == 0:
                 panel.set_ylabel("rate error (°/s)")
         panels[1, column].set_xlabel("gyro rate (°/s)")
-    figure.suptitle(title)
-    figure.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
+    try:
+        figure.suptitle(title)
+        figure.tight_layout()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with files.atomic_open(path, "wb") as f:    # atomically: a failed write leaves no file under path
+            figure.savefig(f, dpi=110, format="png")
+    finally:
+        plt.close(figure)

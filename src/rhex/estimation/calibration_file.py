@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rhex import files
 from rhex.errors import InputError
 
 CALIBRATION_FORMAT = "rhex-gyro-calibration"
@@ -94,7 +95,7 @@ def save_calibration(calibration: GyroCalibration, path: Path) -> None:
         "temperature_c": {"mean": mean, "min": low, "max": high},
     }
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(payload, indent=2) + "\n")
+    files.write_text(path, json.dumps(payload, indent=2) + "\n")    # atomically
 
 
 def load_calibration(path: Path) -> GyroCalibration:
