@@ -12,6 +12,23 @@ visible toe stubbing"): a toe touching the floor while its leg swings forward
 (retraction), at a cost to the body's forward speed of more than 0.15 m/s.
 Brief dragging of the back legs, which the thesis's own Table 7 tuning
 produced (§4.6), costs a few cm/s and does not count.
+
+The *start-up* (:class:`StartUp`) is the robot getting from standing into its
+gait: its first hops push off from rest, it stumbles (toe stubs in the first
+hops are the rule), and a stumble stretches a stance to several hundred ms.
+It lasts from the gait's start until the hops have settled: the touchdown
+that begins SETTLE_HOPS clean hops in a row (about 1 s, one cycle of the
+gait's hops, which repeat every four or five). A clean hop's stance lasts at
+most SETTLE_STANCE times Eq. 20's spring-mass stance time pi*sqrt(m/k) (84 ms
+for RHex): a bounce on the legs' springs, not a push from rest or a stumble;
+and no toe stubs and the body does not fall in it or in the flight after it.
+Stance time is the measure because it is the one a start-up stretches: apex
+heights and flight times vary by a factor of two within the settled gait, so
+a band on them would not close. If the hops do not settle within a fixed cap
+the start-up ends there, so a gait that never settles is judged as a steady
+gait. Stubs, falls and missed touchdowns before the start-up's end (standing,
+before the gait starts, included) are start-up events; a pronking run's
+``failure`` is one of its steady gait.
 """
 
 from __future__ import annotations
@@ -22,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rhex.experiments.statistics import mean_std
+from rhex.model import slip
 from rhex.simulation import RunLog
 
 # Chosen thresholds (the thesis judged its trials by eye, §4.6):
@@ -29,6 +47,9 @@ FLIP_PITCH = math.radians(45.0)      # beyond this the robot has flipped or nose
 MIN_FLIGHT = 0.015                   # s: shorter airborne gaps are contact flicker (a toe bouncing or dragging)
 SWING_SPEED = -2.0                   # rad/s: a leg turning back this fast is retracting (stance sweeps forwards)
 STUB_SPEED_LOSS = 0.15               # m/s lost during a retracting toe's contact: a stub (dragging costs ~0.05, stubs 0.5)
+FALL_GAP = 0.1                       # s: the body touching the floor again sooner is the same fall (chosen: half a hop)
+SETTLE_HOPS = 5                      # clean hops in a row end the start-up (chosen: ~1 s, a cycle of the gait's hops)
+SETTLE_STANCE = 3.0                  # of Eq. 20's stance time: a clean hop's longest (settled <= 2.8, start-up >= 3.1)
 
 
 def intervals(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -80,6 +101,60 @@ class Hops:
         return np.array([(b - a) * period for a, b in self.flight])
 
 
+@dataclass(frozen=True)
+class StartUp:
+    """The start-up of a pronking run (module docstring): from ``gait_start`` to ``end`` (s); ``settled``: its hops
+    settled at ``end`` (False: the cap ended it)."""
+
+    gait_start: float
+    end: float
+    settled: bool
+
+    @property
+    def duration(self) -> float:
+        return self.end - self.gait_start
+
+    @classmethod
+    def of(cls, log: RunLog, gait_start: float, *, cap: float, end: float | None = None,
+           stubs: list[int] | None = None) -> "StartUp":
+        """The start-up of a run whose gait started at ``gait_start`` (s): until the touchdown that begins SETTLE_HOPS
+        clean hops in a row, by ``gait_start + cap`` at the latest (and by ``end``, s, the gait's stop, and the log's
+        end). A clean hop is a stance of at most SETTLE_STANCE times Eq. 20's stance time and the flight after it,
+        with no toe stub and no fall (body tilted past FLIP_PITCH or on the floor) in either. ``stubs``: the run's
+        :func:`toe_stubs`, if already found."""
+        p = log.robot.params
+        longest = SETTLE_STANCE * slip.stance_time(p.total_mass, p.total_stiffness)
+        limit = min(gait_start + cap, log.duration, math.inf if end is None else end)
+        last = log.n if end is None else int(round(end / log.period))
+        stances = [(a, b) for a, b in Hops.of(log, gait_start).stance if b <= last]
+        bad = (_tilt(log) > FLIP_PITCH) | (log.body_clearance()[: log.n] <= 0.0)
+        bad[toe_stubs(log) if stubs is None else stubs] = True
+        events_before = np.r_[0, np.cumsum(bad)]          # events_before[k]: rows with an event before row k
+        row = 0
+        for i, (a, b) in enumerate(stances):
+            hop_end = stances[i + 1][0] if i + 1 < len(stances) else b
+            clean = (b - a) * log.period <= longest and events_before[hop_end] == events_before[a]
+            row = row + 1 if clean else 0
+            if row == SETTLE_HOPS:
+                t = stances[i - SETTLE_HOPS + 1][0] * log.period
+                if t <= limit:
+                    return cls(gait_start, t, True)
+                break
+        return cls(gait_start, limit, False)
+
+
+FLIP_WHY = f"flip: body tilted past {math.degrees(FLIP_PITCH):.0f} deg"
+STRIKE_WHY = "the body hit the floor"
+STUB_WHY = f"toe stub: a retracting toe hit the floor and cost over {STUB_SPEED_LOSS:g} m/s of forward speed"
+
+
+def _tilt(log: RunLog) -> np.ndarray:
+    """The body's tilt (rad): |pitch|, and |roll| where larger on the 3D model."""
+    pose = log.body_pose()
+    tilt = np.abs(pose["pitch_rad"])
+    return np.maximum(tilt, np.abs(pose["roll_rad"])) if log.robot.kind == "3d" else tilt
+
+
 def failure(log: RunLog, after: float = 0.0, stubs_after: float | None = None,
             stubs: list[int] | None = None) -> tuple[float, str] | None:
     """When (s) and why a pronking run failed (flip, body strike, toe stub, divergence), or None.
@@ -88,21 +163,18 @@ def failure(log: RunLog, after: float = 0.0, stubs_after: float | None = None,
     n = log.n
     k_after = int(round(after / log.period))
     k_stubs = k_after if stubs_after is None else int(round(stubs_after / log.period))
-    pose = log.body_pose()
     events = []
-    tilt = np.abs(pose["pitch_rad"])
-    if log.robot.kind == "3d":
-        tilt = np.maximum(tilt, np.abs(pose["roll_rad"]))
+    tilt = _tilt(log)
     tilt[:k_after] = 0.0
     flipped = np.flatnonzero(tilt > FLIP_PITCH)
     if flipped.size:
-        events.append((flipped[0], f"flip: body tilted past {math.degrees(FLIP_PITCH):.0f} deg"))
+        events.append((flipped[0], FLIP_WHY))
     struck = np.flatnonzero(log.body_clearance()[k_after:] <= 0.0) + k_after
     if struck.size:
-        events.append((struck[0], "the body hit the floor"))
+        events.append((struck[0], STRIKE_WHY))
     later = [k for k in (toe_stubs(log) if stubs is None else stubs) if k >= k_stubs]
     if later:
-        events.append((later[0], "toe stub: a retracting toe hit the floor and cost over 0.15 m/s of forward speed"))
+        events.append((later[0], STUB_WHY))
     if not log.complete:
         events.append((n - 1, str(log.failure)))
     if not events:
@@ -137,13 +209,50 @@ def toe_stubs(log: RunLog, start: int = 0) -> list[int]:
     return stubs
 
 
+def startup_events(log: RunLog, startup: StartUp, stubs: list[int] | None = None) -> list[dict]:
+    """The start-up's events, in time order: every toe stub, fall (flip or body strike begins) and missed
+    touchdown (:mod:`rhex.experiments.touchdown_eval`) before ``startup.end``, from the run's start (standing
+    included), each ``{"time_s", "event", "what"}``. ``stubs``: the run's :func:`toe_stubs`, if already found."""
+    from rhex.experiments.touchdown_eval import MISS_WINDOW, missed_touchdowns   # it imports this module
+
+    k_end = int(round(startup.end / log.period))
+    found = [(k, "toe stub", STUB_WHY) for k in (toe_stubs(log) if stubs is None else stubs) if k < k_end]
+    gap = int(round(FALL_GAP / log.period))
+    found += [(a, "fall", FLIP_WHY) for a, _ in merge_gaps(_tilt(log)[:k_end] > FLIP_PITCH, gap)]
+    found += [(a, "fall", STRIKE_WHY) for a, _ in merge_gaps(log.body_clearance()[:k_end] <= 0.0, gap)]
+    found += [(k, "missed touchdown", "a leg group landed and its detector did not fire within "
+               f"{MISS_WINDOW * 1e3:g} ms") for k in missed_touchdowns(log, end=startup.end)]
+    return [{"time_s": k * log.period, "event": event, "what": what} for k, event, what in sorted(found)]
+
+
+def startup_summary(log: RunLog, startup: StartUp, stubs: list[int] | None = None) -> dict:
+    """The ``startup`` section of a pronking summary: when it began and ended, whether its hops settled, its
+    events (:func:`startup_events`) and how many of each."""
+    events = startup_events(log, startup, stubs)
+    kinds = [e["event"] for e in events]
+    return {"gait_start_s": startup.gait_start, "end_s": startup.end, "duration_s": startup.duration,
+            "settled": startup.settled, "events": events, "toe_stubs": kinds.count("toe stub"),
+            "falls": kinds.count("fall"), "missed_touchdowns": kinds.count("missed touchdown")}
+
+
 def describe_failure(found: tuple[float, str] | None) -> str:
     return "" if found is None else f"{found[1]} at t = {found[0]:.3f} s"
 
 
-def gait_summary(log: RunLog, *, start: float = 1.0, end: float | None = None) -> dict:
-    """Speed, power, ε, stance/flight times, pitch and clearance from ``start`` to ``end`` (s; default: the end)."""
+NO_HOPS = f"no hops: the robot never left the floor with all its toes (for {MIN_FLIGHT * 1e3:g} ms or more) in the window"
+
+
+def gait_summary(log: RunLog, *, start: float | None = None, end: float | None = None,
+                 startup: StartUp | None = None) -> dict:
+    """Speed, power, ε, stance/flight times, pitch and clearance from ``start`` to ``end`` (s; default: the end).
+
+    With ``startup`` (a pronking run's :class:`StartUp`), ``start`` defaults to its end, the summary has a
+    ``startup`` section (:func:`startup_summary`), and ``failure`` and ``toe_stubs`` are the steady gait's (from
+    the start-up's end: :func:`steady_failure`, or no hops at all in the window; toe stubs only up to ``end``, the
+    gait's stop, after which the legs swing back to standing); without, ``start`` defaults to 1 s and they are
+    the whole run's. Hop statistics of a window without hops are None (JSON null), and a ``note`` says so."""
     p = log.robot.params
+    start = (1.0 if startup is None else startup.end) if start is None else start
     k0 = int(round(start / log.period))
     n = log.n if end is None else min(log.n, int(round(end / log.period)))
     pose = log.body_pose()
@@ -151,6 +260,7 @@ def gait_summary(log: RunLog, *, start: float = 1.0, end: float | None = None) -
     hops = Hops([h for h in hops.stance if h[1] <= n], [h for h in hops.flight if h[1] <= n])
     duration = (n - 1 - k0) * log.period
     stubs = toe_stubs(log)
+    steady_stubs = stubs if startup is None else [k for k in stubs if round(startup.end / log.period) <= k < n]
     speed = float((pose["x_m"][n - 1] - pose["x_m"][k0]) / duration) if duration > 0 else float("nan")
     power = float(log.scalars[k0:n, 3].mean()) if n > k0 else float("nan")
     stance, flight = hops.stance_times(log.period), hops.flight_times(log.period)
@@ -162,14 +272,36 @@ def gait_summary(log: RunLog, *, start: float = 1.0, end: float | None = None) -
         "speed_mps": speed,
         "power_w": power,
         "specific_resistance": specific_resistance(power, speed, p.total_mass, p.sim.gravity),
-        "stance_time_ms": mean_std(stance * 1e3),
-        "flight_time_ms": mean_std(flight * 1e3),
-        "ground_clearance_m": mean_std(clearance),
+        "stance_time_ms": summary_stats(stance * 1e3),
+        "flight_time_ms": summary_stats(flight * 1e3),
+        "ground_clearance_m": summary_stats(clearance),
         "pitch_deg": value_range(np.degrees(pose["pitch_rad"][k0:n])),
         **(_lateral(pose, k0, n, duration) if log.robot.kind == "3d" else {}),
-        "failure": describe_failure(failure(log, stubs=stubs)),
-        "toe_stubs": len(stubs),                             # over the whole run, as the failure
+        **({} if hops.stance else {"note": NO_HOPS}),
+        **({} if startup is None else {"startup": startup_summary(log, startup, stubs)}),
+        "failure": (describe_failure(failure(log, stubs=stubs)) if startup is None
+                    else steady_failure(log, startup, steady_stubs) or ("" if hops.stance else NO_HOPS)),
+        "toe_stubs": len(steady_stubs),                      # as the failure: the whole run's, or after the start-up
     }
+
+
+def steady_failure(log: RunLog, startup: StartUp, stubs: list[int] | None = None) -> str:
+    """The steady gait's failure (:func:`failure` from the start-up's end), described; "" for none. A fall that
+    began in the start-up and still holds at its end is said to be one."""
+    found = failure(log, after=startup.end, stubs=stubs)
+    k = int(round(startup.end / log.period))
+    if found is not None and found[1] in (FLIP_WHY, STRIKE_WHY) and round(found[0] / log.period) == k > 0:
+        down = _tilt(log)[k - 1] > FLIP_PITCH if found[1] == FLIP_WHY else log.body_clearance()[k - 1] <= 0.0
+        if down:
+            return f"{found[1]} in the start-up and was still down at its end, t = {found[0]:.3f} s"
+    return describe_failure(found)
+
+
+def summary_stats(values) -> dict:
+    """:func:`rhex.experiments.statistics.mean_std` of the values, with None (JSON null) for the mean and std of
+    none: nothing to average (a window without hops)."""
+    out = mean_std(values)
+    return out if out["n"] else {"mean": None, "std": None, "n": 0}
 
 
 def _lateral(pose: dict, k0: int, n: int, duration: float) -> dict:

@@ -30,13 +30,14 @@ LANDING_LOAD = 0.5     # of the standing spring compression: a contact loading a
 GROUPS = {"front": np.flatnonzero(FRONT), "back": np.flatnonzero(~FRONT)}   # motors of legs 1, 2, 4, 5 and 3, 6 (§4.6)
 
 
-def touchdown_performance(log: RunLog, *, start: float = 1.0) -> dict:
-    """Latency (median, 95th percentile), missed and false touchdowns per 100 hops, from ``start`` (s)."""
-    k_start = int(round(start / log.period))
+def _outcomes(log: RunLog) -> list[tuple[int, str, int | None, float | None]]:
+    """Every leg group's flight, in each group's time order: (row the flight began, outcome, row of the true
+    touchdown or None, latency in ms or None), the outcome ``"detected"``, ``"false"``, ``"missed"`` or ``""`` (a
+    flight without touchdown or detection, e.g. at the log's end)."""
     contact = log.contact()
     flicker = int(round(MIN_FLIGHT / log.period))
     loaded = log.qpos[: log.n][:, log.robot.spring_qpos] >= LANDING_LOAD * log.robot.static_compression()
-    latencies, false, missed = [], 0, 0
+    out: list[tuple[int, str, int | None, float | None]] = []
     for motors in GROUPS.values():
         legs = sorted({int(log.robot.motor_to_joint[m]) for m in motors})
         down = np.zeros(log.n, dtype=bool)
@@ -45,8 +46,6 @@ def touchdown_performance(log: RunLog, *, start: float = 1.0) -> dict:
         state = log.leg_state[: log.n, motors[0]]
         entries = np.flatnonzero((state[1:] == FLIGHT) & (state[:-1] != FLIGHT)) + 1
         for k in entries:
-            if k < k_start:
-                continue
             after = np.flatnonzero(state[k:] != FLIGHT)
             end = k + int(after[0]) if after.size else log.n
             airborne = np.flatnonzero(~down[k:end])
@@ -55,19 +54,40 @@ def touchdown_performance(log: RunLog, *, start: float = 1.0) -> dict:
             t_contact = first_air + int(touched[0]) if touched.size else None
             detected = end < log.n and state[end] in (STANCE_1, LAND)
             if detected and t_contact is None:
-                false += 1
+                out.append((int(k), "false", None, None))
             elif t_contact is not None and (not detected or (end - t_contact) * log.period > MISS_WINDOW):
-                missed += 1
+                out.append((int(k), "missed", t_contact, None))
             elif detected:
-                latencies.append((end - t_contact) * log.period * 1e3)
-    n_hops = len(Hops.of(log, start).stance)
-    hops = max(n_hops, 1)
-    lat = np.array(latencies)
+                out.append((int(k), "detected", t_contact, (end - t_contact) * log.period * 1e3))
+            else:
+                out.append((int(k), "", None, None))
+    return out
+
+
+def missed_touchdowns(log: RunLog, *, start: float = 0.0, end: float | None = None) -> list[int]:
+    """Log rows of the true touchdowns missed in the flights that began from ``start`` to before ``end`` (s), in
+    time order."""
+    k0, k1 = int(round(start / log.period)), log.n if end is None else int(round(end / log.period))
+    return sorted(t for k, what, t, _ in _outcomes(log) if what == "missed" and k0 <= k < k1)
+
+
+def touchdown_performance(log: RunLog, *, start: float = 1.0, end: float | None = None) -> dict:
+    """Latency (median, 95th percentile), missed and false touchdowns per 100 hops, in the flights that began from
+    ``start`` to before ``end`` (s; default: the end). None (JSON null) where there is nothing to count: latencies
+    without detections, rates without hops."""
+    k0, k1 = int(round(start / log.period)), log.n if end is None else int(round(end / log.period))
+    found = [(what, latency) for k, what, _, latency in _outcomes(log) if k0 <= k < k1]
+    lat = np.array([latency for what, latency in found if what == "detected"])
+    n_hops = len([h for h in Hops.of(log, start).stance if h[0] < k1])
+
+    def per_100_hops(what: str) -> float | None:
+        return 100.0 * sum(w == what for w, _ in found) / n_hops if n_hops else None
+
     return {
-        "detections": len(latencies),
-        "latency_ms": {"median": float(np.median(lat)) if lat.size else float("nan"),
-                       "p95": float(np.percentile(lat, 95)) if lat.size else float("nan")},
-        "missed_per_100_hops": 100.0 * missed / hops,
-        "false_per_100_hops": 100.0 * false / hops,
+        "detections": int(lat.size),
+        "latency_ms": {"median": float(np.median(lat)) if lat.size else None,
+                       "p95": float(np.percentile(lat, 95)) if lat.size else None},
+        "missed_per_100_hops": per_100_hops("missed"),
+        "false_per_100_hops": per_100_hops("false"),
         "hops": n_hops,
     }
