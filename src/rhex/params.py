@@ -76,7 +76,8 @@ class LegParams:
     compliance_angle: float = _p(0.0, "rad", "tilt of the leg spring's axis from the hip-toe line, + = toe moves forward as it compresses "
                                  "(0: the radial SLIP leg; the four-bar legs' tilt, LEG_SETS, is chosen)",
                                  low=-1.0, low_open=False, high=1.0)
-    travel: float = _p(0.06, "m", "spring travel to the compression stop (chosen: well above the 7 mm static and ~35 mm hopping compression)")
+    travel: float = _p(0.08, "m", "spring travel to the compression stop (chosen: above the 64 mm the rear legs reach landing a 30 cm drop "
+                                  "under the pronking controller, below the 0.12 m the leg and toe allow)")
     lateral_offset: float = _p(0.03, "m", "3D model: hip plane outside the body side (chosen: legs clear the frame)")
 
 

@@ -39,8 +39,8 @@ def test_toml_then_set_overrides(tmp_path):
     ("sensors.encoder_counts=2.5", ["sensors.encoder_counts", "whole number"]),
     ("sim.timestep=0.0003", ["sim.timestep", "whole number of steps"]),
     ("leg.stiffness", ["KEY=VALUE"]),
-    # standing would compress the springs 130 mm, past their 60 mm travel (the robot could not stand)
-    ("leg.stiffness=100", ["leg.stiffness = 100 N/m", "leg.travel = 60 mm", "above 216.2 N/m"]),
+    # standing would compress the springs 130 mm, past their 80 mm travel (the robot could not stand)
+    ("leg.stiffness=100", ["leg.stiffness = 100 N/m", "leg.travel = 80 mm", "above 162.1 N/m"]),
     ("body.height=0.3", ["body.height = 0.3 m", "below 0.2662 m"]),
 ])
 def test_bad_set_names_key_and_allowed_range(item, words):
@@ -90,9 +90,9 @@ def test_the_softest_legs_allowed_still_stand():
     from rhex.control import HoldPosture
     from rhex.simulation import Simulation
 
-    soft = RobotParams().with_overrides({"leg.stiffness": 230.0})
+    soft = RobotParams().with_overrides({"leg.stiffness": 170.0})
     log = Simulation(soft, "sagittal").run(HoldPosture(), 1.0)
     assert log.complete
     compression = log.qpos[log.n - 1][log.robot.spring_qpos]
-    assert 0.05 < compression.max() < soft.leg.travel + 0.5e-3
+    assert 0.07 < compression.max() < soft.leg.travel + 0.5e-3
     assert log.body_clearance()[-1] > 0.0

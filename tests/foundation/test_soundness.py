@@ -78,15 +78,23 @@ def test_springs_stay_between_their_end_stops(which, request):
     assert c.max() <= log.robot.params.leg.travel + SOFTNESS
 
 
-def test_a_50_cm_drop_reaches_the_compression_stop_and_it_holds():
-    sim = Simulation(RADIAL, "sagittal")
-    log = drop_log(sim, HoldPosture(), height=0.5, leg_angle=0.0)
+def test_a_50_cm_drop_stays_between_the_stops():
+    """From 50 cm (39 J, which linear springs alone would take 83 mm to store) the legs compress 72 mm of their
+    80 mm travel."""
+    log = drop_log(Simulation(RADIAL, "sagittal"), HoldPosture(), height=0.5, leg_angle=0.0)
     c = compression(log)
-    travel = RADIAL.leg.travel
-    # 39 J of fall into 11 kN/m of springs would compress them 83 mm: the stop at 60 mm must take the rest
-    assert c.max() > travel - 2e-3
-    assert c.max() <= travel + SOFTNESS
+    assert 0.06 < c.max() <= RADIAL.leg.travel + SOFTNESS
     assert c.min() >= -SOFTNESS
+
+
+def test_the_compression_stop_takes_what_the_springs_cannot():
+    """With 50 mm of travel the same drop reaches the compression stop, which stops the whole robot arriving at
+    about 2 m/s within 1 mm (measured 0.7 mm past it: the soft constraint's 1 ms at that speed)."""
+    short = RADIAL.with_overrides({"leg.travel": 0.05})
+    log = drop_log(Simulation(short, "sagittal"), HoldPosture(), height=0.5, leg_angle=0.0)
+    c = compression(log)
+    assert short.leg.travel - 1e-3 < c.max() < short.leg.travel + 1e-3
+    assert log.body_clearance().min() > 0.0
 
 
 def test_a_shorter_travel_changes_a_run_that_reaches_it(pronk_log):

@@ -122,6 +122,7 @@ def test_touchdown_plane_puts_every_toe_on_the_plane_in_the_mujoco_model(middle,
         angles = touchdown_plane_angles(middle * DEG, phi, P)
         assert angles[1] == pytest.approx(-middle * DEG)
         rob.set_standing(data, hip_angles=angles, height=0.5)
+        data.qpos[rob.spring_qpos] = 0.0              # legs at their full length, which the geometry takes
         mujoco.mj_kinematics(rob.model, data)
         toes = data.geom_xpos[rob.toe_geoms]
         # distance of each toe sphere's centre above the plane, whose normal is (sin phi, 0, cos phi)

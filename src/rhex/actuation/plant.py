@@ -102,11 +102,8 @@ class Actuators:
         """Hold ``duty`` (6,), clipped to [-1, 1], over the coming control period."""
         if duty.shape != (N_MOTORS,):
             raise ValueError(f"expected {N_MOTORS} duty commands, got an array of shape {duty.shape}")
-        if not np.all(np.isfinite(duty)):
+        if not _command(duty, self.duty, self.motor_state, self.bus):
             raise ValueError(f"duty commands must be finite numbers, got {duty}")
-        np.clip(duty, -1.0, 1.0, out=self.duty)
-        self.motor_state[5:7] = 0.0
-        self.bus[1:5] = 0.0
 
     def drive(self, velocities: np.ndarray, speed_index: np.ndarray | None = None,
               joint_force: np.ndarray | None = None, joint_bias: np.ndarray | None = None) -> None:
@@ -140,6 +137,19 @@ class Actuators:
     def winding_current(self) -> np.ndarray:
         """(6,) winding current at the end of the last substep, A."""
         return self.motor_state[0]
+
+
+@njit(cache=True)
+def _command(duty, held, state, bus):  # pragma: no cover - compiled
+    """Hold the duties, clipped to [-1, 1], and clear the period's sums; False if a duty is not finite."""
+    for i in range(duty.size):
+        if not np.isfinite(duty[i]):
+            return False
+        held[i] = min(max(duty[i], -1.0), 1.0)
+        state[5, i] = 0.0
+        state[6, i] = 0.0
+    bus[1:5] = 0.0
+    return True
 
 
 @njit(cache=True)

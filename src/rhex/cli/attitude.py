@@ -20,6 +20,7 @@ from rhex.experiments.attitude_trials import (
     attitude_trials,
     plot_error_growth,
 )
+from rhex.files import write_text
 from rhex.sensing.accelerometer import ACCELEROMETER_PRESETS, accelerometer_preset
 from rhex.sensing.gyro import PRESETS, gyro_preset
 
@@ -77,16 +78,16 @@ def run(args: argparse.Namespace) -> int:
     check_positive("--duration-long", args.duration_long, maximum=MAX_DURATION_S, unit="s")
     if args.unit_seed < 0:                      # --seed is checked with the parameters
         raise InputError(f"--unit-seed = {args.unit_seed} is out of range; allowed: 0 or more")
-    check_out_dir(args.out)
+    out = check_out_dir(args.out)
     settings = AttitudeTrialSettings(trials=args.trials, short_s=args.duration_short, long_s=args.duration_long,
                                      unit_seed=args.unit_seed, seed=args.seed, accelerometer=args.accelerometer.strip().lower())
 
+    out.start()
     with progress_bar(args.trials + 1 + len(gyros), "attitude trials", "step") as bar:
         result, curves = attitude_trials(params, motion=MOTIONS[args.controller][0], gyros=gyros, settings=settings,
                                          motion_name=args.controller, progress=lambda label: bar.update(1))
     rows = _rows(result)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "attitude_trials.json").write_text(dumps_json(result) + "\n")
+    write_text(args.out / "attitude_trials.json", dumps_json(result) + "\n")
     write_csv(args.out / "attitude_trials.csv", rows, COLUMNS)
     plot_error_growth(curves, args.out / "error_growth.png",
                       title=f"Attitude error growth, {args.controller}, {args.duration_long:g} s trial (dashed: §3.7's 3°)")

@@ -10,6 +10,7 @@ from rhex.cli.common import add_legs_option, add_run_options, check_out_dir, pro
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.current_validation import ANALYSIS_START, current_validation, sensor_summary, write_figures
+from rhex.files import write_text
 from rhex.simulation.provenance import run_record
 
 MAX_DURATION_S = 600.0
@@ -20,10 +21,10 @@ COLUMNS = [
     "corrected (% FS)", "thesis corrected (% FS)", "corr(error, I)", "error/I slope", "RMS current (A)",
 ]
 BUDGET_COLUMNS = [
-    "run", "Eq. 10 on plant inputs (A)", "+ period-mean speed (A)", "+ encoder speed (A)",
+    "run", "Eq. 10 on plant inputs (A)", "+ encoder speed (A)",
     "+ measured V_s (A)", "Hall sensor alone (A)", "total (A)",
 ]
-BUDGET_KEYS = ["eq10_on_plant_inputs", "with_period_mean_speed", "with_encoder_speed", "with_measured_bus_voltage",
+BUDGET_KEYS = ["eq10_on_plant_inputs", "with_encoder_speed", "with_measured_bus_voltage",
                "hall_sensor_alone", "total"]
 
 
@@ -53,7 +54,8 @@ def run_validate(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.duration) and MIN_DURATION_S <= args.duration <= MAX_DURATION_S):
         raise InputError(f"--duration = {args.duration} s is out of range; allowed: {MIN_DURATION_S:g} to "
                          f"{MAX_DURATION_S:g} s")
-    check_out_dir(args.out)
+    out = check_out_dir(args.out)
+    out.start()
     with progress_bar(2 * args.duration, "current validation", "s") as bar:
         analyses, logs = current_validation(params, args.duration, args.seed, progress=lambda t: bar.update(t - bar.n),
                                             pronk_params=pronk_params)
@@ -64,12 +66,11 @@ def run_validate(args: argparse.Namespace) -> int:
     rows = [_row(a.summary) for a in analyses.values()]
     budget_rows = [{"run": a.name, **dict(zip(BUDGET_COLUMNS[1:], (a.summary["error_budget_a"][k] for k in BUDGET_KEYS)))}
                    for a in analyses.values()]
-    args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "current_validation.csv", [{**r, **b} for r, b in zip(rows, budget_rows)],
               COLUMNS + BUDGET_COLUMNS[1:])
     record = {**result, "record": run_record(params, seed=args.seed, pronking_params=pronk_params.to_dict(),
                                              pronking_legs=args.legs)}
-    (args.out / "current_validation.json").write_text(dumps_json(record) + "\n")
+    write_text(args.out / "current_validation.json", dumps_json(record) + "\n")
     figures = write_figures(analyses, args.out, args.seed)
     if args.json:
         print(dumps_json(result))

@@ -8,11 +8,10 @@ defaults reproduce the thesis's cases. Out-of-range input raises
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 from rhex.cli.common import check_out_file
-from rhex.cli.output import dumps_json, format_table, write_csv
+from rhex.cli.output import dumps_json, format_table, output_path, write_csv
 from rhex.errors import InputError
 from rhex.hardware import heatsink
 from rhex.hardware._checks import require_finite, require_in_range, require_non_negative, require_positive
@@ -210,7 +209,7 @@ def _add_motor_options(parser: argparse.ArgumentParser) -> None:
 
 def _add_output_options(parser: argparse.ArgumentParser, csv_help: str = "write the table as CSV to this file") -> None:
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    parser.add_argument("--csv", type=Path, default=None, metavar="PATH", help=csv_help)
+    parser.add_argument("--csv", type=output_path, default=None, metavar="PATH", help=csv_help)
 
 
 def _supply(args: argparse.Namespace) -> tuple[float, float]:

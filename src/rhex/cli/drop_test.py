@@ -10,6 +10,7 @@ from rhex.cli.common import (add_legs_option, add_model_option, add_run_options,
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.drop_test import DropSettings, drop_test
+from rhex.files import write_text
 
 COLUMNS = ["drop", "height_m", "pitch_deg", "touchdown_ms", "liftoff_ms", "stance_time_ms", "damped_model_ms"]
 
@@ -49,15 +50,15 @@ def run(args: argparse.Namespace) -> int:
     leg_angle = 0.0 if args.leg_angle is None else args.leg_angle
     if not (math.isfinite(leg_angle) and abs(leg_angle) <= 30):
         raise InputError(f"--leg-angle = {leg_angle} deg is out of range; allowed: -30 to 30 deg")
-    check_out_dir(args.out)
+    out = check_out_dir(args.out)
     settings = DropSettings(drops=args.drops, height=args.height / 100, height_spread=args.height_spread / 100,
                             leg_angle=math.radians(leg_angle), seed=args.seed)
+    out.start()
     with progress_bar(args.drops, "drops", "drop") as bar:
         result = drop_test(params, settings, kind=args.model, controller=args.controller,
                            progress=lambda i: bar.update(1))
-    args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "drop_test.csv", result["drops"], COLUMNS)
-    (args.out / "drop_test.json").write_text(dumps_json(result) + "\n")
+    write_text(args.out / "drop_test.json", dumps_json(result) + "\n")
     if args.json:
         print(dumps_json(result))
         return 0

@@ -10,6 +10,7 @@ from rhex.cli.common import (add_legs_option, add_run_options, check_out_dir, pr
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
 from rhex.experiments.energetics import PRONK_ANGLE_SHIFTS, WALK_PERIODS, energetics, energetics_figure
+from rhex.files import write_text
 
 COLUMNS = ["gait", "parameters", "speed_mps", "power_w", "specific_resistance", "failure"]
 
@@ -35,14 +36,14 @@ def run(args: argparse.Namespace) -> int:
                          "and 1 s measured), at most 600 s")
     if not (math.isfinite(args.settle) and 0.5 <= args.settle < args.duration - 1.0):
         raise InputError(f"--settle = {args.settle} s is out of range; allowed: 0.5 s to 1 s less than --duration")
-    check_out_dir(args.out)
+    out = check_out_dir(args.out)
+    out.start()
     total = len(WALK_PERIODS) + 1 + len(PRONK_ANGLE_SHIFTS)
     with progress_bar(total, "energetics", "gait") as bar:
         result = energetics(params, pronk_params=pronk_params, duration=args.duration, settle=args.settle, seed=args.seed,
                             progress=lambda i: bar.update(1))
-    args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "energetics.csv", result["points"], COLUMNS)
-    (args.out / "energetics.json").write_text(dumps_json(result) + "\n")
+    write_text(args.out / "energetics.json", dumps_json(result) + "\n")
     energetics_figure(result, args.out / "energetics.png")
     if args.json:
         print(dumps_json(result))

@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 from numpy.typing import NDArray
 
 from rhex.cli.common import check_out_file
-from rhex.cli.output import dumps_json, format_table, write_csv
+from rhex.cli.output import dumps_json, format_table, output_path, write_csv
 from rhex.errors import InputError
 from rhex.estimation.calibration import calibrate_on_rotary_stage
 from rhex.estimation.calibration_figure import plot_calibration_residuals
@@ -56,8 +56,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "§3.6's pipeline (time shift, rapid changes removed, 50 Hz Butterworth, degree-5 fit). Writes "
                     "the calibration JSON (rad/s) and prints the rate error before and after (°/s), as Fig. 34.")
     calibrate.add_argument("--gyro", required=True, metavar="NAME", help=f"preset: {names}")
-    calibrate.add_argument("--out", required=True, type=Path, metavar="FILE", help="calibration file to write (JSON)")
-    calibrate.add_argument("--figure", type=Path, metavar="FILE.png", help="also draw error against rate, before and after (PNG)")
+    calibrate.add_argument("--out", required=True, type=output_path, metavar="FILE", help="calibration file to write (JSON)")
+    calibrate.add_argument("--figure", type=output_path, metavar="FILE.png", help="also draw error against rate, before and after (PNG)")
     calibrate.add_argument("--unit-seed", type=int, default=0, help="which manufactured unit (misalignment, scale factors; default 0)")
     calibrate.add_argument("--seed", type=int, default=0, help="seed of the sweeps and the gyro noise (default 0)")
     calibrate.add_argument("--json", action="store_true", help="print the result as JSON (°/s, ms) instead of a table")
@@ -70,7 +70,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "_dps (°/s) or _radps (rad/s). Writes time_s, roll/pitch/yaw in degrees (z-y'-x'' Euler angles) "
                     "and the quaternion [x, y, z, w] (scalar last) at each log time.")
     integrate.add_argument("--log", required=True, type=Path, metavar="FILE.csv", help="gyro log to integrate")
-    integrate.add_argument("--out", required=True, type=Path, metavar="FILE.csv", help="attitude CSV to write")
+    integrate.add_argument("--out", required=True, type=output_path, metavar="FILE.csv", help="attitude CSV to write")
     integrate.add_argument("--calibration", type=Path, metavar="FILE", help="calibration file from 'rhex gyro calibrate' (optional)")
     integrate.add_argument("--initial-rpy-deg", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("ROLL", "PITCH", "YAW"),
                            help="attitude at the first sample, degrees (default 0 0 0)")

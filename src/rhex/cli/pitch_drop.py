@@ -13,6 +13,7 @@ from rhex.errors import InputError, SimulationDiverged
 from rhex.experiments.pitch_drop import (METHODS, REACHABLE_PLANES, THESIS_MIDDLE_ANGLE, THESIS_MOMENTS,
                                          THESIS_TOUCHDOWN_ANGLE, RigSettings, label, pitch_drop, plot_overlay,
                                          plot_trial)
+from rhex.files import write_text
 from rhex.simulation.provenance import run_record
 
 MAX_COMMANDS = 20
@@ -94,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
     commands, angle = _commands(args)
     if not (math.isfinite(args.height) and 1.0 <= args.height <= 100.0):
         raise InputError(f"--height = {args.height} cm is out of range; allowed: 1 to 100 cm")
-    check_out_dir(args.out)
+    out = check_out_dir(args.out)
     options = "--moments, --touchdown-angle" if args.method == "kinematic" else "--planes, --middle-angle"
     for command in commands:    # every command is checked before anything runs or is written
         try:
@@ -105,17 +106,17 @@ def run(args: argparse.Namespace) -> int:
         except InputError as exc:
             raise InputError(f"{options}: {exc}") from None
     settings = RigSettings(height=args.height / 100, seed=args.seed)
+    out.start()
     try:
         with progress_bar(len(commands), "pitch drops", "drop") as bar:
             result, trials = pitch_drop(params, args.method, commands, angle, settings, progress=lambda i: bar.update(1))
     except SimulationDiverged as exc:
         print(f"rhex: {exc}; nothing was written", file=sys.stderr)
         return 1
-    args.out.mkdir(parents=True, exist_ok=True)
     columns = COLUMNS[args.method]
     write_csv(args.out / "pitch_drop.csv", result["trials"], columns)
     record = run_record(params, seed=args.seed, model="sagittal")
-    (args.out / "pitch_drop.json").write_text(dumps_json({"provenance": record, **result}) + "\n")
+    write_text(args.out / "pitch_drop.json", dumps_json({"provenance": record, **result}) + "\n")
     for trial in trials:
         trial.log.write_csv(args.out / f"timeseries_{label(trial)}.csv")
         plot_trial(trial, args.out / f"{label(trial)}.png")

@@ -10,6 +10,7 @@ from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.control.pitch_pronk import METHODS
 from rhex.errors import InputError
 from rhex.experiments.pitch_pronking import pitch_pronking, plot_pitch, trial_settings
+from rhex.files import write_text
 from rhex.simulation.provenance import run_record
 
 SUMMARY_COLUMNS = ["method", "runs", "successes", "speed_mps", "power_w", "specific_resistance", "timed_runs",
@@ -57,16 +58,16 @@ def run(args: argparse.Namespace) -> int:
     methods = _methods(args.methods)
     check_trials(args)
     check_positive("--gain-scale", args.gain_scale, maximum=1000.0)
-    check_out_dir(args.out)
+    out = check_out_dir(args.out)
     settings = trial_settings(args.runs, timeout=args.timeout, seed=args.seed)
+    out.start()
     with progress_bar(args.runs * len(methods), "pitch-pronk trials", "run") as bar:
         result, examples = pitch_pronking(params, methods, settings, kind=args.model, gain_scale=args.gain_scale,
                                           progress=lambda i: bar.update(1))
-    args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "pitch_pronk.csv", result["trials"], TRIAL_COLUMNS)
     write_csv(args.out / "pitch_pronk_summary.csv", result["summary"], SUMMARY_COLUMNS)
     record = run_record(params, seed=args.seed, model=args.model)
-    (args.out / "pitch_pronk.json").write_text(dumps_json({"provenance": record, **result}) + "\n")
+    write_text(args.out / "pitch_pronk.json", dumps_json({"provenance": record, **result}) + "\n")
     plot_pitch(examples, args.out / "pitch_pronk.png", f"Run 1 per method ({args.model}; gyro {result['gyro']})")
     if args.json:
         print(dumps_json(result))

@@ -11,11 +11,13 @@ from rhex.cli.common import (add_legs_option, add_model_option, add_run_options,
                              check_out_dir, params_from_args, progress_bar)
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.errors import InputError
-from rhex.experiments.return_map import restitution_figure, return_map
+from rhex.experiments.return_map import LIFTOFF, OUTCOMES, restitution_figure, return_map
+from rhex.files import write_text
 from rhex.params import TABLE9_LEG_DAMPING, LegParams
 
 COLUMNS = ["forward_speed_mps", "compliance_angle_deg", "damping_nspm", "damping_ratio", "touchdown_vz_mps",
-           "liftoff_vx_mps", "liftoff_vz_mps", "liftoff_pitch_deg", "stance_time_ms", "restitution", "passive_restitution"]
+           "outcome", "liftoff_vx_mps", "liftoff_vz_mps", "liftoff_pitch_deg", "stance_time_ms", "restitution",
+           "passive_restitution"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -28,7 +30,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "together, and the parameters' own) and --compliance-angle (deg; default: the radial leg and "
                     "the parameters' tilt); each replaces the parameters' value for its stance. "
                     "A sustained pronk needs a vertical restitution (liftoff over touchdown speed) of 1 and the "
-                    "forward speed kept; the passive radial spring-mass rebound is shown beside it.")
+                    "forward speed kept; the passive radial spring-mass rebound is shown beside it. Each stance's "
+                    "outcome is 'liftoff' or names how the hop died instead ("
+                    + "; ".join(f"'{o}'" for o in OUTCOMES if o != LIFTOFF)
+                    + "); only a liftoff has liftoff speeds and a restitution.")
     parser.add_argument("--forward-speed", type=float, action="append", metavar="M/S",
                         help="forward speed at touchdown, m/s (default 1.0; repeatable)")
     parser.add_argument("--vertical-speed", type=float, default=-0.6, metavar="M/S",
@@ -61,13 +66,13 @@ def run(args: argparse.Namespace) -> int:
     for tilt in tilts_deg:
         if not (math.isfinite(tilt) and abs(tilt) <= limit):
             raise InputError(f"--compliance-angle = {tilt} deg is out of range; allowed: -{limit:.4g} to {limit:.4g} deg")
-    check_out_dir(args.out)
+    out = check_out_dir(args.out)
+    out.start()
     with progress_bar(len(speeds) * len(tilts_deg) * len(dampings), "stances", "stance") as bar:
         result = return_map(params, dampings, tilts=[math.radians(t) for t in tilts_deg], forward_speeds=speeds,
                             vertical_speed=args.vertical_speed, kind=args.model, progress=lambda i: bar.update(1))
-    args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "return_map.csv", result["rows"], COLUMNS)
-    (args.out / "return_map.json").write_text(dumps_json(result) + "\n")
+    write_text(args.out / "return_map.json", dumps_json(result) + "\n")
     restitution_figure(result, args.out / "restitution.png")
     if args.json:
         print(dumps_json(result))
@@ -75,5 +80,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(result["rows"], COLUMNS,
                        title=f"Return map: one pronking stance from touchdown at vz = {args.vertical_speed:g} m/s "
                              "(restitution = liftoff vz / -touchdown vz; 1 sustains the hop)"))
+    for outcome in sorted({r["outcome"] for r in result["rows"]} - {LIFTOFF}, key=list(OUTCOMES).index):
+        print(f"{outcome}: {OUTCOMES[outcome]} (no liftoff state or restitution: -)")
     print(f"wrote {args.out}/return_map.csv, return_map.json and restitution.png")
     return 0

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from rhex.cli.common import exit_status, add_model_option, add_run_options, check_out_dir, check_positive, params_from_args, progress_bar
+from rhex.cli.common import (exit_status, add_model_option, add_run_options, check_out_dir, check_positive,
+                             keep_interrupted, params_from_args, progress_bar)
 from rhex.cli.output import dumps_json, format_table
 from rhex.control import HoldPosture
 from rhex.errors import InputError
@@ -38,15 +39,18 @@ def run(args: argparse.Namespace) -> int:
     check_positive("--duration", args.duration, maximum=MAX_DURATION_S, unit="s")
     if not (math.isfinite(args.leg_angle) and abs(args.leg_angle) <= 60):
         raise InputError(f"--leg-angle = {args.leg_angle} deg is out of range; allowed: -60 to 60 deg")
-    check_out_dir(args.out)
+    out = check_out_dir(args.out)
 
     sim = Simulation(params, args.model, seed=args.seed)
     controller = HoldPosture(math.radians(args.leg_angle))
+    out.start()
+    record = {"controller": args.controller, "duration_s": args.duration, "leg_angle_deg": args.leg_angle}
     with progress_bar(args.duration, "simulate", "s") as bar:
-        log = sim.run(controller, args.duration, progress=lambda t: bar.update(t - bar.n))
+        log = keep_interrupted(lambda: sim.run(controller, args.duration, progress=lambda t: bar.update(t - bar.n)),
+                               lambda partial: write_run(args.out, partial, params, seed=args.seed, summary=None,
+                                                         **record), args.out)
     summary = run_summary(log)
-    write_run(args.out, log, params, seed=args.seed, summary=summary, controller=args.controller,
-              duration_s=args.duration, leg_angle_deg=args.leg_angle)
+    write_run(args.out, log, params, seed=args.seed, summary=summary, **record)
     figures.body_motion(log, args.out / "body_motion.png")
     figures.leg_angles(log, args.out / "leg_angles.png")
     figures.electrical(log, args.out / "electrical.png")

@@ -10,6 +10,7 @@ from rhex.cli.gait_options import add_gait_option, gait_from_args
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.experiments.statistics import mean_std
 from rhex.experiments.speed_trials import TrialSettings, speed_trials
+from rhex.files import write_text
 from rhex.model.surfaces import SURFACES
 
 COLUMNS = ["run", "success", "elapsed_s", "speed_mps", "power_w", "distance_m", "specific_resistance",
@@ -51,12 +52,11 @@ def run_trials(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     front, back = gait_from_args(args.gait)
     settings = _settings(args)
-    check_out_dir(args.out)
+    check_out_dir(args.out).start()
     with progress_bar(args.runs, "speed trials", "run") as bar:
         result = speed_trials(params, settings, kind=args.model, front=front, back=back, progress=lambda i: bar.update(1))
-    args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "speed_trials.csv", result["trials"], COLUMNS)
-    (args.out / "speed_trials.json").write_text(dumps_json(result) + "\n")
+    write_text(args.out / "speed_trials.json", dumps_json(result) + "\n")
     if args.json:
         print(dumps_json(result))
         return 0
@@ -78,7 +78,7 @@ def run_surfaces(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     front, back = gait_from_args(args.gait)
     settings = _settings(args)
-    check_out_dir(args.out)
+    check_out_dir(args.out).start()
     rows = []
     with progress_bar(args.runs * len(SURFACES), "surfaces", "run") as bar:
         for name in SURFACES:
@@ -95,10 +95,9 @@ def run_surfaces(args: argparse.Namespace) -> int:
                          "specific_resistance": mean("specific_resistance"),
                          "ground_clearance_mm": mean("ground_clearance_m", 1e3),
                          "failures": sorted({t["failure"].split(" at t")[0] for t in result["trials"] if t["failure"]})})
-    args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "surfaces.csv", rows, SURFACE_COLUMNS)
     payload = {"surfaces": rows, "settings": {"runs": args.runs, "model": args.model, "seed": args.seed}}
-    (args.out / "surfaces.json").write_text(dumps_json(payload) + "\n")
+    write_text(args.out / "surfaces.json", dumps_json(payload) + "\n")
     if args.json:
         print(dumps_json(payload))
         return 0

@@ -8,12 +8,14 @@ from __future__ import annotations
 import argparse
 import math
 
-from rhex.cli.common import exit_status, add_run_options, check_out_dir, check_window, params_from_args, progress_bar
+from rhex.cli.common import (exit_status, add_run_options, check_out_dir, check_window, keep_interrupted,
+                             params_from_args, progress_bar)
 from rhex.cli.output import dumps_json, format_table, write_csv
 from rhex.control.tripod import RHEXLIB_GAIT, STATES, TripodGait
 from rhex.errors import InputError
 from rhex.experiments import figures
 from rhex.experiments.walking import WalkSettings, gait_record, speed_map, walk, walk_sweep
+from rhex.files import write_text
 from rhex.simulation.record import write_run
 
 SETTLE_S = 1.0          # s after the clock starts before measuring (the first steps from standing)
@@ -82,11 +84,14 @@ def run_walk(args: argparse.Namespace) -> int:
     gait = TripodGait(period=args.period, duty=args.duty, sweep=math.radians(args.sweep), offset=math.radians(args.offset))
     gait.check(params.motor.max_hip_speed, label="--")
     settings = _settings(args.duration, args.start, args.stop, args.seed, gait.period)
-    check_out_dir(args.out)
+    out = check_out_dir(args.out)
+    out.start()
+    record = {"controller": "tripod", "gait": gait_record(gait), "start_s": settings.start, "stop_s": settings.stop}
     with progress_bar(args.duration, "walk", "s") as bar:
-        summary, log = walk(params, gait, settings, progress=lambda t: bar.update(t - bar.n))
-    write_run(args.out, log, params, seed=args.seed, summary=summary, controller="tripod", gait=gait_record(gait),
-              start_s=settings.start, stop_s=settings.stop)
+        summary, log = keep_interrupted(lambda: walk(params, gait, settings, progress=lambda t: bar.update(t - bar.n)),
+                                        lambda partial: write_run(args.out, partial, params, seed=args.seed,
+                                                                  summary=None, **record), args.out)
+    write_run(args.out, log, params, seed=args.seed, summary=summary, **record)
     figures.leg_angles(log, args.out / "leg_angles.png")
     figures.leg_trajectory(log, args.out / "leg1_trajectory.png", leg=1, state_names=STATES)
     figures.body_motion(log, args.out / "body_motion.png")
@@ -157,13 +162,12 @@ def run_sweep(args: argparse.Namespace) -> int:
             reasons.append(str(exc))
     if len(reasons) == len(gaits):
         raise InputError(f"no (period, sweep) pair of the grid is feasible, e.g. {reasons[0]}")
-    check_out_dir(args.out)
+    check_out_dir(args.out).start()
     with progress_bar(len(gaits), "walk sweep", "walk") as bar:
         result = walk_sweep(params, periods, [math.radians(s) for s in sweeps], duty=args.duty,
                             offset=math.radians(args.offset), settings=settings, progress=lambda i: bar.update(1))
-    args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "walk_sweep.csv", result["rows"], SWEEP_COLUMNS)
-    (args.out / "walk_sweep.json").write_text(dumps_json(result) + "\n")
+    write_text(args.out / "walk_sweep.json", dumps_json(result) + "\n")
     speed_map(result, args.out / "walk_sweep_speed.png")
     if args.json:
         print(dumps_json(result))

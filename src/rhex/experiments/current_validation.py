@@ -76,19 +76,21 @@ def record_runs(params: dict[str, RobotParams], duration: float, seed: int,
     return logs
 
 
-def held_hip_speed(log: RunLog) -> np.ndarray:
-    """(n, 6) each motor's hip speed at the start of every period, rad/s: what the plant used for the period."""
+def turned_hip_speed(log: RunLog) -> np.ndarray:
+    """(n - 1, 6) each motor's hip speed over every period, the angle it turned / the period, rad/s: the speed
+    the plant's back-EMF saw (its substeps end at the speeds whose mean this is)."""
     rob = log.robot
-    return log.qvel[: log.n][:, rob.hip_dof][:, rob.motor_to_joint]
+    return np.diff(log.qpos[: log.n][:, rob.motor_hip_qpos], axis=0) / log.period
 
 
 def plant_input_estimate(log: RunLog, params: RobotParams) -> np.ndarray:
-    """(n, 6) Eq. 10 on the plant's own inputs: the period's duty, true bus voltage and held hip speed, A.
+    """(n - 1, 6) Eq. 10 on the plant's own inputs: the period's duty, mean true bus voltage and hip speed, A.
 
-    This is the plant's current exactly when it has no winding inductance and no drive limits: the battery
-    resistance is in the bus voltage, which Eq. 10 takes as measured."""
+    This is the plant's current exactly when it has no winding inductance and no drive limits: Eq. 10 is linear,
+    so the period's mean current is Eq. 10 of the period's means, and the battery resistance is in the bus
+    voltage, which Eq. 10 takes as measured."""
     estimator = MotorCurrentEstimator(params)
-    return estimator(log.motor[: log.n, 0, :], log.scalars[: log.n, 1][:, None], held_hip_speed(log))
+    return estimator(log.motor[: log.n - 1, 0, :], log.scalars[: log.n - 1, 1][:, None], turned_hip_speed(log))
 
 
 def robot_estimate(log: RunLog, params: RobotParams) -> np.ndarray:
@@ -152,16 +154,13 @@ def analyse_run(name: str, log: RunLog, params: RobotParams, sensor: HallCurrent
 
     duty, v_true = log.motor[: n - 1, 0, :], log.scalars[: n - 1, 1][:, None]
     estimator = MotorCurrentEstimator(params)
-    rob = log.robot
-    hip_angle = log.qpos[:n][:, rob.motor_hip_qpos]
     _, encoder_speed = log.encoder_readings()
     limit = (np.isclose(np.abs(true), params.drive.peak_current, rtol=0, atol=1e-9)
              | np.isclose(np.abs(true), params.drive.continuous_current, rtol=0, atol=1e-9))[w]
-    plant_error = (plant_input_estimate(log, params)[: n - 1] - true)[w]
+    plant_error = (plant_input_estimate(log, params) - true)[w]
     budget = {
         "eq10_on_plant_inputs": rms(plant_error),
         "eq10_on_plant_inputs_unlimited": rms(plant_error[~limit]),
-        "with_period_mean_speed": rms((estimator(duty, v_true, np.diff(hip_angle, axis=0) / log.period) - true)[w]),
         "with_encoder_speed": rms((estimator(duty, v_true, encoder_speed[1:]) - true)[w]),
         "with_measured_bus_voltage": rms((estimate - true)[w]),
         "hall_sensor_alone": rms((measured - true)[w]),

@@ -24,6 +24,7 @@ from rhex.control.pronk import FRONT, TABLE7_BACK, TABLE7_FRONT, PronkController
 from rhex.errors import ExperimentFailed
 from rhex.experiments.gait import crossing_time
 from rhex.experiments.statistics import mean_std
+from rhex.model.robot import END_STOP_MARGIN
 from rhex.model import slip
 from rhex.params import RobotParams
 from rhex.simulation import InitialState, RunLog, Simulation
@@ -70,9 +71,11 @@ def crossing_times(time: np.ndarray, clearance: np.ndarray) -> tuple[float, floa
 
 def release_height(params: RobotParams, hip_angles: np.ndarray | float, height: float, pitch: float = 0.0) -> float:
     """Body centre height (m) that puts the lowest toe sphere ``height`` above the floor, with the body
-    pitched by ``pitch`` (rad; its lower end drops by half the body length times |sin pitch|)."""
+    pitched by ``pitch`` (rad; its lower end drops by half the body length times |sin pitch|) and the unloaded
+    springs resting on their extension stops (``END_STOP_MARGIN`` along the spring's axis)."""
     reach = params.leg.length - params.leg.toe_radius
-    lowest = float(np.max(reach * np.cos(np.asarray(hip_angles, dtype=float)))) + params.leg.toe_radius
+    rest = END_STOP_MARGIN * math.cos(params.leg.compliance_angle)
+    lowest = float(np.max(reach * np.cos(np.asarray(hip_angles, dtype=float)))) - rest + params.leg.toe_radius
     return height + lowest + (params.body.length / 2) * abs(math.sin(pitch))
 
 

@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from rhex import files  # noqa: E402
 from rhex.simulation import RunLog  # noqa: E402
 
 
@@ -111,8 +112,12 @@ def _runs(values: np.ndarray) -> list[tuple[int, int]]:
 
 
 def save_figure(fig, path: Path, dpi: int = 110) -> None:
-    """Lay out, write (PNG, making the folder) and close a figure."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    """Lay out, write (PNG, making the folder; atomically, see :mod:`rhex.files`) and close a figure."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.tight_layout()
+        with files.atomic_open(path, "wb") as f:
+            fig.savefig(f, dpi=dpi, format=path.suffix[1:].lower() or "png")
+    finally:
+        plt.close(fig)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from rhex.model.robot import LEGS_3D, SAGITTAL_LEGS, robot_mjcf
+from rhex.model.robot import END_STOP_MARGIN, LEGS_3D, SAGITTAL_LEGS, robot_mjcf
 from rhex.model.scene import ROBOT_FILE, scene_mjcf
 from rhex.params import RobotParams
 
@@ -82,10 +82,11 @@ class RobotModel:
     def set_standing(self, data: mujoco.MjData, *, hip_angles: np.ndarray | float = 0.0, height: float | None = None,
                      pitch: float = 0.0, velocity: tuple[float, float] = (0.0, 0.0), pitch_rate: float = 0.0) -> None:
         """Put the robot upright with hips at ``hip_angles`` (rad, per model leg); ``height`` is the body
-        centre above the floor (default: resting on its compressed springs at zero leg angle)."""
+        centre above the floor (default: resting on its compressed springs at zero leg angle; given, the
+        unloaded springs rest on their extension stops, ``END_STOP_MARGIN`` short of full extension)."""
         mujoco.mj_resetData(self.model, data)
         q = np.broadcast_to(np.asarray(hip_angles, dtype=float), (self.n_legs,))
-        compression = self.static_compression() if height is None else 0.0
+        compression = self.static_compression() if height is None else END_STOP_MARGIN
         z = self.standing_height() if height is None else height
         data.qpos[self.hip_qpos] = q
         data.qpos[self.spring_qpos] = compression

@@ -12,9 +12,13 @@ A leg is a hip hinge about the body's y axis (positive rotation moves the toe
 backwards under the body, the direction RHex's legs turn when walking
 forwards), a link carrying most of the leg's mass, a slide joint with
 the leg's spring and damper (radial, or tilted by ``leg.compliance_angle``; positive = compression, stopped at full extension
-and at ``leg.travel``), and a toe sphere, the only part of a leg that touches
+and at ``leg.travel`` by end stops that engage ``END_STOP_MARGIN`` early), and a toe sphere, the only part of a leg that touches
 the ground. Leg numbers follow the thesis (§4.6, "legs 1,2,4,5" are the front
 four): 1-3 left front/middle/rear, 4-6 right front/middle/rear.
+
+Each hip has one affine actuator, torque = ``ctrl + biasprm[2] * hip speed``: the
+motor plant (rhex.actuation) sets both at every physics substep, so that MuJoCo's
+implicit integrator applies the motors' back-EMF at the speed each substep ends with.
 """
 
 from __future__ import annotations
@@ -26,9 +30,11 @@ from rhex.params import RobotParams
 SAGITTAL_LEGS = ("front", "middle", "rear")
 LEGS_3D = ("left_front", "left_middle", "left_rear", "right_front", "right_middle", "right_rear")
 
-# The spring's end stops (full extension and ``leg.travel``), MuJoCo's soft limit constraint as
-# (time constant s, damping ratio): 2 ms, twice the 0.5 ms physics step, critically damped, like the hard floors
-# (chosen: the stiffest MuJoCo integrates stably; tests/foundation/test_models.py bounds the overshoot).
+# The spring's end stops (full extension and ``leg.travel``), MuJoCo's soft limit constraint (chosen):
+# (time constant s, damping ratio) = 1 ms, twice the 0.5 ms physics step (the stiffest MuJoCo allows), critically
+# damped. An unloading toe reaches full extension at up to 1.6 m/s, 0.8 mm per physics step, so the stop
+# engages 0.5 mm early (the margin) and the toe comes to rest 0.5 mm short of full extension, 1 N of preload;
+# tests/foundation/test_soundness.py bounds the overshoot past either stop to 0.5 mm.
 END_STOP_SOLREF = (0.001, 1.0)
 END_STOP_MARGIN = 0.0005
 

@@ -18,8 +18,8 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from rhex.actuation import Actuators
-from rhex.errors import SimulationDiverged
+from rhex.actuation import ENERGY_TERMS, Actuators
+from rhex.errors import RunStopped
 from rhex.model import RobotModel
 from rhex.sensing.onboard import Encoders
 
@@ -32,11 +32,13 @@ class RunLog:
     qvel: np.ndarray
     motor: np.ndarray           # (n, 3, 6): duty, mean current A, mean hip torque N*m per motor
     scalars: np.ndarray         # (n, 5): time s, bus voltage V, battery current A, power W, measured bus voltage V
+    energy: np.ndarray          # (n, 5) J, cumulative to the end of row k's period, in the order of
+                                # rhex.actuation.ENERGY_TERMS: battery = mechanical + copper + winding + constant
     leg_state: np.ndarray       # (n, 6) controller state code per leg
     imu: np.ndarray             # (n, 6) true body angular velocity (rad/s, body frame) and accelerometer (m/s^2) at
                                 # row k's time (the runner writes it after the period's first physics substep)
     n: int = 0
-    failure: SimulationDiverged | None = None
+    failure: RunStopped | None = None
     _toes: np.ndarray | None = field(default=None, repr=False)
     _body_low: np.ndarray | None = field(default=None, repr=False)
 
@@ -44,18 +46,25 @@ class RunLog:
     def allocate(cls, robot: RobotModel, n_steps: int, period: float) -> "RunLog":
         m = robot.model
         return cls(robot, period, np.zeros((n_steps, m.nq)), np.zeros((n_steps, m.nv)), np.zeros((n_steps, 3, 6)),
-                   np.zeros((n_steps, 5)), np.zeros((n_steps, 6), dtype=np.int64), np.zeros((n_steps, 6)))
+                   np.zeros((n_steps, 5)), np.zeros((n_steps, len(ENERGY_TERMS))),
+                   np.zeros((n_steps, 6), dtype=np.int64), np.zeros((n_steps, 6)))
 
-    def record(self, k: int, t: float, d: mujoco.MjData, plant: Actuators, measured_voltage: float,
-               leg_state: np.ndarray) -> None:
+    def record_state(self, k: int, t: float, d: mujoco.MjData, measured_voltage: float, leg_state: np.ndarray) -> None:
+        """Row k's state at t and what the controller read and decided."""
         self.qpos[k] = d.qpos
         self.qvel[k] = d.qvel
-        self.motor[k] = plant.outputs
-        self.scalars[k] = (t, plant.bus_voltage, plant.battery_current, plant.power, measured_voltage)
+        self.scalars[k, 0] = t
+        self.scalars[k, 4] = measured_voltage
         self.leg_state[k] = leg_state
 
+    def record_plant(self, k: int, plant: Actuators) -> None:
+        """Row k's plant outputs over its period."""
+        self.motor[k] = plant.outputs
+        self.scalars[k, 1:4] = (plant.mean_bus_voltage, plant.battery_current, plant.power)
+        self.energy[k] = plant.energy
 
-    def finish(self, n: int, failure: SimulationDiverged | None) -> None:
+
+    def finish(self, n: int, failure: RunStopped | None) -> None:
         self.n = n
         self.failure = failure
         self._toes = None
@@ -158,6 +167,8 @@ class RunLog:
         cols["battery_current_a"] = self.scalars[:n, 2]
         cols["power_w"] = self.scalars[:n, 3]
         cols["measured_bus_voltage_v"] = self.scalars[:n, 4]
+        for i, term in enumerate(ENERGY_TERMS):
+            cols[f"{term}_energy_j"] = self.energy[:n, i]
         for i, axis in enumerate("xyz"):
             cols[f"gyro_{axis}_radps"] = self.imu[:n, i]
         for i, axis in enumerate("xyz"):
@@ -165,7 +176,10 @@ class RunLog:
         return cols
 
     def write_csv(self, path) -> None:
+        from rhex.files import atomic_open    # written atomically: a failed write leaves no file under path
+
         cols = self.columns()
         names = list(cols)
         table = np.column_stack([cols[c] for c in names]) if self.n else np.zeros((0, len(names)))
-        np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+        with atomic_open(path, "w") as f:
+            np.savetxt(f, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
