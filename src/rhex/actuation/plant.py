@@ -126,6 +126,15 @@ class Actuators:
         self.battery_current = float(self.bus[2])
         self.power = float(self.bus[3])
 
+    def settle_and_drive(self, velocities: np.ndarray, speed_index: np.ndarray, joint_force: np.ndarray,
+                         joint_bias: np.ndarray) -> None:
+        """:meth:`settle` the substep just done and :meth:`drive` the next one, in one call (between a control
+        period's substeps, the same speeds serve both)."""
+        _settle(self.constants, self.duty, velocities, speed_index, self.joint_of_motor, self.motor_state, self.bus,
+                self.energy, self.outputs, self.substeps)
+        _drive(self.constants, self.duty, velocities, speed_index, self.joint_of_motor, self.motor_state, self.bus,
+               joint_force, joint_bias)
+
     def step(self, duty: np.ndarray, velocities: np.ndarray) -> None:
         """A whole control period at constant hip speeds ``velocities`` (6,), rad/s: the plant alone."""
         self.command(duty)

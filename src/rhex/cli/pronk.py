@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     write_run(args.out, log, params, seed=args.seed, summary=summary, **record)
     figures.leg_trajectory(log, args.out / "leg1_trajectory.png", leg=1, state_names=STATES)
     figures.electrical(log, args.out / "electrical.png")
-    figures.vertical_orbit(log, args.out / "vertical_orbit.png", start=args.start + SETTLE_S)
+    figures.vertical_orbit(log, args.out / "vertical_orbit.png", start=startup.end)
     figures.horizontal_motion(log, args.out / "horizontal_motion.png")
     if args.json:
         print(dumps_json(summary))
@@ -80,17 +80,17 @@ def run(args: argparse.Namespace) -> int:
             {"quantity": "mean speed", "value": summary["speed_mps"], "unit": "m/s"},
             {"quantity": "mean electrical power", "value": summary["power_w"], "unit": "W"},
             {"quantity": "specific resistance", "value": summary["specific_resistance"], "unit": "1"},
-            {"quantity": "stance time", "value": summary["stance_time_ms"]["mean"] if hopped else NO_HOPS, "unit": "ms"},
-            {"quantity": "flight time", "value": summary["flight_time_ms"]["mean"] if hopped else NO_HOPS, "unit": "ms"},
+            {"quantity": "stance time", "value": summary["stance_time_ms"]["mean"] if hopped else NO_HOPS_CELL, "unit": "ms"},
+            {"quantity": "flight time", "value": summary["flight_time_ms"]["mean"] if hopped else NO_HOPS_CELL, "unit": "ms"},
             {"quantity": "hops", "value": summary["hops"], "unit": ""},
             {"quantity": "pitch min / max", "value": f"{summary['pitch_deg']['min']:.1f} / {summary['pitch_deg']['max']:.1f}", "unit": "deg"},
         ]
         td = summary["touchdown_detection"]
         rows += [
             {"quantity": "touchdown detection latency, median / 95 %", "unit": "ms",
-             "value": _pair(td["latency_ms"]["median"], td["latency_ms"]["p95"]) if hopped else NO_HOPS},
+             "value": _pair(td["latency_ms"]["median"], td["latency_ms"]["p95"]) if hopped else NO_HOPS_CELL},
             {"quantity": "missed / false touchdowns", "unit": "per 100 hops",
-             "value": _pair(td["missed_per_100_hops"], td["false_per_100_hops"]) if hopped else NO_HOPS},
+             "value": _pair(td["missed_per_100_hops"], td["false_per_100_hops"]) if hopped else NO_HOPS_CELL},
         ]
         se = summary["stance_energy"]
         if se["stances"]:
@@ -121,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
     return status
 
 
-NO_HOPS = "no hops"
+NO_HOPS_CELL = "no hops"   # a table cell where there is nothing to average
 
 
 def _pair(a: float | None, b: float | None) -> str:

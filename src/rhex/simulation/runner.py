@@ -125,12 +125,13 @@ class Simulation:
                 duty = controller.step(sensors)
                 log.record_state(k, t, d, sensors.bus_voltage, controller.leg_state)
                 plant.command(duty)
-                for j in range(substeps):
-                    plant.drive(qvel, hip_v, ctrl, bias)
+                plant.drive(qvel, hip_v, ctrl, bias)
+                mujoco.mj_step(m, d)
+                log.imu[k] = sensordata[imu:imu + 6]   # the first substep's forward pass computed them at t
+                for _ in range(substeps - 1):
+                    plant.settle_and_drive(qvel, hip_v, ctrl, bias)
                     mujoco.mj_step(m, d)
-                    if j == 0:    # the first substep's forward pass computed the sensors at t: log them with t
-                        log.imu[k] = sensordata[imu:imu + 6]
-                    plant.settle(qvel, hip_v)
+                plant.settle(qvel, hip_v)
                 log.record_plant(k, plant)
                 done = k + 1
                 delivered = plant.energy[0]
