@@ -30,7 +30,7 @@ TABLE9_LEG_DAMPING = 16.28  # N*s/m, Table 9 "Leg damping"
 # 85.1 ms to 0.1 ms). On it the Table 7 gait does not pronk (README, "Pronking"). "four-bar" is RHex's
 # compliant four-bar leg, "the legs used for pronking" (ch. 6): Table 9's damping read as the six legs'
 # together (ratio 0.027) and the spring's axis tilted forward 0.6 rad (34 deg; chosen: not in the thesis,
-# the middle of the 0.55-0.65 rad band where Table 7 pronks, with the drop test at 83.6 ms against Table 8).
+# the middle of the 0.55-0.65 rad band where Table 7 pronks, with the drop test at 81.6 ms against Table 8).
 LEG_SETS: dict[str, dict[str, float]] = {
     "radial": {},
     "four-bar": {"leg.damping": TABLE9_LEG_DAMPING / 6, "leg.compliance_angle": 0.6},

@@ -104,7 +104,7 @@ def test_touchdown_detection_against_true_contact():
                                              ("four-bar", 0.9 * 85.1, 1.1 * 85.1)])     # Table 8's mean +- 10 %
 def test_drop_test_under_the_pronking_stance_controller_stays_near_table8(legs, low, high):
     """Landing from a drop, the controller detects touchdown and protracts; the stance stays spring-mass-like.
-    Radial legs: within Table 8's 82-94 ms (measured 82.0-88.5 ms over ten drops). Four-bar legs: their tilted
+    Radial legs: within Table 8's 82-94 ms (measured 82.0-87.8 ms over ten drops). Four-bar legs: their tilted
     springs slide the toes as they unload and end the stance sooner, 78-84 ms; the issue's +-10 % band."""
     result = drop_test(RobotParams().with_overrides(LEG_SETS[legs]), DropSettings(drops=3), controller="pronk")
     stance = np.array(result["stance_time_ms"]["per_drop"])

@@ -51,9 +51,9 @@ def test_simulated_drop_rebounds_like_the_damped_spring_mass(damping):
     measured = -log.qvel[b, 1] / log.qvel[a, 1]
     t_lo, v_lo = slip.drop_rebound(p.sprung_mass, K, 6 * damping, G, h)
     closed = v_lo / math.sqrt(2 * G * h)
-    assert 0.0 < closed - measured < 0.035          # measured 0.024 (16.28 N*s/m), 0.009 (2 N*s/m)
+    assert 0.0 < closed - measured < 0.035          # measured 0.018 (16.28 N*s/m), 0.032 (2 N*s/m)
     stance_excess_ms = ((b - a) * log.period - t_lo) * 1e3
-    assert 0.0 < stance_excess_ms < 5.0             # measured 3.0 ms, 1.5 ms (1 ms samples)
+    assert 0.0 < stance_excess_ms < 5.0             # measured 2.0 ms, 1.5 ms (1 ms samples)
 
 
 def test_return_map_command(run, tmp_path):
@@ -76,16 +76,16 @@ def test_return_map_command(run, tmp_path):
         assert r["passive_restitution"] == pytest.approx(v_lo / v_td, rel=1e-9)
     for v in (0.6, 1.0):
         per_leg, together = at[v, 34, 16.28], at[v, 34, 2.7133]
-        assert per_leg["restitution"] < 0.8                                  # measured 0.70, 0.63
-        assert together["restitution"] > 1.0                                 # measured 1.13, 1.06
-        for r in (per_leg, together):                                        # measured 0.99-1.03 m/s
+        assert per_leg["restitution"] < 0.8                                  # measured 0.71, 0.64
+        assert together["restitution"] > 1.0                                 # measured 1.16, 1.08
+        for r in (per_leg, together):                                        # measured 0.98-1.05 m/s
             assert 0.95 < r["liftoff_vx_mps"] < 1.1
         assert 0.7 < at[v, 0, 2.7133]["liftoff_vx_mps"] < 0.85               # radial: measured 0.77
     held = [r for r in rows if r["liftoff_vx_mps"] is not None and r["liftoff_vx_mps"] > 0.5]
     assert len(held) == 7 and all(r["restitution"] > r["passive_restitution"] for r in held)   # the hips add
     assert all(r["outcome"] == "liftoff" and r["liftoff_vz_mps"] > 0 for r in held)
     radial = at[0.6, 0, 16.28]                                   # Table 9's radial leg: the hop dies, ~0.8 m/s
-    assert radial["restitution"] < 0.8 and 0.7 < radial["liftoff_vx_mps"] < 0.9       # measured 0.63, 0.82
+    assert radial["restitution"] < 0.8 and 0.7 < radial["liftoff_vx_mps"] < 0.9       # measured 0.65, 0.83
     fell = at[1.0, 0, 16.28]                                     # from 1 m/s it falls back: no liftoff, no numbers
     assert fell["outcome"] == "falls back"
     assert all(fell[key] is None for key in ("liftoff_vx_mps", "liftoff_vz_mps", "liftoff_pitch_deg",
