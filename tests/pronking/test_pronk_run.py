@@ -92,9 +92,9 @@ def test_touchdown_detection_against_true_contact():
     assert perf["detections"] > 20
     assert perf["false_per_100_hops"] == 0.0
     # Fewer than one landing in five: measured 16.1 (5 of 31 hops, 2 of them in the start-up). It was 8.8 before
-    # the springs had end stops; a toe stopped at full extension no longer rings, the stances are longer (the
-    # toes leave with the body, not on their own rebound), the legs leave later in their sweep, and a short
-    # flight ends before their retraction does.
+    # the springs had end stops: a toe stopped at full extension no longer bounces off the floor on its own, the
+    # dragging rear legs stay down 12 ms longer, leave later in their sweep, and a short flight ends before
+    # their retraction does.
     assert perf["missed_per_100_hops"] < 20.0
     assert 0.0 < perf["latency_ms"]["median"] < stance_ms / 5                           # measured 14 ms
     assert perf["latency_ms"]["median"] <= perf["latency_ms"]["p95"] < stance_ms        # measured 76.5 ms
