@@ -198,3 +198,13 @@ def test_restitution_figure_marks_non_liftoffs_and_plots_no_restitution_for_them
     rm.restitution_figure({"rows": rows[1:], "settings": {"forward_speeds_mps": [1.0], "compliance_angles_deg": [0.0]}},
                           tmp_path / "r.png")
     assert len(figures[1].axes) == 1                                    # every stance lifted off: no strip
+
+
+def test_soft_damped_springs_that_never_unload_give_no_rebound():
+    """On springs so soft that the weight sags them 44 mm (300 N/m per leg), the damping (16.28 N*s/m for the six
+    legs) takes out the landing's 40 mm swing (0.6 m/s over omega) before the legs can lift the weight off
+    again: the leg force never returns to zero, so there is no liftoff, (inf, 0), as for overdamped legs. On
+    Table 9's 1879 N/m the same landing rebounds."""
+    assert slip.rebound(8.0, 6 * 300.0, 16.28, 9.8, 0.6) == (math.inf, 0.0)
+    t, v = slip.rebound(8.0, 6 * 1879.0, 16.28, 9.8, 0.6)
+    assert math.isfinite(t) and 0.0 < v < 0.6

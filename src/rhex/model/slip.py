@@ -58,8 +58,9 @@ def rebound(mass: float, total_stiffness: float, total_damping: float, gravity: 
     the toes leave the ground when the leg force ``k x + c x'`` returns to zero.
     Gravity lengthens the stance (the spring first has to carry the weight),
     damping shortens it; from a low drop gravity wins. The liftoff speed over
-    the touchdown speed is the legs' passive vertical restitution. Overdamped
-    legs never give the body back: (inf, 0).
+    the touchdown speed is the legs' passive vertical restitution. Legs that
+    never give the body back, overdamped or landed on too slowly to lift the
+    weight off them again, give (inf, 0).
     """
     m, k, c, g, v0 = mass, total_stiffness, total_damping, gravity, touchdown_speed
     omega0 = math.sqrt(k / m)
@@ -84,6 +85,9 @@ def rebound(mass: float, total_stiffness: float, total_damping: float, gravity: 
     # The force is positive from touchdown (c*v0 > 0) until liftoff, within one damped period.
     grid = np.linspace(1e-9, 2 * math.pi / omega_d, 2001)
     values = np.array([force(t) for t in grid])
-    first = int(np.flatnonzero(values < 0.0)[0])
+    unloaded = np.flatnonzero(values < 0.0)
+    if not unloaded.size:          # too slow a landing to lift the weight off the springs: the body stays on them
+        return math.inf, 0.0
+    first = int(unloaded[0])
     liftoff = brentq(force, grid[first - 1], grid[first], xtol=1e-12)
     return liftoff, -state(liftoff)[1]
