@@ -90,7 +90,7 @@ def plant_input_estimate(log: RunLog, params: RobotParams) -> np.ndarray:
     so the period's mean current is Eq. 10 of the period's means, and the battery resistance is in the bus
     voltage, which Eq. 10 takes as measured."""
     estimator = MotorCurrentEstimator(params)
-    return estimator(log.motor[: log.n - 1, 0, :], log.scalars[: log.n - 1, 1][:, None], turned_hip_speed(log))
+    return estimator(log.duty[:-1], log.bus_voltage[:-1, None], turned_hip_speed(log))
 
 
 def robot_estimate(log: RunLog, params: RobotParams) -> np.ndarray:
@@ -100,7 +100,7 @@ def robot_estimate(log: RunLog, params: RobotParams) -> np.ndarray:
     speed is the count difference over period j), as the touchdown detector computes it."""
     _, encoder_speed = log.encoder_readings()
     estimator = MotorCurrentEstimator(params)
-    return estimator(log.motor[: log.n - 1, 0, :], log.scalars[1: log.n, 4][:, None], encoder_speed[1:])
+    return estimator(log.duty[:-1], log.measured_bus_voltage[1:, None], encoder_speed[1:])
 
 
 def current_fit(estimate: np.ndarray, measured: np.ndarray, full_scale: float) -> dict[str, float]:
@@ -147,12 +147,12 @@ class RunAnalysis:
 def analyse_run(name: str, log: RunLog, params: RobotParams, sensor: HallCurrentSensor) -> RunAnalysis:
     """Measure the run's currents with the Hall sensor and compare Eq. 10 with them (module docstring)."""
     n, full_scale = log.n, params.drive.continuous_current
-    true = log.motor[: n - 1, 1, :]
+    true = log.motor_current[:-1]
     measured = sensor.measure(true)
     estimate = robot_estimate(log, params)
     w = slice(min(int(round(ANALYSIS_START / log.period)), n - 1), n - 1)
 
-    duty, v_true = log.motor[: n - 1, 0, :], log.scalars[: n - 1, 1][:, None]
+    duty, v_true = log.duty[:-1], log.bus_voltage[:-1, None]
     estimator = MotorCurrentEstimator(params)
     _, encoder_speed = log.encoder_readings()
     limit = (np.isclose(np.abs(true), params.drive.peak_current, rtol=0, atol=1e-9)

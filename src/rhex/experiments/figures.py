@@ -41,10 +41,10 @@ def leg_angles(log: RunLog, path: Path) -> None:
 
 def electrical(log: RunLog, path: Path) -> None:
     """Fig. 41: bus voltage, battery current and electrical power, with the battery model V = V0 - I*R."""
-    v, i, p = log.scalars[: log.n, 1], log.scalars[: log.n, 2], log.scalars[: log.n, 3]
+    v, i, p = log.bus_voltage, log.battery_current, log.power
     b = log.robot.params.battery
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 6))
-    axes[0].plot(log.time, log.scalars[: log.n, 4], lw=0.6, label="measured")
+    axes[0].plot(log.time, log.measured_bus_voltage, lw=0.6, label="measured")
     axes[0].plot(log.time, b.open_circuit_voltage - i * b.internal_resistance, "--", label="V0 - I R (Fig. 41)")
     axes[0].plot(log.time, v, lw=0.8, label="true")
     axes[0].set_ylabel("bus voltage (V)")

@@ -101,7 +101,7 @@ def timed_run(params: RobotParams, index: int, settings: TrialSettings,
         k1, k2 = int(t1 / log.period), int(math.ceil(t2 / log.period))
         window = (k1, k2)
         elapsed = t2 - t1
-        power = float(log.scalars[k1:k2, 3].mean())
+        power = float(log.power[k1:k2].mean())
         speed = settings.distance / elapsed
         hops = Hops.of(log, t1)
         stance = [(a, b) for a, b in hops.stance if b <= k2]

@@ -44,7 +44,7 @@ def stance_energy(log: RunLog, *, start: float = 1.0) -> dict:
     n = log.n
     joint_torque = np.zeros((n, rob.n_legs))
     for motor, joint in enumerate(rob.motor_to_joint):
-        joint_torque[:, joint] += log.motor[:n, 2, motor]
+        joint_torque[:, joint] += log.hip_torque[:, motor]
     hip_power = (joint_torque * log.qvel[:n][:, rob.hip_dof]).sum(axis=1)
     damping = rob.legs_damping()
     damper_power = (damping * log.qvel[:n][:, rob.spring_dof] ** 2).sum(axis=1)

@@ -15,7 +15,7 @@ def run_summary(log: RunLog) -> dict:
     if n == 0:
         return {"simulated_time_s": 0.0}
     rob, p = log.robot, log.robot.params
-    power = log.scalars[:n, 3]
+    power = log.power
     contact = log.contact()
     toes = log.toe_positions()
     creep = 0.0
@@ -36,9 +36,9 @@ def run_summary(log: RunLog) -> dict:
         "static_compression_mg_over_nk_m": rob.static_compression(),
         "mean_power_w": float(power.mean()),
         "energy_j": float(power.sum() * log.period),
-        "mean_bus_voltage_v": float(log.scalars[:n, 1].mean()),
-        "min_bus_voltage_v": float(log.scalars[:n, 1].min()),
-        "peak_motor_current_a": float(np.abs(log.motor[:n, 1]).max()),
+        "mean_bus_voltage_v": float(log.bus_voltage.mean()),
+        "min_bus_voltage_v": float(log.bus_voltage.min()),
+        "peak_motor_current_a": float(np.abs(log.motor_current).max()),
         "toe_creep_in_contact_m": creep,
         "contact_fraction": float(contact.any(axis=1).mean()),
         "battery_model": f"V = {p.battery.open_circuit_voltage} V - I * {p.battery.internal_resistance} ohm (Fig. 41)",

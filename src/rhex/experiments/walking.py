@@ -106,7 +106,7 @@ def walk_summary(log: RunLog, controller: TripodWalk, settings: WalkSettings) ->
     pose = log.body_pose()
     duration = (k1 - k0) * log.period
     speed = float((pose["x_m"][k1 - 1] - pose["x_m"][k0]) / ((k1 - 1 - k0) * log.period))
-    power = float(log.scalars[k0:k1, 3].mean())
+    power = float(log.power[k0:k1].mean())
     contact = log.contact()[k0:k1]
     margin = support_margin(log)[k0:k1]
     phases = touchdown_phases(log, controller, k0, k1)

@@ -2,7 +2,8 @@
 
 Row k holds the state at ``t = k * period`` (before the period's command), the
 command and plant output over ``[t, t + period)``, and the readings the
-controller saw. Column names carry their unit (``_m``, ``_rad``, ``_radps``,
+controller saw. Outside this package the plant's outputs are read by name
+(``log.power``, ``log.bus_voltage``, ``log.motor_current``, ``log.hip_torque``, ...). Column names carry their unit (``_m``, ``_rad``, ``_radps``,
 ``_a``, ``_nm``, ``_v``, ``_w``). Angles in radians; pitch is the rotation
 about the body's y (left) axis, positive nose down; hip angle as in
 :mod:`rhex.control.interface`. Leg numbers 1-6 follow the thesis; the
@@ -80,7 +81,43 @@ class RunLog:
 
     @property
     def time(self) -> np.ndarray:
+        """(n,) start of each row's period, s."""
         return self.scalars[: self.n, 0]
+
+    @property
+    def bus_voltage(self) -> np.ndarray:
+        """(n,) true bus voltage, the period's mean, V."""
+        return self.scalars[: self.n, 1]
+
+    @property
+    def battery_current(self) -> np.ndarray:
+        """(n,) battery current, the period's mean, A."""
+        return self.scalars[: self.n, 2]
+
+    @property
+    def power(self) -> np.ndarray:
+        """(n,) electrical power the battery delivers, the period's mean, W."""
+        return self.scalars[: self.n, 3]
+
+    @property
+    def measured_bus_voltage(self) -> np.ndarray:
+        """(n,) the bus voltage the robot computer read at the row's time, V."""
+        return self.scalars[: self.n, 4]
+
+    @property
+    def duty(self) -> np.ndarray:
+        """(n, 6) duty commanded to each motor over the period."""
+        return self.motor[: self.n, 0]
+
+    @property
+    def motor_current(self) -> np.ndarray:
+        """(n, 6) each motor's mean current over the period, A."""
+        return self.motor[: self.n, 1]
+
+    @property
+    def hip_torque(self) -> np.ndarray:
+        """(n, 6) each motor's mean hip torque over the period, N*m."""
+        return self.motor[: self.n, 2]
 
     def _kinematics(self) -> None:
         """Toe centres and the body box's lowest corner for every logged row (MuJoCo kinematics of qpos)."""
@@ -153,9 +190,9 @@ class RunLog:
             leg = f"leg{i + 1}"
             cols[f"{leg}_angle_rad"] = hip_angle[:, m2j[i]]
             cols[f"{leg}_speed_radps"] = hip_speed[:, m2j[i]]
-            cols[f"{leg}_duty"] = self.motor[:n, 0, i]
-            cols[f"{leg}_current_a"] = self.motor[:n, 1, i]
-            cols[f"{leg}_torque_nm"] = self.motor[:n, 2, i]
+            cols[f"{leg}_duty"] = self.duty[:, i]
+            cols[f"{leg}_current_a"] = self.motor_current[:, i]
+            cols[f"{leg}_torque_nm"] = self.hip_torque[:, i]
             cols[f"{leg}_encoder_angle_rad"] = enc_angle[:, i]
             cols[f"{leg}_encoder_speed_radps"] = enc_speed[:, i]
             cols[f"{leg}_state"] = self.leg_state[:n, i]
@@ -163,10 +200,10 @@ class RunLog:
             cols[f"{name}_compression_m"] = self.qpos[:n, rob.spring_qpos[j]]
             cols[f"{name}_toe_clearance_m"] = clearance[:, j]
             cols[f"{name}_contact"] = (clearance[:, j] <= 0.0).astype(np.int64)
-        cols["bus_voltage_v"] = self.scalars[:n, 1]
-        cols["battery_current_a"] = self.scalars[:n, 2]
-        cols["power_w"] = self.scalars[:n, 3]
-        cols["measured_bus_voltage_v"] = self.scalars[:n, 4]
+        cols["bus_voltage_v"] = self.bus_voltage
+        cols["battery_current_a"] = self.battery_current
+        cols["power_w"] = self.power
+        cols["measured_bus_voltage_v"] = self.measured_bus_voltage
         for i, term in enumerate(ENERGY_TERMS):
             cols[f"{term}_energy_j"] = self.energy[:n, i]
         for i, axis in enumerate("xyz"):
