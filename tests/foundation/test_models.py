@@ -75,3 +75,22 @@ def test_no_chatter_at_impact(kind):
     for j in range(sim.robot.n_legs):
         touchdowns = np.count_nonzero(np.diff(contact[:, j].astype(int)) == 1)
         assert touchdowns == 1, (sim.robot.leg_names[j], touchdowns)
+
+
+@pytest.mark.parametrize("kind", ["sagittal", "3d"])
+def test_the_gyro_read_at_the_control_instant_is_the_body_rate_mujoco_senses(kind):
+    """The runner hands the in-loop gyro qvel at the body_rate_dofs: the body's angular velocity in body axes,
+    which is what MuJoCo's gyro at the body origin reads for the same state (any attitude, any rates)."""
+    rob = build_model(RobotParams(), kind)
+    data = mujoco.MjData(rob.model)
+    rng = np.random.default_rng(4)
+    rob.set_standing(data, height=0.4, pitch=0.3)
+    if kind == "3d":
+        q = rng.normal(size=4)
+        data.qpos[3:7] = q / np.linalg.norm(q)           # a general attitude
+    data.qvel[:] = rng.normal(size=rob.model.nv)
+    mujoco.mj_forward(rob.model, data)
+    dofs, axes = rob.body_rate_dofs
+    rate = np.zeros(3)
+    rate[axes] = data.qvel[dofs]
+    np.testing.assert_allclose(rate, data.sensordata[rob.imu_adr:rob.imu_adr + 3], atol=1e-12)
