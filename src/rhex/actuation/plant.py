@@ -86,9 +86,10 @@ class Actuators:
         self.joint_force = np.zeros(n_joints)
         self.joint_bias = np.zeros((n_joints, 10))
         self.identity = np.arange(n_joints)
-        # Per motor: winding current now, I^2t filter state, the substep's mean current and mean square current,
-        # the limited current over the substep (0: the drive does not limit), the period's sums of current and torque.
-        self.motor_state = np.zeros((7, N_MOTORS))
+        # Per motor: winding current now, I^2t filter state, the limited current over the substep (0: the drive
+        # does not limit), the period's sum of substep mean currents; and, fixed by the duty for the period, the
+        # loop resistance and the exponential weights of Eq. 1 over a substep (_exponential).
+        self.motor_state = np.zeros((8, N_MOTORS))
         # The substep's bus voltage; the period's means of bus voltage, battery current and power; the substeps
         # done this period.
         self.bus = np.zeros(5)
@@ -102,7 +103,7 @@ class Actuators:
         """Hold ``duty`` (6,), clipped to [-1, 1], over the coming control period."""
         if duty.shape != (N_MOTORS,):
             raise ValueError(f"expected {N_MOTORS} duty commands, got an array of shape {duty.shape}")
-        if not _command(duty, self.duty, self.motor_state, self.bus):
+        if not _command(self.constants, duty, self.duty, self.motor_state, self.bus):
             raise ValueError(f"duty commands must be finite numbers, got {duty}")
 
     def drive(self, velocities: np.ndarray, speed_index: np.ndarray | None = None,
@@ -120,7 +121,7 @@ class Actuators:
         """After a substep: the currents at the hip speeds it ended with, and the energy it moved."""
         index = self.identity if speed_index is None else speed_index
         _settle(self.constants, self.duty, velocities, index, self.joint_of_motor, self.motor_state, self.bus,
-                self.energy, self.outputs, self.substeps)
+                self.energy, self.outputs)
         self.bus_voltage = float(self.bus[0])
         self.mean_bus_voltage = float(self.bus[1])
         self.battery_current = float(self.bus[2])
@@ -131,7 +132,7 @@ class Actuators:
         """:meth:`settle` the substep just done and :meth:`drive` the next one, in one call (between a control
         period's substeps, the same speeds serve both)."""
         _settle(self.constants, self.duty, velocities, speed_index, self.joint_of_motor, self.motor_state, self.bus,
-                self.energy, self.outputs, self.substeps)
+                self.energy, self.outputs)
         _drive(self.constants, self.duty, velocities, speed_index, self.joint_of_motor, self.motor_state, self.bus,
                joint_force, joint_bias)
 
@@ -149,19 +150,6 @@ class Actuators:
 
 
 @njit(cache=True)
-def _command(duty, held, state, bus):  # pragma: no cover - compiled
-    """Hold the duties, clipped to [-1, 1], and clear the period's sums; False if a duty is not finite."""
-    for i in range(duty.size):
-        if not np.isfinite(duty[i]):
-            return False
-        held[i] = min(max(duty[i], -1.0), 1.0)
-        state[5, i] = 0.0
-        state[6, i] = 0.0
-    bus[1:5] = 0.0
-    return True
-
-
-@njit(cache=True)
 def _exponential(inductance, r, h):  # pragma: no cover - compiled
     """For Eq. 1 with constant drive over h: the weights of the start current in the substep's mean (f), in its
     mean square (f2), and at its end (e)."""
@@ -170,6 +158,23 @@ def _exponential(inductance, r, h):  # pragma: no cover - compiled
     tau = inductance / r
     e = np.exp(-h / tau)
     return (tau / h) * (1.0 - e), (tau / (2.0 * h)) * (1.0 - e * e), e
+
+
+@njit(cache=True)
+def _command(c, duty, held, state, bus):  # pragma: no cover - compiled
+    """Hold the duties, clipped to [-1, 1], with what they fix for the period (each loop's resistance and Eq. 1's
+    exponential weights), and clear the period's sums; False if a duty is not finite."""
+    r_a, r_amp, inductance, h = c[2], c[3], c[6], c[11]
+    for i in range(duty.size):
+        if not np.isfinite(duty[i]):
+            return False
+        d = min(max(duty[i], -1.0), 1.0)
+        held[i] = d
+        state[3, i] = 0.0
+        state[4, i] = r_a + d * d * r_amp
+        state[5, i], state[6, i], state[7, i] = _exponential(inductance, state[4, i], h)
+    bus[1:5] = 0.0
+    return True
 
 
 @njit(cache=True)
@@ -185,24 +190,20 @@ def _drive(c, duty, velocities, speed_index, joint_of_motor, state, bus, joint_f
     for _ in range(8):
         a_sum, b_sum, c_sum = 1.0, v0 - r_b * i_aux, 0.0
         for i in range(n):
-            d = duty[i]
+            d, r, f = duty[i], state[4, i], state[5, i]
             xi = velocities[speed_index[joint_of_motor[i]]] * ke
-            r = r_a + d * d * r_amp
-            if state[4, i] != 0.0:
-                current = state[4, i]
+            if state[2, i] != 0.0:
+                current = state[2, i]
                 c_sum += r_b * ((xi + r_a * current) * current + r_amp * d * d * current * current)
             else:
-                f, _, _ = _exponential(inductance, r, h)
                 a_sum += r_b * d * (1.0 - f) * d / r
                 b_sum -= r_b * d * (f * state[0, i] - (1.0 - f) * xi / r)
         disc = b_sum * b_sum - 4.0 * a_sum * c_sum
         v_bus = (b_sum + np.sqrt(disc if disc > 0.0 else 0.0)) / (2.0 * a_sum)
         changed = False
         for i in range(n):
-            d = duty[i]
+            d, r, f = duty[i], state[4, i], state[5, i]
             xi = velocities[speed_index[joint_of_motor[i]]] * ke
-            r = r_a + d * d * r_amp
-            f, _, _ = _exponential(inductance, r, h)
             mean = (1.0 - f) * (d * v_bus - xi) / r + f * state[0, i]     # what it would carry unlimited
             limit = i_cont if state[1, i] > i_cont * i_cont else i_peak
             current = 0.0
@@ -210,8 +211,8 @@ def _drive(c, duty, velocities, speed_index, joint_of_motor, state, bus, joint_f
                 current = limit
             elif mean < -limit:
                 current = -limit
-            if current != state[4, i]:
-                state[4, i] = current
+            if current != state[2, i]:
+                state[2, i] = current
                 changed = True
         if not changed:
             break
@@ -220,18 +221,16 @@ def _drive(c, duty, velocities, speed_index, joint_of_motor, state, bus, joint_f
     joint_bias[:, 2] = 0.0
     for i in range(n):
         j = joint_of_motor[i]
-        d = duty[i]
-        if state[4, i] != 0.0:
-            joint_force[j] += ke * state[4, i]
+        if state[2, i] != 0.0:
+            joint_force[j] += ke * state[2, i]
         else:
-            r = r_a + d * d * r_amp
-            f, _, _ = _exponential(inductance, r, h)
-            joint_force[j] += ke * ((1.0 - f) * d * v_bus / r + f * state[0, i])
+            r, f = state[4, i], state[5, i]
+            joint_force[j] += ke * ((1.0 - f) * duty[i] * v_bus / r + f * state[0, i])
             joint_bias[j, 2] -= ke * ke * (1.0 - f) / r
 
 
 @njit(cache=True)
-def _settle(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy, out, substeps):  # pragma: no cover
+def _settle(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy, out):  # pragma: no cover
     ks, gear, r_a, r_amp, r_b, v0, inductance, i_peak, i_cont, heat_decay, i_aux, h = c
     ke = gear / ks
     v_bus = bus[0]
@@ -240,8 +239,8 @@ def _settle(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy
         d = duty[i]
         xi = velocities[speed_index[joint_of_motor[i]]] * ke
         i0 = state[0, i]
-        if state[4, i] != 0.0:
-            mean = state[4, i]     # the limit, with the sign it had when the substep began
+        if state[2, i] != 0.0:
+            mean = state[2, i]     # the limit, with the sign it had when the substep began
             square, end = mean * mean, mean
             field = 0.5 * inductance * (end * end - i0 * i0)
             # The limiting drive lowers its output voltage to U, what the motor takes: r_amp*I*d^2 - V*d + U = 0.
@@ -249,8 +248,7 @@ def _settle(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy
             disc = v_bus * v_bus - 4.0 * r_amp * mean * u
             d_eff = 2.0 * u / (v_bus + np.sqrt(disc if disc > 0.0 else 0.0))
         else:
-            r = r_a + d * d * r_amp
-            f, f2, e = _exponential(inductance, r, h)
+            r, f, f2, e = state[4, i], state[5, i], state[6, i], state[7, i]
             i_ss = (d * v_bus - xi) / r
             gap = i0 - i_ss
             mean = i_ss + gap * f
@@ -260,10 +258,7 @@ def _settle(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy
             d_eff = d
         state[0, i] = end
         state[1, i] = state[1, i] * heat_decay + square * (1.0 - heat_decay)
-        state[2, i] = mean
-        state[3, i] = square
-        state[5, i] += mean
-        state[6, i] += mean * ke
+        state[3, i] += mean
         energy[1] += xi * mean * h
         energy[2] += (r_a * square + r_amp * d_eff * d_eff * square) * h
         energy[3] += field
@@ -277,8 +272,8 @@ def _settle(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy
     bus[3] = (bus[3] * (k - 1.0) + v_bus * i_bat) / k
     for i in range(duty.size):
         out[0, i] = duty[i]
-        out[1, i] = state[5, i] / k
-        out[2, i] = state[6, i] / k
+        out[1, i] = state[3, i] / k
+        out[2, i] = out[1, i] * ke
 
 
 def torque_speed_line(params: RobotParams, hip_speed: np.ndarray | float, duty: float = 1.0) -> np.ndarray:
