@@ -250,7 +250,8 @@ def gait_summary(log: RunLog, *, start: float | None = None, end: float | None =
     ``startup`` section (:func:`startup_summary`), and ``failure`` and ``toe_stubs`` are the steady gait's (from
     the start-up's end: :func:`steady_failure`, or no hops at all in the window; toe stubs only up to ``end``, the
     gait's stop, after which the legs swing back to standing); without, ``start`` defaults to 1 s and they are
-    the whole run's. Hop statistics of a window without hops are None (JSON null), and a ``note`` says so."""
+    the whole run's. Hop statistics of a window without hops are NaN (null in JSON, - in tables), and a
+    ``note`` says so."""
     p = log.robot.params
     start = (1.0 if startup is None else startup.end) if start is None else start
     k0 = int(round(start / log.period))
@@ -272,9 +273,9 @@ def gait_summary(log: RunLog, *, start: float | None = None, end: float | None =
         "speed_mps": speed,
         "power_w": power,
         "specific_resistance": specific_resistance(power, speed, p.total_mass, p.sim.gravity),
-        "stance_time_ms": summary_stats(stance * 1e3),
-        "flight_time_ms": summary_stats(flight * 1e3),
-        "ground_clearance_m": summary_stats(clearance),
+        "stance_time_ms": mean_std(stance * 1e3),
+        "flight_time_ms": mean_std(flight * 1e3),
+        "ground_clearance_m": mean_std(clearance),
         "pitch_deg": value_range(np.degrees(pose["pitch_rad"][k0:n])),
         **(_lateral(pose, k0, n, duration) if log.robot.kind == "3d" else {}),
         **({} if hops.stance else {"note": NO_HOPS}),
@@ -295,13 +296,6 @@ def steady_failure(log: RunLog, startup: StartUp, stubs: list[int] | None = None
         if down:
             return f"{found[1]} in the start-up and was still down at its end, t = {found[0]:.3f} s"
     return describe_failure(found)
-
-
-def summary_stats(values) -> dict:
-    """:func:`rhex.experiments.statistics.mean_std` of the values, with None (JSON null) for the mean and std of
-    none: nothing to average (a window without hops)."""
-    out = mean_std(values)
-    return out if out["n"] else {"mean": None, "std": None, "n": 0}
 
 
 def _lateral(pose: dict, k0: int, n: int, duration: float) -> dict:
