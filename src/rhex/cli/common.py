@@ -11,7 +11,7 @@ from typing import TypeVar
 
 from tqdm import tqdm
 
-from rhex.cli.output import OutputFolder, check_output_file, output_path
+from rhex.cli.output import OutputFolder, output_path
 from rhex.errors import InputError, RunInterrupted
 from rhex.model import MODEL_KINDS
 from rhex.params import LEG_SETS, RobotParams, load_params
@@ -109,11 +109,6 @@ def check_out_dir(path: Path) -> OutputFolder:
     """The output folder, checked (see :class:`rhex.cli.output.OutputFolder`); ``start()`` it once every input
     check has passed."""
     return OutputFolder(path)
-
-
-def check_out_file(option: str, path: Path) -> None:
-    """An output file may exist (it is replaced) but must not be a folder."""
-    check_output_file(option, path)
 
 
 def keep_interrupted(run: Callable[[], T], keep: Callable[[RunLog], None], out: Path) -> T:

@@ -10,8 +10,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from rhex.cli.common import check_out_file
-from rhex.cli.output import dumps_json, format_table, output_path, write_csv
+from rhex.cli.output import check_output_file, dumps_json, format_table, output_path, write_csv
 from rhex.errors import InputError
 from rhex.hardware import heatsink
 from rhex.hardware._checks import require_finite, require_in_range, require_non_negative, require_positive
@@ -229,7 +228,7 @@ def _motor(args: argparse.Namespace) -> tuple[MotorLoad, float]:
 
 def _check_csv(args: argparse.Namespace) -> None:
     if args.csv is not None:
-        check_out_file("--csv", args.csv)
+        check_output_file("--csv", args.csv)
 
 
 def _emit(

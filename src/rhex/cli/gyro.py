@@ -15,8 +15,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 from numpy.typing import NDArray
 
-from rhex.cli.common import check_out_file
-from rhex.cli.output import dumps_json, format_table, output_path, write_csv
+from rhex.cli.output import check_output_file, dumps_json, format_table, output_path, write_csv
 from rhex.errors import InputError
 from rhex.estimation.calibration import calibrate_on_rotary_stage
 from rhex.estimation.calibration_figure import plot_calibration_residuals
@@ -90,9 +89,9 @@ def run_calibrate(args: argparse.Namespace) -> int:
     for option, value in (("--unit-seed", args.unit_seed), ("--seed", args.seed)):
         if value < 0:
             raise InputError(f"{option} = {value} is out of range; allowed: 0 or more")
-    check_out_file("--out", args.out)
+    check_output_file("--out", args.out)
     if args.figure is not None:
-        check_out_file("--figure", args.figure)
+        check_output_file("--figure", args.figure)
         if args.figure.suffix.lower() != ".png":
             raise InputError(f"--figure {args.figure}: give a file name ending in .png")
     unit = GyroUnit.draw(spec, unit_seed=args.unit_seed)
@@ -124,7 +123,7 @@ def run_integrate(args: argparse.Namespace) -> int:
     if not (np.all(np.isfinite(initial_rpy)) and abs(initial_rpy[1]) <= 90.0):
         given = " ".join(map(str, args.initial_rpy_deg))
         raise InputError(f"--initial-rpy-deg {given}: angles must be finite and pitch within ±90 degrees")
-    check_out_file("--out", args.out)
+    check_output_file("--out", args.out)
     if args.out.resolve() == args.log.resolve():
         raise InputError(f"--out {args.out} is the log itself; give another file")
     rates = interface.correct(log.body_rate_rad_s)
