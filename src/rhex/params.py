@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from rhex.errors import InputError
+from rhex.settings import allowed, check_value, coerce, read_toml, setting
 
 SURFACE_NAMES = ("linoleum", "tile", "carpet", "snow")
 TABLE9_LEG_DAMPING = 16.28  # N*s/m, Table 9 "Leg damping"
@@ -37,13 +37,9 @@ LEG_SETS: dict[str, dict[str, float]] = {
 }
 
 
-def _p(default: Any, unit: str, doc: str, *, low: float | None = 0.0, low_open: bool = True,
-       high: float | None = None, high_open: bool = False, choices: tuple[str, ...] | None = None) -> Any:
-    """A parameter field with its unit, a one-line doc (with source) and its allowed range."""
-    return field(default=default, metadata={
-        "unit": unit, "doc": doc, "low": low, "low_open": low_open,
-        "high": high, "high_open": high_open, "choices": choices,
-    })
+def _p(default: Any, unit: str, doc: str, **limits: Any) -> Any:
+    """A parameter field with its unit, a one-line doc (with source) and its allowed range (:func:`rhex.settings.setting`)."""
+    return setting(default, unit, doc, **limits)
 
 
 @dataclass(frozen=True)
@@ -187,12 +183,18 @@ class RobotParams:
     def to_dict(self) -> dict[str, dict[str, Any]]:
         return dataclasses.asdict(self)
 
+    @classmethod
+    def from_dict(cls, data: dict[str, dict[str, Any]]) -> "RobotParams":
+        """The parameters a :meth:`to_dict` (e.g. a ``run.json``'s ``params``) holds, checked."""
+        return cls().with_overrides({f"{group}.{name}": value for group, values in data.items()
+                                     for name, value in values.items()})
+
     def with_overrides(self, overrides: dict[str, Any]) -> "RobotParams":
         """A copy with dotted-key overrides applied and checked, e.g. ``{"leg.stiffness": 2000.0}``."""
         groups = {g.name: dataclasses.asdict(getattr(self, g.name)) for g in dataclasses.fields(self)}
         for key, value in overrides.items():
             group, name = _split_key(key)
-            groups[group][name] = _coerce(key, _field(group, name), value)
+            groups[group][name] = coerce(key, _field(group, name), value)
         new = RobotParams(**{name: _GROUP_TYPES[name](**values) for name, values in groups.items()})
         new.validate()
         return new
@@ -202,7 +204,7 @@ class RobotParams:
         for gname, gtype in _GROUP_TYPES.items():
             group = getattr(self, gname)
             for f in dataclasses.fields(gtype):
-                _check_range(f"{gname}.{f.name}", f, getattr(group, f.name))
+                check_value(f"{gname}.{f.name}", f, getattr(group, f.name))
         if self.body.pitch_inertia < self.body.mass * self.body.height ** 2 / 12:
             raise InputError(f"body.pitch_inertia = {self.body.pitch_inertia} kg*m^2 is too small for a "
                              f"{self.body.mass} kg body {self.body.height} m thick; allowed: at least "
@@ -249,7 +251,7 @@ def describe() -> list[dict[str, Any]]:
     for gname, gtype in _GROUP_TYPES.items():
         for f in dataclasses.fields(gtype):
             rows.append({"key": f"{gname}.{f.name}", "default": f.default, "unit": f.metadata["unit"],
-                         "allowed": _allowed(f), "doc": f.metadata["doc"]})
+                         "allowed": allowed(f), "doc": f.metadata["doc"]})
     return rows
 
 
@@ -270,15 +272,27 @@ def load_params(toml_path: Path | None = None, sets: list[str] | None = None, le
     return params.with_overrides(overrides) if overrides else params
 
 
+def on_leg_set(params: RobotParams, legs: str) -> RobotParams:
+    """``params`` moved onto the leg set ``legs``, for an experiment that runs more than one robot from one
+    parameter set (e.g. walking on the radial legs, pronking on the four-bar): every parameter a leg set sets
+    that still holds some leg set's value takes ``legs``'s value; any other value is the user's and is kept,
+    as :func:`load_params` applies it after the leg set. (A user value equal to a leg set's is
+    indistinguishable from that set, and moves with it.)"""
+    defaults = RobotParams()
+    changes = {}
+    for key in sorted({k for values in LEG_SETS.values() for k in values}):
+        group, name = key.split(".")
+
+        def of(leg_set: str) -> float:
+            return LEG_SETS[leg_set].get(key, getattr(getattr(defaults, group), name))
+
+        if any(getattr(getattr(params, group), name) == of(s) for s in LEG_SETS):
+            changes[key] = of(legs)
+    return params.with_overrides(changes) if changes else params
+
+
 def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"parameter file {path} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"parameter file {path} is not valid TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"parameter file {path} cannot be read: {exc}") from None
+    data = read_toml(path, "parameter file")
     flat: dict[str, Any] = {}
     for group, values in data.items():
         if group not in _GROUP_TYPES:
@@ -314,44 +328,6 @@ def _parse_text(key: str, text: str) -> Any:
     try:
         return int(text) if f.type == "int" else float(text)
     except ValueError:
-        raise InputError(f"{key} must be a number ({_allowed(f)}), got {text!r}") from None
+        raise InputError(f"{key} must be a number ({allowed(f)}), got {text!r}") from None
 
 
-def _coerce(key: str, f: dataclasses.Field, value: Any) -> Any:
-    kind = f.type    # a string: the module postpones annotations (PEP 563)
-    if kind == "str":
-        if not isinstance(value, str):
-            raise InputError(f"{key} must be a string ({_allowed(f)}), got {value!r}")
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{key} must be a number ({_allowed(f)}), got {value!r}")
-    if kind == "int":
-        if float(value) != int(value):
-            raise InputError(f"{key} must be a whole number ({_allowed(f)}), got {value!r}")
-        return int(value)
-    return float(value)
-
-
-def _check_range(key: str, f: dataclasses.Field, value: Any) -> None:
-    m = f.metadata
-    if m["choices"] is not None:
-        if value not in m["choices"]:
-            raise InputError(f"{key} = {value!r} is not allowed; choose one of: {', '.join(m['choices'])}")
-        return
-    if isinstance(value, float) and not math.isfinite(value):
-        raise InputError(f"{key} = {value} is not a finite number; allowed: {_allowed(f)}")
-    low, high = m["low"], m["high"]
-    bad_low = low is not None and (value <= low if m["low_open"] else value < low)
-    bad_high = high is not None and (value >= high if m["high_open"] else value > high)
-    if bad_low or bad_high:
-        raise InputError(f"{key} = {value} {m['unit']} is out of range; allowed: {_allowed(f)}")
-
-
-def _allowed(f: dataclasses.Field) -> str:
-    m = f.metadata
-    if m["choices"] is not None:
-        return "one of " + ", ".join(m["choices"])
-    lo = "" if m["low"] is None else f"{'>' if m['low_open'] else '>='} {m['low']:g}"
-    hi = "" if m["high"] is None else f"{'<' if m['high_open'] else '<='} {m['high']:g}"
-    rng = " and ".join(s for s in (lo, hi) if s) or "any finite value"
-    return f"{'whole number' if f.type == 'int' else 'number'} {rng} {m['unit']}".strip()

@@ -22,7 +22,7 @@ def test_validate_json_table_csv_and_figures(run, tmp_path):
     rows = list(csv.DictReader((out / "current_validation.csv").open()))
     assert [r["run"] for r in rows] == ["walking", "pronking"]
     assert float(rows[0]["RMS error (A)"]) == pytest.approx(result["walking"]["rms_error_a"])
-    assert json.loads((out / "current_validation.json").read_text())["record"]["seed"] == 0
+    assert json.loads((out / "current_validation.json").read_text())["run"]["seed"] == 0
     assert all((out / f).stat().st_size > 1000 for f in FIGURES | {"sensor_noise.png"})
     status, text, _ = run("current", "validate", "--duration", "1.5", "--out", out)
     assert status == 0 and "walking" in text and "Error budget" in text and "thesis" in text

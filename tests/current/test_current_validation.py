@@ -5,8 +5,14 @@ import numpy as np
 import pytest
 
 from rhex.estimation.motor_current import MotorCurrentEstimator
-from rhex.experiments.current_validation import current_fit, current_validation, plant_input_estimate, robot_estimate
-from rhex.params import RobotParams, load_params
+from rhex.experiments.current_validation import (
+    CurrentSettings,
+    current_fit,
+    current_validation,
+    plant_input_estimate,
+    robot_estimate,
+)
+from rhex.params import LEG_SETS, RobotParams, load_params, on_leg_set
 from rhex.simulation import Simulation
 
 
@@ -72,13 +78,15 @@ def test_regression_recovers_a_known_coefficient(coefficient, intercept):
 
 def test_validation_runs_are_deterministic_given_the_seed():
     params = RobotParams()
-    first, _ = current_validation(params, duration=1.5, seed=2)
-    again, _ = current_validation(params, duration=1.5, seed=2)
-    other, _ = current_validation(params, duration=1.5, seed=3)
+    settings = CurrentSettings(duration=1.5)
+    first = current_validation(params, settings, seed=2)
+    again = current_validation(params, settings, seed=2)
+    other = current_validation(params, settings, seed=3)
+    assert first.failures == [] and first.status() == (0, None)
     for name in ("walking", "pronking"):
-        s = first[name].summary
-        assert s == again[name].summary
-        assert s["rms_error_a"] != other[name].summary["rms_error_a"]
+        s = first.runs[name].summary
+        assert s == again.runs[name].summary
+        assert s["rms_error_a"] != other.runs[name].summary["rms_error_a"]
         assert s["complete"] and s["samples"] == 6 * 499
         budget = s["error_budget_a"]
         assert budget["total"] == s["rms_error_a"]
@@ -88,3 +96,12 @@ def test_validation_runs_are_deterministic_given_the_seed():
         # measured 0.043 A on the plant's inputs, 0.041 A from the robot's readings)
         assert max(budget["eq10_on_plant_inputs"], budget["with_measured_bus_voltage"]) < budget["hall_sensor_alone"] / 2
         assert budget["with_measured_bus_voltage"] < budget["total"]
+
+
+@pytest.mark.parametrize("sets", [[], ["leg.damping=5"], ["leg.compliance_angle=0.3", "leg.stiffness=2000"]])
+def test_the_runs_leg_sets_keep_the_users_values(sets):
+    """The walk runs on the radial legs and the pronk on --legs, each with --set on top, whichever leg set the
+    parameters came on (as ``load_params`` builds them)."""
+    for given in LEG_SETS:
+        for legs in LEG_SETS:
+            assert on_leg_set(load_params(None, sets, given), legs) == load_params(None, sets, legs)

@@ -2,7 +2,7 @@
 
 import json
 
-from rhex.params import RobotParams
+from rhex.params import RobotParams, load_params, on_leg_set
 
 
 def test_energetics_points_are_specific_resistances(run, tmp_path):
@@ -18,6 +18,18 @@ def test_energetics_points_are_specific_resistances(run, tmp_path):
     # a faster clock walks faster (the stance sweep is the same 45 deg)
     assert walks["period 0.35 s, duty 0.5, sweep 45 deg"] > walks["period 0.8 s, duty 0.5, sweep 45 deg"]
     assert (tmp_path / "energetics.png").stat().st_size > 1000
+    assert result["settings"]["pronking_leg"]["compliance_angle_deg"] > 0           # pronked on the four-bar legs
+
+
+def test_walking_points_walk_on_the_radial_legs_with_the_other_parameters():
+    """The walking points' robot: the pronking robot moved onto the radial legs, the user's values kept."""
+    pronking = load_params(sets=["leg.stiffness=2000", "leg.damping=30"], legs="four-bar")
+    walking = on_leg_set(pronking, "radial")
+    radial = RobotParams()
+    assert walking.leg.compliance_angle == radial.leg.compliance_angle == 0.0
+    assert walking.leg.damping == 30.0 and walking.leg.stiffness == 2000.0          # the user's, as before
+    assert on_leg_set(radial, "radial") == radial
+    assert on_leg_set(load_params(legs="four-bar"), "radial") == radial   # the default command walks on Table 9's legs
 
 
 def test_bad_settle_exits_2_with_one_message_and_writes_nothing(refused, tmp_path):

@@ -11,7 +11,6 @@ from rhex.cli.main import build_parser
 from rhex.control import Controller, HoldPosture
 from rhex.estimation.integrators import integrate_quaternion
 from rhex.experiments.attitude_trials import (
-    MOTIONS,
     VARIANTS,
     AttitudeTrialSettings,
     TrialTruth,
@@ -19,7 +18,7 @@ from rhex.experiments.attitude_trials import (
     attitude_trials,
     room_trial_log,
 )
-from rhex.params import LEG_SETS, RobotParams
+from rhex.params import RobotParams
 from rhex.simulation import Simulation
 
 DEG = math.pi / 180
@@ -84,10 +83,12 @@ def test_trial_truth_needs_a_3d_log():
 
 
 def test_pronking_trials_report_table5_statistics_and_saturation():
-    settings = AttitudeTrialSettings(trials=2, short_s=5.0, long_s=20.0)
-    four_bar = RobotParams().with_overrides(LEG_SETS["four-bar"])         # the pronking legs, the command's default
-    result, curves = attitude_trials(four_bar, motion=MOTIONS["pronk"][0], gyros=["env-05h", "vg941-3d"],
-                                     settings=settings, motion_name="pronk")
+    settings = AttitudeTrialSettings(gyro="env-05h,vg941-3d", trials=2, duration_short=5.0, duration_long=20.0,
+                                     controller="pronk")
+    assert settings.leg_set() == "four-bar"                               # the pronking legs, the default for a pronk
+    trials = attitude_trials(RobotParams(), settings)
+    result, curves = trials.to_json(), trials.curves
+    assert result["motion"] == "pronk" and list(result["gyros"]) == ["env-05h", "vg941-3d"]
     assert [t["duration_s"] for t in result["trials"]["short"]] == [5.0, 5.0]
     assert result["spec_limit_deg"] == pytest.approx(0.25)
     for slug in ("env-05h", "vg941-3d"):
@@ -150,9 +151,10 @@ def test_cli_writes_json_csv_and_figure(run, tmp_path):
 
 @pytest.mark.parametrize("argv, message", [
     (["--gyro", "vg941"], "unknown gyro 'vg941'; allowed: enc-03j, env-05h, rd2100, vg941-3d"),
-    (["--trials", "0"], "--trials = 0 is out of range; allowed: 1 to 100"),
-    (["--duration-short", "-1"], "--duration-short = -1.0 s is out of range"),
-    (["--duration-long", "nan"], "--duration-long = nan s is out of range"),
+    (["--gyro", "vg941-3d,rd"], "--gyro: unknown gyro 'rd'"),
+    (["--trials", "0"], "--trials = 0 is out of range; allowed: whole number >= 1 and <= 100"),
+    (["--duration-short", "-1"], "--duration-short = -1 s is out of range"),
+    (["--duration-long", "nan"], "--duration-long = nan is not a finite number"),
     (["--accelerometer", "adxl"], "unknown accelerometer 'adxl'"),
     (["--seed", "-2"], "--seed = -2 is out of range"),
 ])

@@ -9,14 +9,13 @@ import pytest
 from rhex.errors import InputError
 from rhex.estimation.calibration import (
     CalibrationSettings,
-    calibrate_on_rotary_stage,
     estimate_time_shift,
     steady_samples,
     zero_phase_lowpass,
 )
 from rhex.estimation.calibration_file import load_calibration, save_calibration
 from rhex.estimation.gyro_interface import GyroInterface
-from rhex.experiments.rotary_stage import StageSettings, manual_speed_profile, run_rotary_stage
+from rhex.experiments.rotary_stage import StageSettings, calibrate_on_rotary_stage, manual_speed_profile, run_rotary_stage
 from rhex.sensing.gyro import DEG, VG941_3D, GyroUnit
 
 PERIOD = 1e-3

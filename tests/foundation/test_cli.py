@@ -51,12 +51,12 @@ def test_diverging_simulation_exits_nonzero_and_marks_the_log(run, tmp_path):
     (["pronk", "--duration", "0.3"], ["--duration", "too short"]),
     (["pronk", "--duration", "3", "--stop", "0.5"], ["--stop", "too short"]),
     (["drop-test", "--controller", "pronk", "--leg-angle", "25"], ["--leg-angle", "--controller hold"]),
-    (["energetics", "--duration", "1"], ["--duration", "above 1.5 s"]),
+    (["energetics", "--duration", "1"], ["--duration", "> 1.5 and <= 600 s"]),
     (["energetics", "--duration", "3", "--settle", "2.5"], ["--settle"]),
     (["return-map", "--legs", "springy"], ["--legs", "invalid choice"]),
-    (["pronk", "--duration", "ten"], ["--duration", "invalid float value"]),
+    (["pronk", "--duration", "ten"], ["--duration", "'ten' is not a number"]),
     (["walk", "--period", "0"], ["--period = 0 s", "> 0 s"]),
-    (["pitch-drop", "--touchdown-angle", "nan"], ["--touchdown-angle", "3 to 30 deg"]),
+    (["pitch-drop", "--touchdown-angle", "nan"], ["--touchdown-angle", ">= 3 and <= 30 deg"]),
 ])
 def test_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, words):
     out = tmp_path / "never"

@@ -16,10 +16,11 @@ import pytest
 import rhex
 from rhex import files
 from rhex.cli import output
-from rhex.cli.output import OutputFolder, write_csv
+from rhex.cli.output import OutputFolder
+from rhex.tables import write_csv
 from rhex.control import HoldPosture
-from rhex.experiments.figures import save_figure
 from rhex.params import load_params
+from rhex.plotting import save_figure
 from rhex.simulation import Simulation
 
 MANIFEST = OutputFolder.MANIFEST
@@ -124,12 +125,13 @@ def test_single_file_options_refuse_empty_folder_and_unwritable_places(refused, 
     monkeypatch.chdir(tmp_path)
     Path("log.csv").write_text("time_s,rate_x_dps,rate_y_dps,rate_z_dps\n0,0,0,0\n0.1,0,0,0\n")
     Path("a_file").write_text("keep")
-    Path("folder").mkdir()
     suffix = ".png" if option == "--figure" else ".csv"
+    folder = f"folder{suffix}"          # a folder named as the file would be (--figure checks the suffix first)
+    Path(folder).mkdir()
     refused([*argv, ""], [option, "empty"])
-    refused([*argv, "folder"], [option, "is a folder"])
+    refused([*argv, folder], [option, "is a folder"])
     refused([*argv, f"a_file/x{suffix}"], [option, "cannot write under"])
-    assert sorted(os.listdir()) == ["a_file", "folder", "log.csv"] and os.listdir("folder") == []
+    assert sorted(os.listdir()) == ["a_file", folder, "log.csv"] and os.listdir(folder) == []
 
 
 # --- a reused folder holds only the new run's files -----------------------------------------------------------
@@ -253,7 +255,8 @@ class _CtrlCBar:
 
 
 def test_ctrl_c_in_a_run_keeps_the_partial_log_and_exits_130(run, tmp_path, monkeypatch):
-    monkeypatch.setattr("rhex.cli.simulate.progress_bar", lambda *a, **k: _CtrlCBar(after=20))
+    bar = _CtrlCBar(after=20)
+    monkeypatch.setattr("rhex.cli.driver._Progress.__call__", lambda self, done, total: bar.update(done - bar.n))
     out = tmp_path / "run"
     status, stdout, stderr = run("simulate", "--duration", 1, "--out", out)
     assert status == 130 and stdout == ""
@@ -271,7 +274,8 @@ def test_ctrl_c_in_a_run_keeps_the_partial_log_and_exits_130(run, tmp_path, monk
 
 
 def test_ctrl_c_in_a_multi_run_experiment_exits_130_leaving_no_files(run, tmp_path, monkeypatch):
-    monkeypatch.setattr("rhex.cli.drop_test.progress_bar", lambda *a, **k: _CtrlCBar(after=0))
+    bar = _CtrlCBar(after=0)
+    monkeypatch.setattr("rhex.cli.driver._Progress.__call__", lambda self, done, total: bar.update(done - bar.n))
     out = tmp_path / "drops"
     status, stdout, stderr = run("drop-test", "--drops", 2, "--out", out)
     assert (status, stdout, stderr) == (130, "", "rhex: interrupted\n")

@@ -48,19 +48,19 @@ def test_flight_energy_error_is_only_the_integrators_known_drift():
 def test_radial_leg_drop_stance_time_matches_eq20_and_the_damped_spring_mass():
     """Eq. 20 and the damped spring-mass with gravity describe a radial leg (Fig. 35's SLIP)."""
     result = drop_test(RADIAL, DropSettings(drops=5))
-    stance = np.array(result["stance_time_ms"]["per_drop"])
+    stance = np.array(result.stance_time_ms["per_drop"])
     eq20 = slip.stance_time(P.total_mass, 6 * P.leg.stiffness) * 1e3
-    assert result["eq20_ms"] == pytest.approx(eq20)
+    assert result.eq20_ms == pytest.approx(eq20)
     assert abs(stance.mean() - eq20) / eq20 < 0.05                    # measured +3.2 %
     assert np.all((stance >= 82) & (stance <= 94))                    # Table 8's range
-    damped = np.array([d["damped_model_ms"] for d in result["drops"]])
+    damped = np.array([d["damped_model_ms"] for d in result.drops])
     np.testing.assert_allclose(stance, damped, rtol=0.05)            # spring-mass with gravity and damping
 
 
 def test_four_bar_leg_drop_stance_time_is_table8s():
     """The four-bar legs' drops: Table 8's mean within 5 % (measured 81.6 ms against 85.1 ms) and a spread
     like Table 8's 3.5 ms, as a straight leg's tilted spring axis lies near the friction cone's edge."""
-    stance = np.array(drop_test(FOUR_BAR, DropSettings(drops=10))["stance_time_ms"]["per_drop"])
+    stance = np.array(drop_test(FOUR_BAR, DropSettings(drops=10)).stance_time_ms["per_drop"])
     assert abs(stance.mean() - 85.1) / 85.1 < 0.05
     assert 1.0 < stance.std() < 7.0                                   # measured 3.2 ms
 
@@ -69,8 +69,8 @@ def test_timestep_converges_on_stance_time():
     """dt and dt/2 agree on a radial leg's drop stance time within 2 % (measured 0.17 %). A four-bar leg held
     straight slips at its toe and only its statistics converge (see the README)."""
     fine = RADIAL.with_overrides({"sim.timestep": P.sim.timestep / 2})
-    a = drop_test(RADIAL, DropSettings(drops=2))["stance_time_ms"]["per_drop"]
-    b = drop_test(fine, DropSettings(drops=2))["stance_time_ms"]["per_drop"]
+    a = drop_test(RADIAL, DropSettings(drops=2)).stance_time_ms["per_drop"]
+    b = drop_test(fine, DropSettings(drops=2)).stance_time_ms["per_drop"]
     np.testing.assert_allclose(a, b, rtol=0.02)
 
 

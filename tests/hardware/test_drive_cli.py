@@ -45,9 +45,9 @@ def test_heatsink_table_and_csv(run, tmp_path):
 @pytest.mark.parametrize(
     ("argv", "option", "allowed"),
     [
-        (["pwm", "--duty", "1.5"], "--duty", "[-1, 1]"),
-        (["pwm", "--duty", "nan"], "--duty", "[-1, 1]"),
-        (["filter", "--duty", "-2"], "--duty", "[-1, 1]"),
+        (["pwm", "--duty", "1.5"], "--duty", ">= -1 and <= 1"),
+        (["pwm", "--duty", "nan"], "--duty", ">= -1 and <= 1"),
+        (["filter", "--duty", "-2"], "--duty", ">= -1 and <= 1"),
         (["pwm", "--motor-resistance-ohm", "-1.3"], "--motor-resistance-ohm", "> 0"),
         (["filter", "--motor-inductance-uh", "-120"], "--motor-inductance-uh", "> 0"),
         (["filter", "--inductance-uh", "-10"], "--inductance-uh", "> 0"),

@@ -150,3 +150,19 @@ def test_pitch_control_does_not_import_mujoco():
     code = "import sys, rhex.control.pitch_control; print('mujoco' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_drop_controllers_time_touchdowns_with_the_shared_sensing():
+    """Both drop rigs' controllers detect touchdown with rhex.control.touchdown.TouchdownSensing (Eq. 10's
+    estimate and the detectors): a current step on legs 1 and 4 is timed once, after two samples."""
+    from rhex.control.pitch_control import KinematicPitchDrop, TouchdownPlaneDrop
+    p = RobotParams()
+    for ctl in (KinematicPitchDrop(p, 0.0, np.full(6, -0.2)), TouchdownPlaneDrop(p, np.full(6, -0.2))):
+        sensors = Sensors(bus_voltage=24.0, leg_angle=np.full(6, -0.2))
+        for k in range(5):
+            sensors.time = k * 1e-3
+            sensors.duty = np.where(FRONT, 0.5, 0.0)
+            ctl.step(sensors)
+        assert ctl.touchdown_time is ctl.touchdown.first
+        np.testing.assert_array_equal(ctl.touchdown_time[FRONT], 1e-3)
+        assert np.isnan(ctl.touchdown_time[~FRONT]).all()

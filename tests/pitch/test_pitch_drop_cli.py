@@ -18,7 +18,7 @@ def test_kinematic_json_csv_and_figures(run, tmp_path):
     rows = list(csv.DictReader((out / "pitch_drop.csv").open()))
     assert len(rows) == 3 and {"pitch_liftoff_deg", "pitch_rate_liftoff_dps", "peak_pitch_rate_dps"} <= set(rows[0])
     record = json.loads((out / "pitch_drop.json").read_text())
-    assert record["provenance"]["params"]["body"]["pitch_inertia"] == 0.171
+    assert record["run"]["params"]["body"]["pitch_inertia"] == 0.171
     for name in ("moment_-100Nm", "moment_+0Nm", "moment_+100Nm"):
         assert (out / f"{name}.png").stat().st_size > 10_000
         assert (out / f"timeseries_{name}.csv").read_text().startswith("time_s,")
@@ -35,8 +35,8 @@ def test_plane_table_says_what_section_5_5_finds(run, tmp_path):
     (["--method", "plane", "--planes=-2,0,2", "--middle-angle", "15"],
      ["-2 deg is unreachable", "reachable at this middle angle: -1.09 to +1.54 deg"]),
     (["--moments=0,150"], ["saturates every motor", "6.3 N*m", "|N| <= 105.4 N*m"]),
-    (["--moments=0,50", "--touchdown-angle", "1"], ["touchdown angle 1 deg", "singular posture"]),
-    (["--moments=1,x"], ["--moments", "numbers separated by commas"]),
+    (["--moments=0,50", "--touchdown-angle", "1"], ["--touchdown-angle = 1 deg", ">= 3 and <= 30 deg"]),
+    (["--moments=1,x"], ["--moments", "must be a number", "'x'"]),
     (["--moments=1,1"], ["repeats"]),
     (["--method", "plane", "--moments=1"], ["--moments applies to --method kinematic"]),
     (["--height", "0"], ["--height"]),

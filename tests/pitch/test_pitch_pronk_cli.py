@@ -19,15 +19,15 @@ def test_one_short_run_writes_table_csv_json_and_figure(run, tmp_path):
     rows = list(csv.DictReader((out / "pitch_pronk.csv").open()))
     assert [r["method"] for r in rows] == ["none", "kinematic"] and "reversal_share" in rows[0]
     assert len(list(csv.DictReader((out / "pitch_pronk_summary.csv").open()))) == 2
-    assert json.loads((out / "pitch_pronk.json").read_text())["provenance"]["params"]["body"]["pitch_inertia"] == 0.171
+    assert json.loads((out / "pitch_pronk.json").read_text())["run"]["params"]["body"]["pitch_inertia"] == 0.171
     assert (out / "pitch_pronk.png").stat().st_size > 10_000
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--runs", "0"], ["--runs", "1 to 1000"]),
+    (["--runs", "0"], ["--runs", ">= 1 and <= 1000"]),
     (["--methods", "none,pid"], ["--methods", "unknown 'pid'"]),
     (["--methods", "plane,plane"], ["--methods", "repeats"]),
-    (["--timeout", "1"], ["--timeout", "2 to 600 s"]),
+    (["--timeout", "1"], ["--timeout", ">= 2 and <= 600 s"]),
     (["--gain-scale", "-1"], ["--gain-scale", "> 0"]),
     (["--gain-scale", "nan"], ["--gain-scale = nan"]),
     (["--seed", "-3"], ["--seed", "0 or more"]),

@@ -9,9 +9,11 @@ import pytest
 from rhex.control.interface import Sensors
 from rhex.control.pronk import STATES, PronkController, ServoGains
 from rhex.experiments.drop_test import DropSettings, drop_test
-from rhex.cli.pronk import SETTLE_S
-from rhex.experiments.gait import Hops, StartUp, toe_stubs
+from rhex.experiments.pronk import SETTLE_S
+from rhex.experiments.gait import STUB_WHY, Hops, StartUp, toe_stubs
+from rhex.experiments.speed_trials import SpeedTrials, SpeedTrialSettings, speed_trials, trial_statistics
 from rhex.experiments.stance_energy import stance_energy
+from rhex.experiments.surfaces import SurfaceSettings, surface_row
 from rhex.experiments.touchdown_eval import touchdown_performance
 from rhex.model import slip
 from rhex.params import LEG_SETS, RobotParams
@@ -49,11 +51,11 @@ def test_ten_seconds_of_pronking_stay_upright_and_stop_standing():
 
 @pytest.mark.parametrize("gait, words", [
     ("front.sweep_time=-0.1", ["sweep_time"]),
-    ("back.split=1.5", ["split", "0 to 1"]),
+    ("back.split=1.5", ["--gait back.split = 1.5 is out of range", ">= 0 and <= 1"]),
     ("front.touchdown_angle=80", ["touchdown_angle", "45 deg"]),
-    ("front.speed_3=100", ["speed_3", "NAME one of"]),
-    ("middle.split=0.5", ["GROUP front or back"]),
-    ("front.split=half", ["not a number"]),
+    ("front.speed_3=100", ["speed_3", "KEY one of", "front.speed_2"]),
+    ("middle.split=0.5", ["middle.split", "KEY one of", "back.split"]),
+    ("front.split=half", ["--gait front.split must be a number", "'half'"]),
 ])
 def test_bad_gait_parameters_exit_2_with_one_message_and_write_nothing(refused, tmp_path, gait, words):
     out = tmp_path / "never"
@@ -82,6 +84,20 @@ def test_speed_trials_json(run, tmp_path):
                 t["power_w"] / (P.total_mass * P.sim.gravity * t["speed_mps"]), rel=1e-9)
 
 
+def test_surfaces_list_each_kind_of_failure_once():
+    """A floor's failures are listed by kind (what failed, not when), from each run's kind: two stubs at
+    different times are one kind; a run that stalls (here: a 3 s timeout, short of the second line) has the
+    stall as its kind."""
+    stall = speed_trials(P, SpeedTrialSettings(runs=1, timeout=3.0))
+    assert stall.failure_kinds == [stall.trials[0]["failure"]] and stall.failure_kinds[0].startswith("stall")
+    rows = [{"run": i + 1, "success": not why, "failure": why, "startup_failure": "", "start_s": 0.2}
+            for i, why in enumerate([f"{STUB_WHY} at t = 3.100 s", f"{STUB_WHY} at t = 4.200 s", ""])]
+    trials = SpeedTrials(rows, [STUB_WHY, STUB_WHY, ""], trial_statistics(rows), {}, SurfaceSettings(runs=3), 0)
+    row = surface_row("carpet", trials)
+    assert row["failures"] == [STUB_WHY]
+    assert (row["runs"], row["successes"], row["timed_runs"]) == (3, 1, 0) and row["success_rate"] == pytest.approx(1 / 3)
+
+
 def test_touchdown_detection_against_true_contact():
     """The detector fires after the toes touch (never before: no false touchdowns), within the stance
     (95 % of detections before Eq. 20's spring-mass stance time, half of them in its first fifth), and
@@ -106,10 +122,10 @@ def test_drop_test_under_the_pronking_stance_controller_stays_near_table8(legs, 
     """Landing from a drop, the controller detects touchdown and protracts; the stance stays spring-mass-like.
     Radial legs: within Table 8's 82-94 ms (measured 82.0-87.8 ms over ten drops). Four-bar legs: their tilted
     springs slide the toes as they unload and end the stance sooner, 78-84 ms; the issue's +-10 % band."""
-    result = drop_test(RobotParams().with_overrides(LEG_SETS[legs]), DropSettings(drops=3), controller="pronk")
-    stance = np.array(result["stance_time_ms"]["per_drop"])
+    result = drop_test(RobotParams().with_overrides(LEG_SETS[legs]), DropSettings(drops=3, controller="pronk"))
+    stance = np.array(result.stance_time_ms["per_drop"])
     assert np.all((stance >= low) & (stance <= high)), stance
-    assert result["settings"]["controller"] == "pronk"
+    assert result.settings["controller"] == "pronk"
 
 
 def test_stance_energy_balance_creates_no_energy():

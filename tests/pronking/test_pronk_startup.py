@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from rhex.cli.pronk import SETTLE_S
+from rhex.experiments.pronk import SETTLE_S
 from rhex.experiments.gait import SETTLE_STANCE
 from rhex.model import slip
 from rhex.params import LEG_SETS, RobotParams

@@ -13,6 +13,7 @@ from rhex.experiments import return_map as rm
 from rhex.experiments.drop_test import run_drop
 from rhex.model import slip
 from rhex.params import RobotParams
+from rhex.plotting import return_map as rm_plot
 from rhex.simulation import Simulation
 
 P = RobotParams()
@@ -48,7 +49,8 @@ def test_simulated_drop_rebounds_like_the_damped_spring_mass(damping):
     on = log.contact().any(axis=1)
     a = int(np.flatnonzero(on)[0])
     b = a + int(np.flatnonzero(~on[a:])[0])
-    measured = -log.qvel[b, 1] / log.qvel[a, 1]
+    vz = log.body_pose()["vz_mps"]
+    measured = -vz[b] / vz[a]
     t_lo, v_lo = slip.drop_rebound(p.sprung_mass, K, 6 * damping, G, h)
     closed = v_lo / math.sqrt(2 * G * h)
     assert 0.0 < closed - measured < 0.035          # measured 0.018 (16.28 N*s/m), 0.032 (2 N*s/m)
@@ -135,7 +137,7 @@ def test_stance_outcomes_are_named_by_the_first_event():
     assert rm.stance_outcome(*_stance(rise_fall, clearance=late))[0] == "falls back"
     assert set(rm.OUTCOMES) == {"liftoff", "falls back", "skids to a stop", "leaves moving down",
                                 "body hits the floor"}
-    assert set(rm.NO_LIFTOFF_MARKERS) == set(rm.OUTCOMES) - {"liftoff"}
+    assert set(rm_plot.NO_LIFTOFF_MARKERS) == set(rm.OUTCOMES) - {"liftoff"}
 
 
 def test_return_map_reports_a_liftoff_and_a_fall_back():
@@ -143,8 +145,8 @@ def test_return_map_reports_a_liftoff_and_a_fall_back():
     stops with the front toe still down and comes down again (the README's "falls back"), so it has no
     liftoff state, stance time or restitution (measured: the toes left 0.35 s later at -0.17 m/s, going
     backwards at 0.55 m/s)."""
-    result = rm.return_map(P, [16.28], tilts=[0.0], forward_speeds=[0.6, 1.0])
-    hop, fell = result["rows"]
+    result = rm.return_map(P, rm.ReturnMapSettings(forward_speed=(0.6, 1.0), damping=(16.28,), compliance_angle=(0.0,)))
+    hop, fell = result.stances
     assert hop["outcome"] == "liftoff" and hop["liftoff_vz_mps"] > 0 and 0 < hop["restitution"] < 1   # 0.63
     assert 50 < hop["stance_time_ms"] < 150                             # measured 90 ms
     assert fell["outcome"] == "falls back"
@@ -180,12 +182,11 @@ def test_return_map_command_prints_non_liftoffs_by_name(run, tmp_path):
 
 def test_restitution_figure_marks_non_liftoffs_and_plots_no_restitution_for_them(tmp_path, monkeypatch):
     figures = []
-    monkeypatch.setattr(rm, "save_figure", lambda fig, path: figures.append(fig))
+    monkeypatch.setattr(rm_plot, "save_figure", lambda fig, path: figures.append(fig))
     row = {"forward_speed_mps": 1.0, "compliance_angle_deg": 0.0, "passive_restitution": 0.35}
     rows = [dict(row, damping_nspm=16.28, outcome="falls back", restitution=None),
             dict(row, damping_nspm=2.71, outcome="liftoff", restitution=1.1)]
-    rm.restitution_figure({"rows": rows, "settings": {"forward_speeds_mps": [1.0], "compliance_angles_deg": [0.0]}},
-                          tmp_path / "r.png")
+    rm_plot.restitution_figure(rm.ReturnMap(rows, [1.0], [0.0], -0.6, "sagittal", P.leg.stiffness), tmp_path / "r.png")
     ax, strip = figures[0].axes                                         # the plot and its "no liftoff" strip
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "falls back: no liftoff, no restitution" in labels
@@ -193,10 +194,10 @@ def test_restitution_figure_marks_non_liftoffs_and_plots_no_restitution_for_them
     y = dict(zip(series.get_xdata(), series.get_ydata()))
     assert np.isnan(y[16.28]) and y[2.71] == 1.1
     (mark,) = strip.get_lines()
-    assert mark.get_marker() == rm.NO_LIFTOFF_MARKERS["falls back"] and list(mark.get_xdata()) == [16.28]
+    assert mark.get_marker() == rm_plot.NO_LIFTOFF_MARKERS["falls back"] and list(mark.get_xdata()) == [16.28]
     assert mark.get_color() == series.get_color()
-    rm.restitution_figure({"rows": rows[1:], "settings": {"forward_speeds_mps": [1.0], "compliance_angles_deg": [0.0]}},
-                          tmp_path / "r.png")
+    rm_plot.restitution_figure(rm.ReturnMap(rows[1:], [1.0], [0.0], -0.6, "sagittal", P.leg.stiffness),
+                               tmp_path / "r.png")
     assert len(figures[1].axes) == 1                                    # every stance lifted off: no strip
 
 

@@ -1,9 +1,11 @@
 """The touchdown detector against synthetic current streams (§4.5, Fig. 36)."""
 
+import re
+
 import numpy as np
 import pytest
 
-from rhex.control.pronk import ServoGains
+from rhex.control.pronk import PronkController, ServoGains
 from rhex.control.touchdown import ARMED, TOUCHDOWN, TouchdownDetector, TouchdownSettings
 from rhex.errors import InputError
 from rhex.estimation.motor_current import MotorCurrentEstimator
@@ -50,10 +52,16 @@ def test_estimated_current_is_eq10():
     assert np.isclose(est(np.array([d]), v, np.array([w]))[0], expected)
 
 
-@pytest.mark.parametrize("make", [lambda: TouchdownSettings(samples=0), lambda: TouchdownSettings(low_current=3.0),
-                                  lambda: TouchdownSettings(blanking_time=float("nan")),
-                                  lambda: ServoGains(crouch_time=0.0), lambda: ServoGains(stance_kp=float("nan")),
-                                  lambda: ServoGains(flight_kd=-0.1)])
-def test_bad_detector_settings_and_servo_gains_are_refused_with_what_is_allowed(make):
-    with pytest.raises(InputError, match="out of range; allowed"):
-        make()
+@pytest.mark.parametrize("settings, message", [
+    (TouchdownSettings(samples=0), "samples = 0 is out of range; allowed: whole number >= 1"),
+    (TouchdownSettings(low_current=3.0), "low_current = 3 A must be below high_current = 2 A"),
+    (TouchdownSettings(blanking_time=float("nan")), "blanking_time = nan is not a finite number"),
+    (ServoGains(crouch_time=0.0), "crouch_time = 0 s is out of range; allowed: number > 0 s"),
+    (ServoGains(stance_kp=float("nan")), "stance_kp = nan is not a finite number"),
+    (ServoGains(flight_kd=-0.1), "flight_kd = -0.1 s/rad is out of range; allowed: number >= 0 s/rad")])
+def test_bad_detector_settings_and_servo_gains_are_refused_with_what_is_allowed(settings, message):
+    with pytest.raises(InputError, match=re.escape(message)):
+        settings.validate()
+    named = re.escape(message.split(" = ")[0])   # and by the controller that would use them, which names the group
+    with pytest.raises(InputError, match=rf"(gains|touchdown)\.{named} = "):
+        PronkController(RobotParams(), **({"gains": settings} if isinstance(settings, ServoGains) else {"touchdown": settings}))

@@ -73,28 +73,28 @@ def test_tripods_are_in_anti_phase_and_start_and_stop_at_straight_down():
 
 
 @pytest.mark.parametrize("gait, words", [
-    (TripodGait(0.53, 0.0, 0.7, 0.0), ["duty", "0 < duty < 1"]),
-    (TripodGait(0.53, 1.0, 0.7, 0.0), ["duty", "0 < duty < 1"]),
+    (TripodGait(0.53, 0.0, 0.7, 0.0), ["duty", "> 0 and < 1"]),
+    (TripodGait(0.53, 1.0, 0.7, 0.0), ["duty", "> 0 and < 1"]),
     (TripodGait(0.0, 0.6, 0.7, 0.0), ["period", "> 0 s"]),
     (TripodGait(-1.0, 0.6, 0.7, 0.0), ["period", "> 0 s"]),
     (TripodGait(0.15, 0.6, 0.7, 0.0), ["period", ">= 0.1978 s", "31.76 rad/s"]),           # 2*pi / 31.76
-    (TripodGait(0.4, 0.7, math.radians(40), 0.0), ["sweep", "recirculation", "rad/s", "allowed", "deg"]),
-    (TripodGait(2.0, 0.6, math.radians(360), 0.0), ["sweep", "below 360 deg"]),
-    (TripodGait(0.53, 0.6, math.radians(40), math.radians(75)), ["offset", "< 70 deg"]),
+    (TripodGait(0.4, 0.7, math.radians(40), 0.0), ["sweep", "recirculation", "rad/s", "allowed at a period of 0.4 s"]),
+    (TripodGait(2.0, 0.6, math.radians(360), 0.0), ["sweep", f"< {2 * math.pi:g} rad"]),
+    (TripodGait(0.53, 0.6, math.radians(40), math.radians(75)), ["offset", f"|offset| < {math.radians(70):g} rad"]),
     (TripodGait(0.53, float("nan"), 0.7, 0.0), ["duty", "finite"]),
 ])
 def test_gaits_the_legs_cannot_follow_are_refused_with_the_allowed_range(gait, words):
     with pytest.raises(InputError) as err:
-        gait.check(RATED)
+        TripodWalk(P, gait)
     assert all(w in str(err.value) for w in words), str(err.value)
 
 
 def test_allowed_sweep_range_is_the_rated_recirculation_speed():
     """At 0.4 s and duty 0.7 the recirculation must turn 2*pi - sweep in 0.12 s at <= 31.76 rad/s: sweep >= 141.6 deg."""
     low = 2 * math.pi - RATED * 0.3 * 0.4
-    with pytest.raises(InputError, match=f"{math.degrees(low):.4g} to"):
-        TripodGait(0.4, 0.7, low - 1e-3, 0.0).check(RATED)
-    TripodGait(0.4, 0.7, low + 1e-3, 0.0).check(RATED)
+    with pytest.raises(InputError, match=f"{low:g} rad to"):
+        TripodGait(0.4, 0.7, low - 1e-3, 0.0).check_speed(RATED)
+    TripodGait(0.4, 0.7, low + 1e-3, 0.0).check_speed(RATED)
 
 
 def test_tripod_controller_does_not_import_mujoco():

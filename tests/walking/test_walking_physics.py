@@ -5,31 +5,32 @@ the default radial legs. On the four-bar pronking legs (``--legs four-bar``), wh
 a toe swept back past the friction cone's edge slides and unloads early: the measured duty factor drops to
 0.45-0.54 against RHexLib's 0.62 and the walk is not statically stable."""
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from rhex.control.tripod import RHEXLIB_GAIT, STATES, TRIPOD_A, TripodGait
+from rhex.control.tripod import STATES, TRIPOD_A
 from rhex.experiments.walking import THESIS_SPEED_MPS, WalkSettings, walk
 from rhex.params import RobotParams
 
 P = RobotParams()
 # RHexLib's period, duty and sweep with the stance centred under the hips (offset 0).
-CENTRED = dataclasses.replace(RHEXLIB_GAIT, offset=0.0)
+CENTRED = WalkSettings(offset=0.0, duration=10.0)
 TRIPOD_1 = np.flatnonzero(TRIPOD_A)      # legs 1, 3, 5
 TRIPOD_2 = np.flatnonzero(~TRIPOD_A)     # legs 2, 4, 6
 
 
 @pytest.fixture(scope="module")
 def rhexlib():
-    return walk(P, RHEXLIB_GAIT, WalkSettings(duration=10.0))
+    run = walk(P, WalkSettings(duration=10.0))      # RHexLib's walk
+    return run.summary, run.log
 
 
 @pytest.fixture(scope="module")
 def centred():
-    return walk(P, CENTRED, WalkSettings(duration=10.0))
+    run = walk(P, CENTRED)
+    return run.summary, run.log
 
 
 def test_ten_second_rhexlib_walk_speed_roll_and_pitch(rhexlib):
@@ -102,15 +103,15 @@ def test_overlapping_stances_are_statically_stable_and_a_gap_between_them_is_not
     summary, _ = centred
     assert summary["statically_stable"] and summary["min_legs_supporting"] >= 3
     assert summary["min_support_margin_m"] > 0.03
-    gap, _ = walk(P, TripodGait(period=0.37, duty=0.45, sweep=math.radians(40), offset=0.0), WalkSettings(duration=4.0))
+    gap = walk(P, WalkSettings(period=0.37, duty=0.45, sweep=math.radians(40), offset=0.0, duration=4.0)).summary
     assert not gap["statically_stable"] and gap["min_legs_supporting"] < 3
 
 
 def test_walk_stops_back_to_standing_with_legs_down():
-    _, log = walk(P, RHEXLIB_GAIT, WalkSettings(duration=5.0, stop=3.0))
+    log = walk(P, WalkSettings(duration=5.0, stop=3.0)).log
     states = [STATES[s] for s in log.leg_state[: log.n, 0]]
     assert [s for i, s in enumerate(states) if i == 0 or s != states[i - 1]] == ["stand", "lift", "walk", "lower", "stand"]
-    hips = log.qpos[: log.n][:, log.robot.hip_qpos]
+    hips = log.leg_hip_angle
     turns = hips[-1] / (2 * math.pi)
     np.testing.assert_allclose(turns, np.round(turns), atol=math.radians(2) / (2 * math.pi))    # straight down
     assert np.all(np.round(turns) >= 4)                                                       # after walking

@@ -1,7 +1,7 @@
 """Entry point of the ``rhex`` command line.
 
-Every command module exposes ``register(subparsers)``, which adds its parser and
-sets ``func`` to a callable ``(args) -> int``. Bad input raises
+Every command is a registered experiment (:mod:`rhex.experiments.contract`), made a command by
+:mod:`rhex.cli.driver`. Bad input raises
 :class:`rhex.errors.InputError`, and a command line argparse cannot parse
 raises its error; either is printed as one line and the command exits with
 status 2, having written nothing. Ctrl-C prints one line ``rhex: interrupted ...``
@@ -12,31 +12,12 @@ partial log, marked incomplete).
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 
 from rhex import __version__
+from rhex.cli import driver
 from rhex.cli.output import OutputFolder
 from rhex.errors import ExperimentFailed, InputError, SimulationDiverged
-
-COMMAND_MODULES = (
-    "rhex.cli.params_cmd",
-    "rhex.cli.simulate",
-    "rhex.cli.drop_test",
-    "rhex.cli.drive",
-    "rhex.cli.slip",
-    "rhex.cli.pronk",
-    "rhex.cli.return_map",
-    "rhex.cli.speed_trials",
-    "rhex.cli.gyro",
-    "rhex.cli.current",
-    "rhex.cli.walk",
-    "rhex.cli.energetics",
-    "rhex.cli.pitch_drop",
-    "rhex.cli.attitude",
-    "rhex.cli.pitch_pronk",
-)
-
 
 class _UsageError(Exception):
     """A command line argparse cannot parse (an unknown option, a non-number, a choice not offered)."""
@@ -56,8 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"rhex {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name in COMMAND_MODULES:
-        importlib.import_module(name).register(subparsers)
+    driver.register_all(subparsers)
     return parser
 
 

@@ -1,54 +1,16 @@
-"""Shared output for experiment commands: a plain table on stdout, the same table as CSV, or JSON; and the
-output folder a run writes into (:class:`OutputFolder`)."""
+"""The output folder a run writes into (:class:`OutputFolder`) and the output options' argparse type."""
 
 from __future__ import annotations
 
 import argparse
-import csv
 import json
-import math
 import os
-from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path, PurePosixPath
-from typing import Any
 
 from rhex import __version__, files
 from rhex.errors import InputError
-from rhex.jsonable import dumps_json
 
-__all__ = ["format_table", "write_csv", "dumps_json", "OutputFolder", "output_path", "check_output_file"]
-
-
-def format_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], title: str | None = None) -> str:
-    """Render rows as an aligned plain-text table; column names carry their units, e.g. ``speed (m/s)``."""
-    cells = [[_fmt(row.get(c)) for c in columns] for row in rows]
-    widths = [max([len(c)] + [len(r[i]) for r in cells]) for i, c in enumerate(columns)]
-    lines = [title] if title else []
-    lines.append("  ".join(c.rjust(w) for c, w in zip(columns, widths)))
-    lines.append("  ".join("-" * w for w in widths))
-    lines.extend("  ".join(v.rjust(w) for v, w in zip(r, widths)) for r in cells)
-    return "\n".join(lines)
-
-
-def write_csv(path: Path, rows: Iterable[Mapping[str, Any]], columns: Sequence[str]) -> None:
-    """Write the rows as CSV, atomically (a failed write leaves no file under ``path``)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with files.atomic_open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(columns), extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
-
-
-def _fmt(value: Any) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            return "-"
-        return f"{value:.4g}" if abs(value) < 1e4 else f"{value:.0f}"
-    return str(value)
+__all__ = ["OutputFolder", "output_path", "check_output_file"]
 
 
 def output_path(text: str) -> Path:

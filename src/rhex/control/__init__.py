@@ -2,6 +2,7 @@
 
 from rhex.control.interface import N_LEGS, Controller, Sensors
 from rhex.control.pd import PDServo
+from rhex.control.schedule import RestThenMove, Schedule
 from rhex.control.stand import HoldPosture
 
-__all__ = ["N_LEGS", "Controller", "Sensors", "PDServo", "HoldPosture"]
+__all__ = ["N_LEGS", "Controller", "Sensors", "PDServo", "HoldPosture", "RestThenMove", "Schedule"]

@@ -15,7 +15,8 @@ class PDServo:
 
     ``back_emf`` (k_e, volts per hip rad/s: gear ratio / speed constant, Table 1) feeds forward the duty
     that holds the target speed against the motor's back-EMF at bus voltage V; it is saturated with the
-    rest. kp and kd may be arrays the caller changes in place (gains per phase).
+    rest. kp and kd may be arrays the caller changes in place (gains per phase, :mod:`rhex.control.servo`).
+    Per-leg arrays are (6,) or, for R robots, (R, 6) with the bus voltage (R, 1).
     """
 
     def __init__(self, kp: float | np.ndarray, kd: float | np.ndarray, duty_limit: float = 1.0, *,
@@ -31,5 +32,5 @@ class PDServo:
         if self.back_emf:
             if bus_voltage is None:
                 raise ValueError("a servo with back-EMF feed-forward needs the bus voltage")
-            duty = duty + target_speed * self.back_emf / max(bus_voltage, 1.0)
+            duty = duty + target_speed * self.back_emf / np.maximum(bus_voltage, 1.0)
         return np.minimum(np.maximum(duty, -self.duty_limit), self.duty_limit)

@@ -78,17 +78,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from rhex.control.interface import N_LEGS, Controller, Sensors
+from rhex.control.legs import FRONT_PAIR, REAR_PAIR
 from rhex.control.pd import PDServo
 from rhex.control.state_machine import State, StateMachine
-from rhex.control.touchdown import TouchdownDetector, TouchdownSettings
+from rhex.control.touchdown import TouchdownSensing, TouchdownSettings
 from rhex.errors import InputError
 from rhex.estimation.motor_current import MotorCurrentEstimator
 from rhex.model.slip import stance_time
 from rhex.params import RobotParams
 
-# Motor indices 0-5 are legs 1-6 (§4.6): 1, 4 front; 2, 5 middle; 3, 6 rear.
-FRONT = np.array([True, False, False, True, False, False])
-REAR = np.array([False, False, True, False, False, True])
+FRONT, REAR = FRONT_PAIR, REAR_PAIR      # legs 1, 4 and 3, 6 (§4.6); the middle pair 2, 5 carries no pitch torque
 
 THESIS_REACTION_FACTOR = 0.247   # Eq. 32
 THESIS_EQ32_INERTIA = 0.1        # kg*m^2, Eq. 32's I0 (Table 9 has 0.171)
@@ -232,8 +231,8 @@ class KinematicPitchDrop(Controller):
         self.geometry = StanceGeometry.of(params)
         self.singular_angle = singular_angle
         self.motor_duty = MotorDuty(params)
-        self.detector = TouchdownDetector(touchdown, 1.0 / params.sim.control_rate)
-        self.touchdown_time = np.full(N_LEGS, np.nan)   # s, each leg's detected touchdown
+        self.touchdown = TouchdownSensing(params, touchdown)
+        self.touchdown_time = self.touchdown.first      # s, each leg's first detected touchdown
         self.stance_start: float | None = None
         self.stance_steps = 0
         self.saturated_steps = np.zeros(N_LEGS, dtype=np.int64)
@@ -257,9 +256,7 @@ class KinematicPitchDrop(Controller):
 
     def step(self, sensors: Sensors) -> np.ndarray:
         self.time = sensors.time
-        current = self.motor_duty.estimator(sensors.duty, sensors.bus_voltage, sensors.leg_speed)
-        self.fired = self.detector.update(current)
-        self.touchdown_time[self.fired & np.isnan(self.touchdown_time)] = sensors.time
+        self.fired = self.touchdown.update(sensors)
         self.machine.step()
         self.leg_state[:] = self.machine.index
         duty = self.servo(sensors.leg_angle, sensors.leg_speed, self.target)
@@ -287,13 +284,11 @@ class TouchdownPlaneDrop(Controller):
         super().__init__()
         self.target = np.broadcast_to(np.asarray(hold_angles, dtype=float), (N_LEGS,)).copy()
         self.servo = PDServo(servo.kp, servo.kd)
-        self.estimator = MotorCurrentEstimator(params)
-        self.detector = TouchdownDetector(touchdown, 1.0 / params.sim.control_rate)
-        self.touchdown_time = np.full(N_LEGS, np.nan)   # s, each leg's detected touchdown
+        self.touchdown = TouchdownSensing(params, touchdown)
+        self.touchdown_time = self.touchdown.first      # s, each leg's first detected touchdown
 
     def step(self, sensors: Sensors) -> np.ndarray:
-        fired = self.detector.update(self.estimator(sensors.duty, sensors.bus_voltage, sensors.leg_speed))
-        self.touchdown_time[fired & np.isnan(self.touchdown_time)] = sensors.time
+        self.touchdown.update(sensors)
         self.leg_state[:] = ~np.isnan(self.touchdown_time)
         return self.servo(sensors.leg_angle, sensors.leg_speed, self.target)
 

@@ -37,6 +37,12 @@ Methods, each acting in a leg group's own phase (Fig. 39):
   moves a 15 deg toe 0.84 (sin 15 / sin 18) of the height asked.
 * ``none``: the same estimate, no feedback.
 
+Each method is the pronk's ``pitch`` hook (:class:`rhex.control.pronk.PronkHook`):
+it estimates first each period, may move a group's targets right after that
+group's machine stepped (plane: the phase it acts in is the group's phase for
+the coming period, so the period of a touchdown keeps the flight's plane and
+that of a liftoff takes a new one), and may add to the duty last (kinematic).
+
 Gains (:meth:`PitchGains.of`), chosen to remove an error within one stance, the
 only phase in which either method acts. Kinematic, taking N as the moment
 Eq. 33 says it is, on the body's pitch inertia I (Table 9) over Eq. 20's stance
@@ -55,9 +61,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from rhex.control.interface import Sensors
-from rhex.control.pitch_control import (FRONT, MAX_LEG_ANGLE, REAR, MotorDuty, StanceGeometry, hip_torques,
-                                        reachable_planes, touchdown_plane_angles)
-from rhex.control.pronk import STATES, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController
+from rhex.control.legs import FRONT_PAIR, REAR_PAIR
+from rhex.control.pitch_control import (MAX_LEG_ANGLE, MotorDuty, StanceGeometry, hip_torques, reachable_planes,
+                                        touchdown_plane_angles)
+from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController
+from rhex.control.schedule import Schedule
+from rhex.control.servo import ServoGroup
 from rhex.errors import InputError
 from rhex.estimation.quaternions import (IDENTITY_XYZW, euler_rpy_from_quaternion, quaternion_from_rotation_vector,
                                          quaternion_multiply)
@@ -67,11 +76,6 @@ from rhex.params import RobotParams
 METHODS = ("none", "kinematic", "plane")
 BIAS_WINDOW = 1.0                 # s, §3.3's one-second average
 DROP_PLANE_SLOPE = 1.55           # deg of liftoff pitch per deg of plane: the drop test (module docstring)
-STANCE_STATES = (STATES.index("stance_1"), STATES.index("stance_2"))
-FLIGHT_STATE = STATES.index("flight")
-IN_STANCE = np.isin(np.arange(len(STATES)), STANCE_STATES)    # indexed by a leg's state
-MOTOR_FRONT = np.flatnonzero(FRONT)             # legs 1, 4
-MOTOR_REAR = np.flatnonzero(REAR)               # legs 3, 6
 
 
 @dataclass(frozen=True)
@@ -128,10 +132,113 @@ class GyroPitch:
         self.rate = float(rate[1])
 
 
-class PitchControlledPronk(PronkController):
-    """The Table 7 pronk with pitch feedback on the gyro's estimate (module docstring); needs ``Sensors.gyro``.
+class PitchFeedback:
+    """The ``none`` method: the estimate, and no feedback. The pronk's hook (:class:`rhex.control.pronk.PronkHook`);
+    per step it keeps the estimate and the command (``history``: time s, pitch rad, command N*m or rad)."""
 
-    Per step it keeps the estimate and the command (``history``: time s, pitch rad, command N*m or rad)."""
+    def __init__(self, params: RobotParams, gains: PitchGains):
+        self.gains = gains
+        self.gyro = GyroPitch(1.0 / params.sim.control_rate)
+        self.command = 0.0                 # N*m (kinematic) or rad (plane), the latest
+        self.history: list[tuple[float, float, float]] = []
+        self.active_steps = 0              # steps the method acted (kinematic: a motor carried torque)
+        self.limited_steps = 0             # ... of which saturated (kinematic) or clamped (plane)
+
+    def sense(self, sensors: Sensors, schedule: Schedule) -> None:
+        """Bias over the last ``BIAS_WINDOW`` s before the start, then integrate from it."""
+        if sensors.gyro is None:
+            raise InputError("pitch-controlled pronking needs a gyro: Simulation(..., gyro=gyro_preset(...))")
+        g = self.gyro
+        if g.running:
+            g.update(sensors.gyro)
+        elif schedule.started(sensors.time):
+            g.start()
+            g.update(sensors.gyro)
+        elif sensors.time >= schedule.start_time - BIAS_WINDOW:
+            g.rest(sensors.gyro)
+
+    def adjust(self, servo: ServoGroup, phase: str) -> None:
+        """No change of the groups' set-points."""
+
+    def duty(self, duty: np.ndarray, sensors: Sensors, stance: np.ndarray) -> np.ndarray:
+        self.history.append((sensors.time, self.gyro.pitch, self.command))
+        return duty
+
+
+class KinematicFeedback(PitchFeedback):
+    """``kinematic``: in stance, Eq. 32's torques of N = -(kp p + kd q) added to the servo's duty (Eq. 10)."""
+
+    def __init__(self, params: RobotParams, gains: PitchGains):
+        super().__init__(params, gains)
+        self.geometry = StanceGeometry.of(params)
+        self.motor_duty = MotorDuty(params)
+
+    def moment(self) -> float:
+        """Kinematic command N (N*m, + nose down) from the estimate."""
+        return -(self.gains.kp * self.gyro.pitch + self.gains.kd * self.gyro.rate)
+
+    def duty(self, duty: np.ndarray, sensors: Sensors, stance: np.ndarray) -> np.ndarray:
+        if self.gyro.running:
+            self.command = self.moment()
+            loaded = stance & (np.abs(sensors.leg_angle) <= MAX_LEG_ANGLE)
+            torque = np.where(loaded, hip_torques(self.command, sensors.leg_angle, self.geometry), 0.0)
+            if (torque != 0.0).any():
+                duty, saturated = self.motor_duty.add_torque(duty, torque, sensors)
+                self.active_steps += 1
+                self.limited_steps += bool(saturated.any())
+        return super().duty(duty, sensors, stance)
+
+
+class PlaneFeedback(PitchFeedback):
+    """``plane``: in flight, the front and rear legs' touchdown angles moved by Eq. 34's change for phi = k p;
+    the change stays through the stance that follows (module docstring)."""
+
+    ROWS = ((FRONT_PAIR, 0), (REAR_PAIR, 2))         # the pairs' rows of Eq. 34's (front, middle, rear) posture
+
+    def __init__(self, params: RobotParams, gains: PitchGains, middle_angle: float):
+        """``middle_angle``: the middle legs' touchdown angle (rad, toes ahead), Eq. 34's chosen leg."""
+        super().__init__(params, gains)
+        self.params = params
+        self.middle_angle = middle_angle
+        self.plane_range = reachable_planes(middle_angle, params)
+        self.level_posture = touchdown_plane_angles(middle_angle, 0.0, params)
+        self.offset = np.zeros(6)          # rad, the plane's change of each leg's stance/flight targets
+        self._posture: tuple[np.ndarray, bool] | None = None    # this period's Eq. 34 angles, and clamped
+
+    def plane(self) -> tuple[float, bool]:
+        """Plane command phi (rad, + front toes lower) from the estimate, and whether it was clamped."""
+        wanted = self.gains.plane * self.gyro.pitch
+        low, high = self.plane_range
+        phi = min(max(wanted, low), high)
+        return phi, phi != wanted
+
+    def sense(self, sensors: Sensors, schedule: Schedule) -> None:
+        super().sense(sensors, schedule)
+        self._posture = None
+
+    def adjust(self, servo: ServoGroup, phase: str) -> None:
+        """Flight: the offset from this period's plane; stance: the last flight's; otherwise none."""
+        if phase == "flight" and self.gyro.running:
+            if self._posture is None:      # Eq. 34's posture for this period's plane, once
+                phi, clamped = self.plane()
+                self.command = phi
+                self._posture = touchdown_plane_angles(self.middle_angle, phi, self.params), clamped
+            angles, clamped = self._posture
+            for pair, k in self.ROWS:
+                self.offset[servo.legs & pair] = angles[k] - self.level_posture[k]
+            self.active_steps += 1
+            self.limited_steps += clamped
+        elif phase != "stance":
+            for pair, _ in self.ROWS:
+                self.offset[servo.legs & pair] = 0.0
+        for pair, _ in self.ROWS:
+            legs = servo.legs & pair
+            servo.target[legs] += self.offset[legs]
+
+
+class PitchControlledPronk(PronkController):
+    """The Table 7 pronk with pitch feedback on the gyro's estimate (module docstring) as its ``pitch`` hook;
+    needs ``Sensors.gyro``. The hook's estimate, command and ``history`` are read through this controller."""
 
     name = "pitch-pronk"
 
@@ -144,80 +251,13 @@ class PitchControlledPronk(PronkController):
             raise InputError(f"the pronk must start at least {BIAS_WINDOW:g} s after the run (the gyro bias is "
                              f"averaged over that long standing, §3.3); got start_time = {self.start_time:g} s")
         self.method = method
-        self.feedback = PitchGains.of(params) if gains is None else gains
-        self.gyro = GyroPitch(self.period)
-        self.geometry = StanceGeometry.of(params)
-        self.motor_duty = MotorDuty(params)
-        self.params = params
-        self.middle_angle = front.touchdown_angle
-        self.plane_range = reachable_planes(self.middle_angle, params)
-        self.level_posture = touchdown_plane_angles(self.middle_angle, 0.0, params)
-        self.offset = np.zeros(6)          # rad, the plane's change of each leg's stance/flight targets
-        self.command = 0.0                 # N*m (kinematic) or rad (plane), the latest
-        self.history: list[tuple[float, float, float]] = []
-        self.active_steps = 0              # steps the method acted (kinematic: a motor carried torque)
-        self.limited_steps = 0             # ... of which saturated (kinematic) or clamped (plane)
+        gains = PitchGains.of(params) if gains is None else gains
+        self.pitch = (PlaneFeedback(params, gains, front.touchdown_angle) if method == "plane" else
+                      KinematicFeedback(params, gains) if method == "kinematic" else PitchFeedback(params, gains))
 
-    def step(self, sensors: Sensors) -> np.ndarray:
-        if sensors.gyro is None:
-            raise InputError("pitch-controlled pronking needs a gyro: Simulation(..., gyro=gyro_preset(...))")
-        self._estimate(sensors)
-        self.run_machines(sensors)
-        if self.method == "plane":
-            self._plane()
-        duty = self.servo_duty(sensors)
-        if self.method == "kinematic":
-            duty = self._kinematic(duty, sensors)
-        self.history.append((sensors.time, self.gyro.pitch, self.command))
-        return duty
-
-    def _estimate(self, sensors: Sensors) -> None:
-        g = self.gyro
-        if g.running:
-            g.update(sensors.gyro)
-        elif sensors.time >= self.start_time:
-            g.start()
-            g.update(sensors.gyro)
-        elif sensors.time >= self.start_time - BIAS_WINDOW:
-            g.rest(sensors.gyro)
-
-    def moment(self) -> float:
-        """Kinematic command N (N*m, + nose down) from the estimate."""
-        return -(self.feedback.kp * self.gyro.pitch + self.feedback.kd * self.gyro.rate)
-
-    def plane(self) -> tuple[float, bool]:
-        """Plane command phi (rad, + front toes lower) from the estimate, and whether it was clamped."""
-        wanted = self.feedback.plane * self.gyro.pitch
-        low, high = self.plane_range
-        phi = min(max(wanted, low), high)
-        return phi, phi != wanted
-
-    def _kinematic(self, duty: np.ndarray, sensors: Sensors) -> np.ndarray:
-        if not self.gyro.running:
-            return duty
-        self.command = self.moment()
-        stance = IN_STANCE[self.leg_state] & (np.abs(sensors.leg_angle) <= MAX_LEG_ANGLE)
-        torque = np.where(stance, hip_torques(self.command, sensors.leg_angle, self.geometry), 0.0)
-        acting = torque != 0.0
-        if not acting.any():
-            return duty
-        duty, saturated = self.motor_duty.add_torque(duty, torque, sensors)
-        self.active_steps += 1
-        self.limited_steps += bool(saturated.any())
-        return duty
-
-    def _plane(self) -> None:
-        angles = None                      # Eq. 34's posture for this step's plane, once both groups need it
-        for group, legs, k in zip(self.groups, (MOTOR_FRONT, MOTOR_REAR), (0, 2)):
-            state = group.machine.index
-            if state == FLIGHT_STATE and self.gyro.running:
-                if angles is None:
-                    phi, clamped = self.plane()
-                    self.command = phi
-                    angles = touchdown_plane_angles(self.middle_angle, phi, self.params)
-                self.offset[legs] = angles[k] - self.level_posture[k]
-                self.active_steps += 1
-                self.limited_steps += clamped
-            elif state not in STANCE_STATES:
-                self.offset[legs] = 0.0
-            self.target[legs] += self.offset[legs]
+    feedback = property(lambda self: self.pitch.gains)
+    gyro = property(lambda self: self.pitch.gyro)
+    command = property(lambda self: self.pitch.command)
+    history = property(lambda self: self.pitch.history)
+    active_steps = property(lambda self: self.pitch.active_steps)
+    limited_steps = property(lambda self: self.pitch.limited_steps)

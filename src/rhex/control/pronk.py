@@ -8,6 +8,13 @@ touchdown synchronization") and is clock-based from there:
     STAND --start--> CROUCH --ready--> STANCE_I --split--> STANCE_II --swept--> FLIGHT
     FLIGHT --touchdown--> STANCE_I;   FLIGHT --touchdown, stop requested--> LAND --settled--> STAND
 
+Each state has its own action: STANCE_I raises ``split`` at alpha * t_swp
+(already at theta_dot_2's set-point that period), STANCE_II ``swept`` at
+t_swp. A group sets its legs' set-point on its own
+:class:`rhex.control.servo.ServoGroup` (legs from :mod:`rhex.control.legs`);
+start and stop come from a :class:`rhex.control.schedule.Schedule`; feedback
+(the ``pitch`` hook, :class:`PronkHook`) sees each group's phase by name.
+
 How Table 7 is read (hip angle from straight down, positive = toe moving back):
 * theta_td: touchdown angle; flight retracts the legs to -theta_td (toe ahead of the hip);
 * theta_dot_1, theta_dot_2: the two protraction speeds of stance (Fig. 38), deg/s;
@@ -34,105 +41,124 @@ its vertical speed and the sweep holds ~0.8 m/s (:mod:`rhex.experiments.return_m
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-from rhex.control.interface import Controller, Sensors
-from rhex.control.pd import PDServo
+from rhex.control.interface import N_LEGS, Controller, Sensors
+from rhex.control.legs import BACK_TWO, FRONT_FOUR, SIDE_SIGN
+from rhex.control.schedule import Schedule
+from rhex.control.servo import ServoBank, ServoGroup
 from rhex.control.state_machine import State, StateMachine
-from rhex.control.touchdown import TouchdownDetector, TouchdownSettings
+from rhex.control.touchdown import TouchdownSensing, TouchdownSettings
 from rhex.errors import InputError
-from rhex.estimation.motor_current import MotorCurrentEstimator
 from rhex.params import RobotParams
+from rhex.settings import Settings, setting
 
-FRONT = np.array([True, True, False, True, True, False])   # legs 1, 2, 4, 5
-LEFT_SIDE = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])    # legs 1-3 left, 4-6 right
+FRONT = FRONT_FOUR                  # legs 1, 2, 4, 5 (the back group is legs 3, 6)
 STATES = ("stand", "crouch", "stance_1", "stance_2", "flight", "land")
+PHASES = {"stand": "stand", "crouch": "crouch", "stance_1": "stance", "stance_2": "stance", "flight": "flight",
+          "land": "land"}           # each state's phase, for feedback that acts in a phase (§5.5)
 
 
 @dataclass(frozen=True)
-class GaitParams:
-    """One leg group's Table 7 parameters (SI: rad, rad/s, s)."""
+class GaitParams(Settings):
+    """One leg group's Table 7 parameters (SI: rad, rad/s, s; degrees at the edges). Defaults: Table 7's
+    front group."""
 
-    touchdown_angle: float
-    speed_1: float
-    speed_2: float
-    split: float
-    sweep_time: float
-
-    def check(self, group: str) -> None:
-        deg = math.degrees
-        checks = [
-            ("touchdown_angle", deg(self.touchdown_angle), "deg", 0.0 < self.touchdown_angle <= math.radians(45),
-             "above 0, at most 45 deg"),
-            ("speed_1", deg(self.speed_1), "deg/s", 0.0 < self.speed_1 <= math.radians(1800), "above 0, at most 1800 deg/s"),
-            ("speed_2", deg(self.speed_2), "deg/s", 0.0 < self.speed_2 <= math.radians(1800), "above 0, at most 1800 deg/s"),
-            ("split", self.split, "", 0.0 <= self.split <= 1.0, "0 to 1"),
-            ("sweep_time", self.sweep_time, "s", 0.0 < self.sweep_time <= 1.0, "above 0, at most 1 s"),
-        ]
-        for name, shown, unit, ok, allowed in checks:
-            if not (math.isfinite(shown) and ok):
-                raise InputError(f"{group} gait {name} = {shown:g} {unit} is out of range; allowed: {allowed}".replace("  ", " "))
+    touchdown_angle: float = setting(math.radians(18), "rad", "theta_td: touchdown angle (Table 7)", edge="deg",
+                                     high=math.radians(45))
+    speed_1: float = setting(math.radians(560), "rad/s", "theta_dot_1: first protraction speed (Table 7)",
+                             edge="deg/s", high=math.radians(1800))
+    speed_2: float = setting(math.radians(180), "rad/s", "theta_dot_2: second protraction speed (Table 7)",
+                             edge="deg/s", high=math.radians(1800))
+    split: float = setting(0.33, "1", "alpha: fraction of the sweep time at theta_dot_1 (Table 7)", low=0.0,
+                           low_open=False, high=1.0)
+    sweep_time: float = setting(0.13, "s", "t_swp: stance sweep time (Table 7)", high=1.0)
 
 
 # Table 7 (speed trials on linoleum)
-TABLE7_FRONT = GaitParams(math.radians(18), math.radians(560), math.radians(180), 0.33, 0.13)
-TABLE7_BACK = GaitParams(math.radians(15), math.radians(480), math.radians(180), 0.33, 0.13)
+TABLE7_FRONT = GaitParams()
+TABLE7_BACK = GaitParams(touchdown_angle=math.radians(15), speed_1=math.radians(480))
 
 
 @dataclass(frozen=True)
-class ServoGains:
+class PronkGait(Settings):
+    """Both leg groups' Table 7 parameters (§4.6): the front four legs (1, 2, 4, 5) and the back two (3, 6)."""
+
+    front: GaitParams = setting(doc="the front group (Table 7)", default_factory=lambda: TABLE7_FRONT)
+    back: GaitParams = setting(doc="the back group (Table 7)", default_factory=lambda: TABLE7_BACK)
+
+
+@dataclass(frozen=True)
+class ServoGains(Settings):
     """PD gains (duty/rad, duty*s/rad) per phase (§4.5): flight gains retract fast and let the current settle."""
 
-    stance_kp: float = 4.0       # tracks the two-speed sweep (see the module docstring)
-    stance_kd: float = 0.04
-    flight_kp: float = 4.0       # retraction and hold at the touchdown angle
-    flight_kd: float = 0.06
-    hold_kp: float = 3.0         # standing before and after pronking: the stand controller's gains
-    hold_kd: float = 0.05
-    crouch_time: float = 0.4     # s to lower the legs to the touchdown angle before the first hop
-    land_time: float = 0.4       # s holding legs straight after the last touchdown
+    stance_kp: float = setting(4.0, "1/rad", "stance gain: tracks the two-speed sweep (chosen, module docstring)",
+                               low=0.0, low_open=False)
+    stance_kd: float = setting(0.04, "s/rad", "stance damping gain (chosen)", low=0.0, low_open=False)
+    flight_kp: float = setting(4.0, "1/rad", "flight gain: retraction and hold at the touchdown angle (chosen)",
+                               low=0.0, low_open=False)
+    flight_kd: float = setting(0.06, "s/rad", "flight damping gain (chosen)", low=0.0, low_open=False)
+    hold_kp: float = setting(3.0, "1/rad", "standing before and after pronking: the stand controller's gain",
+                             low=0.0, low_open=False)
+    hold_kd: float = setting(0.05, "s/rad", "standing damping gain", low=0.0, low_open=False)
+    crouch_time: float = setting(0.4, "s", "time to lower the legs to the touchdown angle before the first hop (chosen)")
+    land_time: float = setting(0.4, "s", "time holding the legs straight after the last touchdown (chosen)",
+                               low=0.0, low_open=False)
 
-    def __post_init__(self) -> None:
-        values = dataclasses.astuple(self)
-        if not (all(math.isfinite(v) and v >= 0.0 for v in values) and self.crouch_time > 0.0):
-            raise InputError(f"servo gains {self} are out of range; allowed: finite gains >= 0, crouch_time > 0 s, "
-                             "land_time >= 0 s")
+
+class PronkHook(Protocol):
+    """Feedback the pronk calls each period at three points (:mod:`rhex.control.pitch_pronk` is one)."""
+
+    def sense(self, sensors: Sensors, schedule: Schedule) -> None:
+        """First, before touchdown sensing and the groups' machines."""
+
+    def adjust(self, servo: ServoGroup, phase: str) -> None:
+        """After a group's machine stepped: may change its set-point for the period. ``phase`` is the group's
+        phase from then on (a value of ``PHASES``)."""
+
+    def duty(self, duty: np.ndarray, sensors: Sensors, stance: np.ndarray) -> np.ndarray:
+        """Last, on the servo's duty; ``stance``: the legs whose group is in stance."""
 
 
 class PronkController(Controller):
-    """Stand, pronk on command, stop back to standing. Sees only the robot computer's readings."""
+    """Stand, pronk on command, stop back to standing. Sees only the robot computer's readings.
+
+    Assembled from the shared parts: a :class:`Schedule`, one :class:`TouchdownSensing`, a
+    :class:`ServoGroup` per leg group gathered by a :class:`ServoBank`, and an optional ``pitch`` hook."""
 
     name = "pronk"
     state_names = STATES
 
     def __init__(self, params: RobotParams, front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, *,
                  gains: ServoGains = ServoGains(), touchdown: TouchdownSettings = TouchdownSettings(),
-                 start_time: float = 0.2, stop_time: float | None = None, airborne: bool = False):
+                 start_time: float = 0.2, stop_time: float | None = None, airborne: bool = False,
+                 pitch: PronkHook | None = None):
         """``airborne``: start in flight with the legs at their touchdown angles (a drop, Table 8),
         instead of standing."""
         super().__init__()
-        front.check("front")
-        back.check("back")
+        front.validate(prefix="front.")
+        back.validate(prefix="back.")
+        gains.validate(prefix="gains.")
         self.gains = gains
-        self.estimator = MotorCurrentEstimator(params)
         self.period = 1.0 / params.sim.control_rate
-        self.detector = TouchdownDetector(touchdown, self.period)
-        self.start_time = start_time
-        self.stop_time = stop_time
-        self.target = np.zeros(6)
-        self.target_speed = np.zeros(6)
-        self.kp = np.full(6, gains.stance_kp, dtype=float)   # per leg, set by the groups' states (a view the servo shares)
-        self.kd = np.full(6, gains.stance_kd, dtype=float)
-        self.servo = PDServo(self.kp, self.kd, back_emf=params.motor.back_emf_constant)
-        self.touched = np.zeros(6, dtype=bool)
+        self.schedule = Schedule(start_time, stop_time)
+        self.touchdown = TouchdownSensing(params, touchdown)
+        self.touched = np.zeros(N_LEGS, dtype=bool)
+        self.pitch = pitch
         self.time = 0.0
         self._steer(0.0)
         initial = "flight" if airborne else "stand"
-        self.groups = [_Group(self, FRONT, front, initial), _Group(self, ~FRONT, back, initial)]
+        self.groups = [LegGroup(self, FRONT_FOUR, front, initial), LegGroup(self, BACK_TWO, back, initial)]
+        self.servos = ServoBank([g.servo for g in self.groups], back_emf=params.motor.back_emf_constant)
+        self.target, self.kp, self.kd = self.servos.target, self.servos.kp, self.servos.kd   # per leg, gathered
+
+    @property
+    def start_time(self) -> float:
+        return self.schedule.start_time
 
     def set_turn(self, turn: float) -> None:
         """Steer (3D model): the left legs' stance sweep is scaled by 1 + turn, the right legs' by
@@ -143,46 +169,44 @@ class PronkController(Controller):
 
     def _steer(self, turn: float) -> None:
         self.turn = turn
-        self.sweep_scale = 1.0 + turn * LEFT_SIDE      # per motor: the stance sweep's scale
+        self.sweep_scale = 1.0 + turn * SIDE_SIGN       # per motor: the stance sweep's scale
 
     def step(self, sensors: Sensors) -> np.ndarray:
-        self.run_machines(sensors)
-        return self.servo_duty(sensors)
-
-    def run_machines(self, sensors: Sensors) -> None:
-        """Touchdown detection on the estimated currents, then each group's state machine (which sets
-        the servo targets and gains)."""
+        """Touchdown sensing on the estimated currents, each group's machine (which sets its servo), the
+        PD servo towards the groups' set-points; the pitch hook, if any, at its three points."""
         self.time = sensors.time
-        current = self.estimator(sensors.duty, sensors.bus_voltage, sensors.leg_speed)
-        self.touched = self.detector.update(current)
+        pitch = self.pitch
+        if pitch is not None:
+            pitch.sense(sensors, self.schedule)
+        self.touched = self.touchdown.update(sensors)
         for group in self.groups:
             group.machine.step()
-            self.leg_state[group.index] = group.machine.index
+            if pitch is not None:
+                pitch.adjust(group.servo, group.phase)
+            np.copyto(self.leg_state, group.machine.index, where=group.legs)
+        duty = self.servos.duty(sensors)
+        if pitch is None:
+            return duty
+        stance = np.zeros(N_LEGS, dtype=bool)
+        for group in self.groups:
+            stance |= group.legs & (group.phase == "stance")
+        return pitch.duty(duty, sensors, stance)
 
-    def stopping(self) -> bool:
-        """A stop was requested and its time has come."""
-        return self.stop_time is not None and self.time >= self.stop_time
 
-    def servo_duty(self, sensors: Sensors) -> np.ndarray:
-        """The PD servo with back-EMF feed-forward towards the current targets, saturated at +-1."""
-        return self.servo(sensors.leg_angle, sensors.leg_speed, self.target, self.target_speed, sensors.bus_voltage)
-
-
-class _Group:
-    """One leg group's machine (Fig. 39); it writes its legs' servo targets and gains into the controller."""
+class LegGroup:
+    """One leg group's machine (Fig. 39), servoing the group's legs through its own :class:`ServoGroup`."""
 
     def __init__(self, ctl: PronkController, legs: np.ndarray, gait: GaitParams, initial: str):
         self.ctl, self.legs, self.gait = ctl, legs, gait
-        self.index = np.flatnonzero(legs)           # the group's legs (motor indices)
         g = ctl.gains
-        self.phase_gains = {phase: (getattr(g, f"{phase}_kp"), getattr(g, f"{phase}_kd"))
-                            for phase in ("stance", "flight", "hold")}
+        self.servo = ServoGroup(legs, {phase: (getattr(g, f"{phase}_kp"), getattr(g, f"{phase}_kd"))
+                                       for phase in ("stance", "flight", "hold")})
         self.t0 = 0.0
-        states = [
+        states = [                                  # in the order of STATES (the log's codes)
             State("stand", self.hold_straight),
             State("crouch", self.crouching, entry=self.clock),
-            State("stance_1", self.sweeping, entry=self.clock),
-            State("stance_2", self.sweeping, exit=self.lift),
+            State("stance_1", self.first_sweep, entry=self.clock),
+            State("stance_2", self.second_sweep, exit=self.lift),
             State("flight", self.flying),
             State("land", self.landing, entry=self.clock),
         ]
@@ -197,53 +221,63 @@ class _Group:
         ]
         self.machine = StateMachine(states, transitions, initial)
 
+    @property
+    def phase(self) -> str:
+        """The group's phase (``PHASES``): stance for either sweep."""
+        return PHASES[self.machine.state.name]
+
     def clock(self) -> None:
         self.t0 = self.ctl.time
 
     def lift(self) -> None:
         """Liftoff, at the end of the sweep: blank the group's detectors for the retraction (a run that
         starts airborne has no retraction, and its detectors stay armed)."""
-        self.ctl.detector.liftoff(self.legs)
+        self.ctl.touchdown.liftoff(self.legs)
 
-    def servo(self, angle: float, speed: float, phase: str, swept: float = 0.0) -> None:
+    def servo_to(self, angle: float, speed: float, phase: str, swept: float = 0.0) -> None:
         """Servo the group's legs to ``angle`` + ``swept`` (rad) at ``speed`` (rad/s) with the gains of
         ``phase`` (stance, flight or hold); the stance sweep and its speed are scaled per side by the turn."""
-        c, legs = self.ctl, self.index
-        side = c.sweep_scale[legs]
-        c.target[legs] = angle + swept * side
-        c.target_speed[legs] = speed * side
-        c.kp[legs], c.kd[legs] = self.phase_gains[phase]
+        side = self.ctl.sweep_scale
+        self.servo.set(phase, angle + swept * side, speed * side)
 
     def hold_straight(self) -> str | None:
-        self.servo(0.0, 0.0, "hold")
-        c = self.ctl
-        return "start" if c.time >= c.start_time and not c.stopping() else None
+        self.servo_to(0.0, 0.0, "hold")
+        return "start" if self.ctl.schedule.moving(self.ctl.time) else None
 
     def crouching(self) -> str | None:
         s = min((self.ctl.time - self.t0) / self.ctl.gains.crouch_time, 1.0)
-        self.servo(-self.gait.touchdown_angle * s, 0.0, "stance")
+        self.servo_to(-self.gait.touchdown_angle * s, 0.0, "stance")
         return "ready" if s >= 1.0 else None
 
-    def sweeping(self) -> str | None:
+    def first_sweep(self) -> str | None:
+        """Phase I at theta_dot_1 (Fig. 38); at the split, this period already at phase II's set-point."""
         g = self.gait
         tau = self.ctl.time - self.t0
-        t1 = g.split * g.sweep_time
-        if tau < t1:
-            self.servo(-g.touchdown_angle, g.speed_1, "stance", swept=g.speed_1 * tau)
+        if tau < g.split * g.sweep_time:
+            self.servo_to(-g.touchdown_angle, g.speed_1, "stance", swept=g.speed_1 * tau)
             return None
-        self.servo(-g.touchdown_angle, g.speed_2, "stance", swept=g.speed_1 * t1 + g.speed_2 * (tau - t1))
-        if self.machine.state.name == "stance_1":
-            return "split"
-        return "swept" if tau >= g.sweep_time else None
+        self._second_speed(tau)
+        return "split"
+
+    def second_sweep(self) -> str | None:
+        """Phase II at theta_dot_2, to the end of the sweep time."""
+        tau = self.ctl.time - self.t0
+        self._second_speed(tau)
+        return "swept" if tau >= self.gait.sweep_time else None
+
+    def _second_speed(self, tau: float) -> None:
+        g = self.gait
+        t1 = g.split * g.sweep_time
+        self.servo_to(-g.touchdown_angle, g.speed_2, "stance", swept=g.speed_1 * t1 + g.speed_2 * (tau - t1))
 
     def flying(self) -> str | None:
-        self.servo(-self.gait.touchdown_angle, 0.0, "flight")
-        if self.ctl.touched[self.index].any():
-            return "stop" if self.ctl.stopping() else "touchdown"
+        self.servo_to(-self.gait.touchdown_angle, 0.0, "flight")
+        if (self.ctl.touched & self.legs).any():
+            return "stop" if self.ctl.schedule.stopping(self.ctl.time) else "touchdown"
         return None
 
     def landing(self) -> str | None:
-        self.servo(0.0, 0.0, "hold")
+        self.servo_to(0.0, 0.0, "hold")
         return "settled" if self.ctl.time - self.t0 >= self.ctl.gains.land_time else None
 
 
@@ -267,6 +301,7 @@ class RoomCircuit(PronkController):
         self.set_turn(0.0)
 
     def step(self, sensors: Sensors) -> np.ndarray:
-        quarter = int(((sensors.time - self.start_time) % self.cycle) // (self.cycle / 4))
+        # min: just before the start, -1e-17 % cycle rounds to the cycle itself (a 5th quarter)
+        quarter = min(int(((sensors.time - self.start_time) % self.cycle) // (self.cycle / 4)), 3)
         self._steer(self.course[quarter])
         return super().step(sensors)

@@ -4,7 +4,9 @@ A machine is declared by its states and a table of ``(from, event, to)``
 rows, so its structure reads at a glance. Each step the current state's
 ``during`` action runs and returns the name of an event (or None); the table
 says where that event leads, running the old state's ``exit`` and the new
-state's ``entry``.
+state's ``entry``. A state that must leave on a condition raises its own named
+event from its own ``during`` (two states needing different exits get two
+actions): no action reads the current state to choose its event.
 """
 
 from __future__ import annotations
@@ -47,7 +49,9 @@ class StateMachine:
         if event is not None:
             target = self.table.get((self.state.name, event))
             if target is None:
-                raise RuntimeError(f"state {self.state.name} raised {event!r}, which has no transition")
+                known = sorted(e for (src, e) in self.table if src == self.state.name)
+                raise RuntimeError(f"state {self.state.name} raised {event!r}, which has no transition; "
+                                   f"its events: {', '.join(known) or 'none'}")
             if self.state.exit:
                 self.state.exit()
             self.state = self.states[target]

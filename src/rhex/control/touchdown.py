@@ -19,67 +19,99 @@ other state, resets the count) and fires when the count reaches n.
 
 The detectors start armed: a robot released in the air with its legs at the
 touchdown angle (a drop, Table 8) has no retraction transient to wait for.
+
+:class:`TouchdownSensing` is what a controller uses: Eq. 10's current estimate
+(:class:`rhex.estimation.motor_current.MotorCurrentEstimator`, from duty, bus
+voltage and encoder speed) fed to the detectors, with each leg's first touchdown.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
+from rhex.control.interface import Sensors
+from rhex.control.legs import per_leg
 from rhex.errors import InputError
+from rhex.estimation.motor_current import MotorCurrentEstimator
+from rhex.params import RobotParams
+from rhex.settings import Namer, Settings, setting
 
 BLANKED, SETTLING, ARMED, TOUCHDOWN = range(4)
 
 
 @dataclass(frozen=True)
-class TouchdownSettings:
-    high_current: float = 2.0     # A, touchdown threshold (chosen: ~4x the settled flight current)
-    low_current: float = 1.0      # A, settled below this (chosen)
-    blanking_time: float = 0.03   # s after liftoff during which the current is ignored (chosen)
-    settle_time: float = 0.005    # s below the low threshold before arming (chosen)
-    samples: int = 2              # consecutive samples above the high threshold (chosen)
+class TouchdownSettings(Settings):
+    """The current-based touchdown detector's thresholds (§4.5, Fig. 36)."""
 
-    def __post_init__(self) -> None:
-        ok = (math.isfinite(self.high_current) and math.isfinite(self.low_current)
-              and 0.0 < self.low_current < self.high_current
-              and math.isfinite(self.blanking_time) and self.blanking_time >= 0.0
-              and math.isfinite(self.settle_time) and self.settle_time >= 0.0
-              and isinstance(self.samples, int) and self.samples >= 1)
-        if not ok:
-            raise InputError(f"touchdown settings {self} are out of range; allowed: 0 < low_current < high_current (A), "
-                             "blanking_time and settle_time >= 0 s, samples a whole number >= 1")
+    high_current: float = setting(2.0, "A", "touchdown threshold (chosen: ~4x the settled flight current)")
+    low_current: float = setting(1.0, "A", "settled below this (chosen)")
+    blanking_time: float = setting(0.03, "s", "after liftoff, the current is ignored this long (chosen)",
+                                   low=0.0, low_open=False)
+    settle_time: float = setting(0.005, "s", "below the low threshold this long before arming (chosen)",
+                                 low=0.0, low_open=False)
+    samples: int = setting(2, "", "consecutive samples above the high threshold (chosen)", low=1, low_open=False)
+
+    def check(self, name: Namer) -> None:
+        if self.low_current >= self.high_current:
+            raise InputError(f"{name.of('low_current')} = {name.show('low_current', self.low_current)} must be "
+                             f"below {name.of('high_current')} = {name.show('high_current', self.high_current)}")
 
 
 class TouchdownDetector:
-    """Six detectors in one compiled loop over the legs. Feed it estimated currents every control period."""
+    """A detector per leg in one compiled loop: (n_legs,), or (robots, n_legs). Feed it estimated currents
+    every control period."""
 
-    def __init__(self, settings: TouchdownSettings, period: float, n_legs: int = 6):
+    def __init__(self, settings: TouchdownSettings, period: float, n_legs: int = 6, *, robots: int | None = None):
+        settings.validate(prefix="touchdown.")
         self.s = settings
         self.period = period
-        self.state = np.full(n_legs, ARMED)
-        self.timer = np.zeros(n_legs)
-        self.count = np.zeros(n_legs, dtype=np.int64)
-        self.fired = np.zeros(n_legs, dtype=bool)
+        shape = (n_legs,) if robots is None else (robots, n_legs)
+        self.state = np.full(shape, ARMED)
+        self.timer = np.zeros(shape)
+        self.count = np.zeros(shape, dtype=np.int64)
+        self.fired = np.zeros(shape, dtype=bool)
+        self._flat = tuple(a.reshape(-1) for a in (self.state, self.timer, self.count, self.fired))   # views
 
     def liftoff(self, legs: np.ndarray) -> None:
-        """The controller lifted these legs (bool mask): blank their detectors."""
-        self.state[legs] = BLANKED
-        self.timer[legs] = 0.0
-        self.count[legs] = 0
+        """The controller lifted these legs (bool mask, broadcast over robots): blank their detectors."""
+        np.copyto(self.state, BLANKED, where=legs)
+        np.copyto(self.timer, 0.0, where=legs)
+        np.copyto(self.count, 0, where=legs)
 
     def update(self, current: np.ndarray) -> np.ndarray:
         """Advance one period with the estimated currents (A); returns the bool mask of new touchdowns.
 
         The mask returned is updated in place by the next call."""
         if current.shape != self.state.shape:
-            raise ValueError(f"expected {self.state.size} currents, got an array of shape {current.shape}")
+            raise ValueError(f"expected currents of shape {self.state.shape}, got an array of shape {current.shape}")
         s = self.s
-        _update(current, self.period, s.blanking_time, s.low_current, s.settle_time, s.high_current, s.samples,
-                self.state, self.timer, self.count, self.fired)
+        _update(current.reshape(-1), self.period, s.blanking_time, s.low_current,
+                s.settle_time, s.high_current, s.samples, *self._flat)
         return self.fired
+
+
+class TouchdownSensing:
+    """Touchdown from the estimated motor current (§4.5): Eq. 10 on the readings, then the detectors.
+    ``first`` holds each leg's first detected touchdown (s; NaN until then)."""
+
+    def __init__(self, params: RobotParams, settings: TouchdownSettings, *, robots: int | None = None):
+        self.estimator = MotorCurrentEstimator(params)
+        self.detector = TouchdownDetector(settings, 1.0 / params.sim.control_rate, robots=robots)
+        self.first = per_leg(robots, np.nan)
+
+    def update(self, sensors: Sensors) -> np.ndarray:
+        """This period's new touchdowns (bool mask, updated in place by the next call)."""
+        current = self.estimator(sensors.duty, sensors.bus_voltage, sensors.leg_speed)
+        fired = self.detector.update(current)
+        self.first[fired & np.isnan(self.first)] = sensors.time
+        return fired
+
+    def liftoff(self, legs: np.ndarray) -> None:
+        """Blank the detectors of legs just lifted (their retraction draws large currents)."""
+        self.detector.liftoff(legs)
 
 
 @njit(cache=True)

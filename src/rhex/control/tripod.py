@@ -24,7 +24,9 @@ speed setting of examples/quickstart/sup.rc). WALK runs the clock. A stop
 waits for the next half cycle (one tripod up, the other at mid-stance, as
 WalkMachine's NoCommand event); LOWER then brings every leg to straight down
 in half a cycle, forwards (or back, if that is less than a quarter turn), and
-STAND holds it there.
+STAND holds it there. Start and stop times are a
+:class:`rhex.control.schedule.Schedule`; the six legs' set-point is one
+:class:`rhex.control.servo.ServoGroup`, each leg on its own clock phase.
 
 The hip angle is continuous (not wrapped): each leg tracks the clock's
 unwrapped target, a whole turn further every cycle. The servo is the PD of
@@ -41,26 +43,37 @@ from dataclasses import dataclass
 import numpy as np
 
 from rhex.control.interface import N_LEGS, Controller, Sensors
-from rhex.control.pd import PDServo
+from rhex.control.legs import ALL_LEGS, TRIPOD_A
+from rhex.control.schedule import Schedule
+from rhex.control.servo import ServoBank, ServoGroup
 from rhex.control.state_machine import State, StateMachine
 from rhex.errors import InputError
 from rhex.params import RobotParams
+from rhex.settings import Namer, Settings, setting
 
 TWO_PI = 2.0 * math.pi
-# Legs 1, 3, 5 and 4, 6, 2 (§1.3: fore and aft leg of one side, middle leg of the other); indices 0-5 = legs 1-6.
-TRIPOD_A = np.array([True, False, True, False, True, False])   # legs 1, 3, 5; the other tripod is ~TRIPOD_A
 STATES = ("stand", "lift", "walk", "lower")
 
 
+# The defaults are RHexLib's walk (repository kiik/RHexLib, rhex/WalkMachine.hh: WALK_CPGPERIOD_DFLT 0.53 s,
+# WALK_DUTYFACTOR_DFLT 0.6226, WALK_SWEEPANGLE_DFLT 0.6981 rad, WALK_LEGOFFSET_DFLT -0.15 rad; the same
+# period, duty and sweep are speed setting 2 of examples/quickstart/sup.rc). RHexLib's forward walk turns the
+# legs towards negative angles (rhex/Profiler.cc, forward mode: stance from offset + sweep/2 down to
+# offset - sweep/2, recirculation on to -pi + offset), this package's towards positive ones, so its -0.15 rad
+# is +0.15 rad here: the mid-stance toe 8.6 deg behind the hip. (RHexWalker.cc applies that offset only with
+# its inclination compensation on; examples/*/sup.rc's walk_leg_offset_forward is -0.15 to -0.175 rad.)
 @dataclass(frozen=True)
-class TripodGait:
-    """Buehler-clock parameters (SI: s, 1, rad). ``offset`` is the mid-stance hip angle in this package's
-    convention (0 = straight down, positive = toe behind the hip)."""
+class TripodGait(Settings):
+    """Buehler-clock parameters (SI: s, 1, rad; the defaults are RHexLib's walk). ``offset`` is the mid-stance
+    hip angle in this package's convention (0 = straight down, positive = toe behind the hip)."""
 
-    period: float
-    duty: float
-    sweep: float
-    offset: float
+    period: float = setting(0.53, "s", "clock period (RHexLib's walk_cpg_period)")
+    duty: float = setting(0.6226, "", "duty factor, fraction of the cycle in stance (RHexLib's walk_duty_factor)",
+                          high=1.0, high_open=True)
+    sweep: float = setting(0.6981, "rad", "stance sweep angle (RHexLib's walk_sweep_angle)", edge="deg",
+                           high=TWO_PI, high_open=True)
+    offset: float = setting(0.15, "rad", "mid-stance hip angle, + = toe behind the hip (RHexLib's walk leg offset "
+                            "in this package's sign)", edge="deg", low=-math.pi / 2, high=math.pi / 2, high_open=True)
 
     @property
     def stance_speed(self) -> float:
@@ -72,39 +85,37 @@ class TripodGait:
         """Hip speed through the ``2*pi - sweep`` recirculation, rad/s."""
         return (TWO_PI - self.sweep) / ((1.0 - self.duty) * self.period)
 
-    def check(self, max_hip_speed: float, label: str = "tripod gait ") -> None:
-        """Raise InputError naming the parameter (``label`` + its name, e.g. "--" on the command line) and its
-        allowed range if the legs cannot follow this gait."""
-        for name, value in (("period", self.period), ("duty", self.duty), ("sweep", self.sweep), ("offset", self.offset)):
-            if not math.isfinite(value):
-                raise InputError(f"{label}{name} = {value} is not a finite number")
-        if not self.period > 0.0:
-            raise InputError(f"{label}period = {self.period:g} s is out of range; allowed: > 0 s")
-        if not 0.0 < self.duty < 1.0:
-            raise InputError(f"{label}duty = {self.duty:g} is out of range; allowed: 0 < duty < 1")
+    def check(self, name: Namer) -> None:
+        """The stance must stay below the hips: ``|offset| < pi/2 - sweep/2``."""
+        reach = math.pi / 2 - self.sweep / 2
+        if abs(self.offset) >= reach:
+            raise InputError(f"{name.of('offset')} = {name.show('offset', self.offset)} is out of range; allowed "
+                             f"for {name.of('sweep')} {name.show('sweep', self.sweep)}: |offset| < "
+                             f"{name.show('offset', reach)} (the stance must stay below the hips)")
+
+    def check_speed(self, max_hip_speed: float, name: Namer | None = None) -> None:
+        """Raise InputError naming the parameter and its allowed range if the legs cannot follow this gait at
+        the hips' rated speed ``max_hip_speed`` (rad/s); ``name`` words the message (default "tripod gait
+        period", SI). The ranges of :meth:`validate` are assumed checked."""
+        if name is None:
+            name = Namer(type(self), False, "tripod gait ")
         shortest = TWO_PI / max_hip_speed
         if self.period < shortest:
-            raise InputError(f"{label}period = {self.period:g} s is out of range; allowed: >= {shortest:.4g} s, "
-                             f"one leg turn at the rated hip speed {max_hip_speed:g} rad/s (motor.max_hip_speed, Table 9)")
+            raise InputError(f"{name.of('period')} = {name.show('period', self.period)} is out of range; allowed: "
+                             f">= {shortest:.4g} s, one leg turn at the rated hip speed {max_hip_speed:g} rad/s "
+                             "(motor.max_hip_speed, Table 9)")
         # The stance sweep must leave a recirculation the hip can turn at its rated speed, and be turnable itself.
         low = max(0.0, TWO_PI - max_hip_speed * (1.0 - self.duty) * self.period)
         high = min(TWO_PI, max_hip_speed * self.duty * self.period)
-        allowed = (f"allowed for period {self.period:g} s and duty {self.duty:g}: {math.degrees(low):.4g} to "
-                   f"{math.degrees(high):.4g} deg (rated hip speed {max_hip_speed:g} rad/s, motor.max_hip_speed, "
-                   f"Table 9), and below 360 deg")
-        if not 0.0 < self.sweep < TWO_PI:
-            raise InputError(f"{label}sweep = {math.degrees(self.sweep):.4g} deg is out of range; {allowed}")
+        allowed = (f"allowed at a period of {name.show('period', self.period)} and duty {self.duty:g}: "
+                   f"{name.show('sweep', low)} to {name.show('sweep', high)} (rated hip speed "
+                   f"{max_hip_speed:g} rad/s, motor.max_hip_speed, Table 9), and below {name.show('sweep', TWO_PI)}")
         if self.recirculation_speed > max_hip_speed:
-            raise InputError(f"{label}sweep = {math.degrees(self.sweep):.4g} deg needs a recirculation speed of "
+            raise InputError(f"{name.of('sweep')} = {name.show('sweep', self.sweep)} needs a recirculation speed of "
                              f"{self.recirculation_speed:.4g} rad/s; {allowed}")
         if self.stance_speed > max_hip_speed:
-            raise InputError(f"{label}sweep = {math.degrees(self.sweep):.4g} deg needs a stance speed of "
+            raise InputError(f"{name.of('sweep')} = {name.show('sweep', self.sweep)} needs a stance speed of "
                              f"{self.stance_speed:.4g} rad/s; {allowed}")
-        reach = math.pi / 2 - self.sweep / 2
-        if abs(self.offset) >= reach:
-            raise InputError(f"{label}offset = {math.degrees(self.offset):.4g} deg is out of range; allowed for "
-                             f"sweep {math.degrees(self.sweep):.4g} deg: |offset| < {math.degrees(reach):.4g} deg "
-                             "(the stance must stay below the hips)")
 
     def angle(self, clock: np.ndarray) -> np.ndarray:
         """Unwrapped hip angle (rad) at clock phase ``clock`` (cycles, unwrapped; 0.5 = mid-stance)."""
@@ -125,23 +136,16 @@ class TripodGait:
         return np.where(stance, self.stance_speed, self.recirculation_speed)
 
 
-# RHexLib's default walk (repository kiik/RHexLib, rhex/WalkMachine.hh: WALK_CPGPERIOD_DFLT 0.53 s,
-# WALK_DUTYFACTOR_DFLT 0.6226, WALK_SWEEPANGLE_DFLT 0.6981 rad, WALK_LEGOFFSET_DFLT -0.15 rad; the same
-# period, duty and sweep are speed setting 2 of examples/quickstart/sup.rc). RHexLib's forward walk turns the
-# legs towards negative angles (rhex/Profiler.cc, forward mode: stance from offset + sweep/2 down to
-# offset - sweep/2, recirculation on to -pi + offset), this package's towards positive ones, so its -0.15 rad
-# is +0.15 rad here: the mid-stance toe 8.6 deg behind the hip. (RHexWalker.cc applies that offset only with
-# its inclination compensation on; examples/*/sup.rc's walk_leg_offset_forward is -0.15 to -0.175 rad.)
-RHEXLIB_GAIT = TripodGait(period=0.53, duty=0.6226, sweep=0.6981, offset=0.15)
+RHEXLIB_GAIT = TripodGait()     # RHexLib's default walk (the comment above TripodGait)
 
 
 @dataclass(frozen=True)
-class WalkGains:
-    """PD gains (duty/rad, duty*s/rad; chosen, the pronking controller's stance gains): a middle leg carrying
-    half the weight at 20 deg needs ~1.9 N*m, about 0.3 duty, which kp = 4 /rad reaches at 4 deg of lag."""
+class WalkGains(Settings):
+    """PD gains (chosen, the pronking controller's stance gains): a middle leg carrying half the weight at
+    20 deg needs ~1.9 N*m, about 0.3 duty, which kp = 4 /rad reaches at 4 deg of lag."""
 
-    kp: float = 4.0
-    kd: float = 0.06
+    kp: float = setting(4.0, "1/rad", "duty per rad of lag (chosen, above)")
+    kd: float = setting(0.06, "s/rad", "duty per rad/s of speed error (chosen)", low=0.0, low_open=False)
 
 
 class TripodWalk(Controller):
@@ -153,16 +157,16 @@ class TripodWalk(Controller):
     def __init__(self, params: RobotParams, gait: TripodGait = RHEXLIB_GAIT, *, gains: WalkGains = WalkGains(),
                  start_time: float = 0.2, stop_time: float | None = None):
         super().__init__()
-        gait.check(params.motor.max_hip_speed)
+        gait.validate(prefix="tripod gait ")
+        gait.check_speed(params.motor.max_hip_speed)
         self.gait = gait
-        self.servo = PDServo(gains.kp, gains.kd, back_emf=params.motor.back_emf_constant)
-        self.start_time = start_time
-        self.stop_time = stop_time
+        self.servo = ServoGroup(ALL_LEGS, {"walk": (gains.kp, gains.kd)})   # one set-point, each leg's clock
+        self.servos = ServoBank([self.servo], back_emf=params.motor.back_emf_constant)
+        self.target, self.target_speed = self.servo.target, self.servo.speed
+        self.schedule = Schedule(start_time, stop_time)
         self.transition_time = gait.period / 2
         self.phase0 = np.where(TRIPOD_A, 1.0, 0.5)    # clock phase of each leg when walking starts
         self.base = np.zeros(N_LEGS)                  # each leg's straight-down angle (a whole number of turns)
-        self.target = np.zeros(N_LEGS)
-        self.target_speed = np.zeros(N_LEGS)
         self.ramp_from = np.zeros(N_LEGS)
         self.ramp_to = np.zeros(N_LEGS)
         self.time = 0.0
@@ -185,24 +189,20 @@ class TripodWalk(Controller):
 
     def reset(self, sensors: Sensors) -> None:
         self.base = TWO_PI * np.round(sensors.leg_angle / TWO_PI)
-        self.target = self.base.copy()
+        self.servo.set("walk", self.base)
 
     def step(self, sensors: Sensors) -> np.ndarray:
         self.time = sensors.time
         self.machine.step()
         self.leg_state[:] = self.machine.index
-        return self.servo(sensors.leg_angle, sensors.leg_speed, self.target, self.target_speed, sensors.bus_voltage)
-
-    def stopping(self) -> bool:
-        return self.stop_time is not None and self.time >= self.stop_time
+        return self.servos.duty(sensors)
 
     def settle(self) -> None:
         self.base = TWO_PI * np.round(self.target / TWO_PI)
 
     def standing(self) -> str | None:
-        self.target = self.base.copy()
-        self.target_speed = np.zeros(N_LEGS)
-        return "start" if self.time >= self.start_time and not self.stopping() else None
+        self.servo.set("walk", self.base)
+        return "start" if self.schedule.moving(self.time) else None
 
     def begin_lift(self) -> None:
         self.start_ramp(self.base + self.gait.angle(self.phase0))
@@ -219,8 +219,8 @@ class TripodWalk(Controller):
     def ramping(self) -> str | None:
         """Linear move from ``ramp_from`` to ``ramp_to`` in half a cycle (RHexLib's walk_tripod_time)."""
         u = min((self.time - self.t0) / self.transition_time, 1.0)
-        self.target = self.ramp_from + (self.ramp_to - self.ramp_from) * u
-        self.target_speed = (self.ramp_to - self.ramp_from) / self.transition_time if u < 1.0 else np.zeros(N_LEGS)
+        self.servo.set("walk", self.ramp_from + (self.ramp_to - self.ramp_from) * u,
+                       (self.ramp_to - self.ramp_from) / self.transition_time if u < 1.0 else 0.0)
         return "ready" if u >= 1.0 else None
 
     def begin_walk(self) -> None:
@@ -234,9 +234,8 @@ class TripodWalk(Controller):
 
     def walking(self) -> str | None:
         phase = self.clock()
-        self.target = self.base + self.gait.angle(phase)
-        self.target_speed = self.gait.speed(phase)
+        self.servo.set("walk", self.base + self.gait.angle(phase), self.gait.speed(phase))
         half_cycles = int(math.floor(2.0 * (self.time - self.t0) / self.gait.period))
         crossed = half_cycles > self.half_cycles
         self.half_cycles = half_cycles
-        return "stop" if crossed and self.stopping() else None
+        return "stop" if crossed and self.schedule.stopping(self.time) else None

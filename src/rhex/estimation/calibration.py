@@ -17,7 +17,9 @@ and the removal margin already covers the filter's settling near each change.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from numpy.polynomial import Polynomial
@@ -26,9 +28,7 @@ from scipy import ndimage, signal
 
 from rhex.estimation.calibration_file import AxisFit, GyroCalibration
 from rhex.estimation.gyro_interface import GyroInterface
-from rhex.experiments.statistics import rms
-from rhex.experiments.rotary_stage import RotaryStageLog, StageSettings, run_rotary_stage
-from rhex.sensing.gyro import DEG, GyroUnit
+from rhex.sensing.gyro import DEG
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,16 @@ class CalibrationSettings:
     max_rate_change_rad_s2: float = 50.0 * DEG      # chosen: faster changes than this count as "rapid"
     change_margin_s: float = 0.15                   # chosen: samples this close to a rapid change are removed
     saturation_fraction: float = 0.98               # chosen: samples reported above this fraction of the range are removed
+
+
+class StageSweep(Protocol):
+    """What the fit reads of one rotary-stage sweep (§3.6), one row per sample: the gyro's raw outputs (N, 3), the encoder angle."""
+
+    stage_axis: int                              # gyro axis on the spin axis: 0 x, 1 y, 2 z
+    time_s: NDArray[np.float64]
+    gyro_rate_rad_s: NDArray[np.float64]
+    encoder_angle_rad: NDArray[np.float64]
+    temperature_c: NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,8 +111,12 @@ def steady_samples(reference_rate: NDArray[np.float64], *, sample_period_s: floa
     return ~ndimage.maximum_filter1d(rapid, size=2 * margin + 1)
 
 
+def _rms(values: NDArray[np.float64]) -> float:
+    return float(np.sqrt(np.mean(np.square(values))))
+
+
 def fit_axis(
-    log: RotaryStageLog, *, decoupling_matrix: NDArray[np.float64], full_scale_rad_s: float, settings: CalibrationSettings
+    log: StageSweep, *, decoupling_matrix: NDArray[np.float64], full_scale_rad_s: float, settings: CalibrationSettings
 ) -> tuple[AxisFit, AxisResiduals]:
     """Run §3.6's pipeline on one sweep about ``log.stage_axis``."""
     time = log.time_s
@@ -142,36 +156,34 @@ def fit_axis(
         error_polynomial=tuple(coefficients.tolist()),
         time_shift_s=shift,
         samples_fitted=int(x.size),
-        residual_before_rms_rad_s=rms(error),
+        residual_before_rms_rad_s=_rms(error),
         residual_before_max_rad_s=float(np.max(np.abs(error))),
-        residual_after_rms_rad_s=rms(remaining),
+        residual_after_rms_rad_s=_rms(remaining),
         residual_after_max_rad_s=float(np.max(np.abs(remaining))),
     )
     return fit, AxisResiduals(axis=axis, gyro_rate_rad_s=x, error_before_rad_s=error, error_after_rad_s=remaining)
 
 
-def calibrate_on_rotary_stage(
-    unit: GyroUnit,
+def fit_calibration(
+    sweeps: Sequence[StageSweep],
     *,
-    rng: np.random.Generator,
-    stage: StageSettings = StageSettings(),
+    gyro: str,
+    unit_seed: int,
+    decoupling_matrix: NDArray[np.float64],
+    full_scale_rad_s: float,
     settings: CalibrationSettings = CalibrationSettings(),
 ) -> tuple[GyroCalibration, tuple[AxisResiduals, AxisResiduals, AxisResiduals]]:
-    """Sweep ``unit`` on the stage once per axis (x, y, z) and fit each (§3.6); seeded by ``rng``."""
-    fits, residuals, temperatures = [], [], []
-    for axis in range(3):
-        log = run_rotary_stage(unit, stage_axis=axis, rng=rng, settings=stage)
-        fit, axis_residuals = fit_axis(
-            log, decoupling_matrix=unit.decoupling_matrix, full_scale_rad_s=unit.spec.input_range_rad_s, settings=settings
-        )
-        fits.append(fit)
-        residuals.append(axis_residuals)
-        temperatures.append(log.temperature_c)
-    temperature = np.concatenate(temperatures)
+    """Fit each of one sweep per axis, in the order x, y, z (§3.6), into the calibration of unit ``unit_seed`` of ``gyro``."""
+    if [sweep.stage_axis for sweep in sweeps] != [0, 1, 2]:
+        raise ValueError(f"need one sweep per axis in the order x, y, z, got axes {[sweep.stage_axis for sweep in sweeps]}")
+    fits, residuals = zip(
+        *(fit_axis(sweep, decoupling_matrix=decoupling_matrix, full_scale_rad_s=full_scale_rad_s, settings=settings) for sweep in sweeps)
+    )
+    temperature = np.concatenate([sweep.temperature_c for sweep in sweeps])
     calibration = GyroCalibration(
-        gyro=unit.spec.slug,
-        unit_seed=unit.unit_seed,
-        decoupling_matrix=unit.decoupling_matrix,
+        gyro=gyro,
+        unit_seed=unit_seed,
+        decoupling_matrix=decoupling_matrix,
         axes=(fits[0], fits[1], fits[2]),
         temperature_c=(float(temperature.mean()), float(temperature.min()), float(temperature.max())),
     )

@@ -39,8 +39,8 @@ accelerometer's errors) and re-running the short trials with the same draws:
 a source counts as a reason when removing it halves that axis's RMS error.
 Range saturation is also read straight off the true rates.
 
-Angles are radians inside; the result dictionary reports degrees, in keys
-ending in ``_deg`` or ``_dps``.
+Angles are radians inside; the result reports degrees, in keys ending in
+``_deg`` or ``_dps``. Command: ``rhex attitude-trials`` (:data:`EXPERIMENT`).
 """
 
 from __future__ import annotations
@@ -51,28 +51,27 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from numpy.typing import NDArray
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
-
-from rhex.control import Controller, HoldPosture, Sensors
+from rhex.control import Controller, HoldPosture, RestThenMove
 from rhex.control.pronk import PronkController, RoomCircuit
 from rhex.control.tripod import TripodWalk
+from rhex.errors import InputError
 from rhex.estimation.bias import RestSettings, rest_bias
-from rhex.estimation.calibration import calibrate_on_rotary_stage
 from rhex.estimation.fusion import FusionSettings, fuse
 from rhex.estimation.gyro_interface import GyroInterface
 from rhex.estimation.integrators import integrate_quaternion
 from rhex.estimation.quaternions import dcm_from_quaternion, euler_rpy_from_quaternion
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.rotary_stage import calibrate_on_rotary_stage
 from rhex.experiments.statistics import rms
-from rhex.params import RobotParams
-from rhex.sensing.accelerometer import STANDARD_GRAVITY, AccelerometerUnit, accelerometer_preset
+from rhex.params import LEG_SETS, RobotParams, on_leg_set
+from rhex.sensing.accelerometer import ACCELEROMETER_PRESETS, STANDARD_GRAVITY, AccelerometerUnit, accelerometer_preset
 from rhex.sensing.gyro import DEG, PRESETS, GyroSpec, GyroUnit, gyro_preset
+from rhex.settings import Namer, Settings, setting
 from rhex.simulation import RunLog, Simulation
-from rhex.experiments.figures import save_figure  # noqa: E402
+from rhex.tables import format_table
 
 VARIANTS = ("uncalibrated", "calibrated", "fusion")
 LENGTHS = ("short", "long")
@@ -89,6 +88,8 @@ STOP_MARGIN_S = 2.0         # chosen: gaits stop this long before a trial's end 
 ENVELOPE_S = 1.0            # chosen: error-growth curves keep each second's largest error (a gait's swings inside it)
 HALVING = 0.5               # chosen: a source is a reason when removing it leaves at most half the error
 SOURCES = ("range", "bias", "scale", "dynamics", "noise", "accelerometer")
+MAX_TRIALS = 100            # chosen
+MAX_DURATION_S = 3600.0     # chosen
 
 MotionFactory = Callable[[RobotParams, float, int], Controller]
 """(params, motion duration s, trial seed) -> the controller that moves the robot after the rest."""
@@ -117,30 +118,6 @@ MOTIONS: dict[str, tuple[MotionFactory, str]] = {
     "stand": (_stand, "stand still throughout (bias and noise only)"),
     "tripod": (_tripod, "walk the alternating tripod (RHexLib gait), stopping 2 s before the end"),
 }
-
-
-class RestThenMove(Controller):
-    """Hold every hip straight down for ``rest_s``, then run ``inner`` with its clock starting at zero."""
-
-    def __init__(self, inner: Controller, rest_s: float):
-        super().__init__()
-        self.inner = inner
-        self.rest_s = rest_s
-        self.hold = HoldPosture()
-        self.name = inner.name
-        self.state_names = inner.state_names
-        self.moving = False
-
-    def step(self, sensors: Sensors) -> np.ndarray:
-        if sensors.time < self.rest_s - 1e-9:
-            return self.hold.step(sensors)
-        shifted = dataclasses.replace(sensors, time=sensors.time - self.rest_s)
-        if not self.moving:
-            self.inner.reset(shifted)
-            self.moving = True
-        duty = self.inner.step(shifted)
-        self.leg_state[:] = self.inner.leg_state
-        return duty
 
 
 def room_trial_log(
@@ -175,16 +152,15 @@ class TrialTruth:
     @classmethod
     def from_log(cls, log: RunLog) -> TrialTruth:
         """The truth of a 3D log; MuJoCo's scalar-first (w, x, y, z) attitude becomes scalar-last [x, y, z, w]."""
-        if log.robot.kind != "3d":
-            raise ValueError(f"attitude trials need a 3D run log, not a {log.robot.kind!r} one")
+        if log.robot.kind.planar:
+            raise ValueError(f"attitude trials need a 3D run log, not a {log.robot.kind.name!r} one")
         if log.n < 2:
             raise ValueError("the run log holds fewer than two samples")
-        n = log.n
-        wxyz = log.qpos[:n, 3:7]
+        wxyz, rate, force = log.attitude_quaternion, log.body_rate, log.specific_force
         return cls(
             # the log's IMU row k is sensed at t_k: the mean of rows k and k+1 stands for [t_k, t_(k+1))
-            body_rate_rad_s=0.5 * (log.imu[: n - 1, 0:3] + log.imu[1:n, 0:3]),
-            specific_force_m_s2=0.5 * (log.imu[: n - 1, 3:6] + log.imu[1:n, 3:6]),
+            body_rate_rad_s=0.5 * (rate[:-1] + rate[1:]),
+            specific_force_m_s2=0.5 * (force[:-1] + force[1:]),
             attitude_xyzw=np.column_stack([wxyz[:, 1:4], wxyz[:, 0]]),
             sample_period_s=log.period,
             complete=log.complete,
@@ -192,21 +168,52 @@ class TrialTruth:
 
 
 @dataclass(frozen=True)
-class AttitudeTrialSettings:
-    """The trials of §3.7 and the sensors' identities."""
+class AttitudeTrialSettings(Settings):
+    """The trials of §3.7, the motion, the gyros evaluated and the sensors' identities."""
 
-    trials: int = 10                 # §3.7 "ten one-minute trials"
-    short_s: float = 60.0            # §3.7
-    long_trials: int = 1             # §3.7 "one ten-minute trial"
-    long_s: float = 600.0            # §3.7
-    rest_s: float = REST_S
-    unit_seed: int = 0               # which gyro and accelerometer units
-    seed: int = 0                    # trials, power-ups, noise, calibration sweeps
-    accelerometer: str = "mems-10g"
+    gyro: str = setting("all", "", f"gyro preset ({', '.join(PRESETS)}), several separated by commas, or all (Table 4)",
+                        metavar="NAME|all")
+    trials: int = setting(10, "", "number of short trials (§3.7: ten one-minute trials)", low=1, low_open=False,
+                          high=MAX_TRIALS, metavar="N")
+    duration_short: float = setting(60.0, "s", "motion time of a short trial (§3.7)", high=MAX_DURATION_S)
+    long_trials: int = setting(1, "", "number of long trials (§3.7: one ten-minute trial)", low=1, low_open=False,
+                               high=MAX_TRIALS, cli=False)
+    duration_long: float = setting(600.0, "s", "motion time of a long trial (§3.7)", high=MAX_DURATION_S)
+    rest: float = setting(REST_S, "s", "standing still before the motion (chosen: 0.5 s to settle on the springs, then "
+                          "§3.3's one-second bias average, with margin)", low=RestSettings.min_window_s, low_open=False,
+                          high=60.0, cli=False)
+    controller: str = setting("pronk-room", "", "the motion after the rest; "
+                              + "; ".join(f"{k}: {v[1]}" for k, v in MOTIONS.items()), choices=tuple(sorted(MOTIONS)))
+    accelerometer: str = setting("mems-10g", "", f"accelerometer preset for the fusion ({', '.join(ACCELEROMETER_PRESETS)})",
+                                 metavar="NAME")
+    unit_seed: int = setting(0, "", "which manufactured gyro and accelerometer units", low=0, low_open=False)
+    legs: str | None = setting(None, "", "leg set (default: four-bar, RHex's pronking legs, for the pronking motions; "
+                               "radial for stand and tripod); --params and --set apply on top", choices=tuple(LEG_SETS),
+                               optional=True)
+
+    def check(self, name: Namer) -> None:
+        try:
+            self.gyros()
+        except InputError as exc:
+            raise InputError(f"{name.of('gyro')}: {exc}") from None
+        try:
+            accelerometer_preset(self.accelerometer)
+        except InputError as exc:
+            raise InputError(f"{name.of('accelerometer')}: {exc}") from None
+
+    def gyros(self) -> list[str]:
+        """The preset slugs ``gyro`` names: every Table 4 gyro for "all"."""
+        if self.gyro.strip().lower() == "all":
+            return list(PRESETS)
+        return list(dict.fromkeys(gyro_preset(name).slug for name in self.gyro.split(",")))
+
+    def leg_set(self) -> str:
+        """``legs``, or by default the four-bar legs for the pronking motions and the radial ones otherwise."""
+        return self.legs or ("four-bar" if self.controller.startswith("pronk") else "radial")
 
     def spec_limit_deg(self) -> float:
         """The §3.7 target scaled to the short trial's length: 3° per minute of motion."""
-        return SPEC_DEG_PER_MINUTE * self.short_s / 60.0
+        return SPEC_DEG_PER_MINUTE * self.duration_short / 60.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -346,46 +353,42 @@ def _source_detail(source: str, sensors: _Sensors, saturation: dict, calibration
             f"{100 * accel.scale_factor_error_std:.2g} %, axes σ {accel.misalignment_std_rad / DEG:.2g}°")
 
 
-def attitude_trials(
-    params: RobotParams,
-    *,
-    motion: MotionFactory,
-    gyros: Sequence[str],
-    settings: AttitudeTrialSettings = AttitudeTrialSettings(),
-    motion_name: str = "custom",
-    progress: Callable[[str], None] | None = None,
-) -> tuple[dict, dict]:
-    """Simulate the trials once, then evaluate every gyro in ``gyros`` (preset slugs) on them.
-
-    Returns (result, curves): the JSON-able result (module docstring; degrees)
-    and the error-growth curves for :func:`plot_error_growth`. ``progress`` is
-    called with a short label after each simulated trial and each gyro.
-    """
-    specs = [gyro_preset(slug) for slug in gyros]
+def attitude_trials(params: RobotParams, settings: AttitudeTrialSettings = AttitudeTrialSettings(), *, seed: int = 0,
+                    progress: Progress | None = None) -> AttitudeTrials:
+    """Simulate the trials of ``settings.controller``'s motion once, on ``params`` moved onto
+    ``settings.leg_set()`` (:func:`rhex.params.on_leg_set`), then evaluate every gyro of
+    ``settings.gyros()`` on them; ``seed`` seeds the trials, power-ups, noise and calibration sweeps.
+    ``progress`` counts the simulated trials and the gyros evaluated."""
+    params = on_leg_set(params, settings.leg_set())
+    motion = MOTIONS[settings.controller][0]
+    specs = [gyro_preset(slug) for slug in settings.gyros()]
     accel_unit = AccelerometerUnit.draw(accelerometer_preset(settings.accelerometer), unit_seed=settings.unit_seed)
     counts = {"short": settings.trials, "long": settings.long_trials}
-    durations = {"short": settings.short_s, "long": settings.long_s}
+    durations = {"short": settings.duration_short, "long": settings.duration_long}
+    steps, total = 0, settings.trials + settings.long_trials + len(specs)
     truths: dict[str, list[TrialTruth]] = {length: [] for length in LENGTHS}
     trial_rows: dict[str, list[dict]] = {length: [] for length in LENGTHS}
     for li, length in enumerate(LENGTHS):
         for i in range(counts[length]):
-            trial_seed = settings.seed * 100_000 + li * 10_000 + i
-            log = room_trial_log(params, durations[length], trial_seed, controller_factory=motion, rest_s=settings.rest_s)
+            trial_seed = seed * 100_000 + li * 10_000 + i
+            log = room_trial_log(params, durations[length], trial_seed, controller_factory=motion, rest_s=settings.rest)
             truth = TrialTruth.from_log(log)
             truths[length].append(truth)
+            pose = log.body_pose()
             trial_rows[length].append({
                 "trial": i + 1, "seed": trial_seed, "duration_s": durations[length], "complete": truth.complete,
                 "failure": None if log.failure is None else str(log.failure),
                 "peak_rate_dps": (np.abs(truth.body_rate_rad_s).max(axis=0) / DEG).tolist(),
                 "peak_specific_force_g": float(np.linalg.norm(truth.specific_force_m_s2, axis=1).max() / params.sim.gravity),
-                "distance_m": float(np.hypot(*(log.qpos[log.n - 1, 0:2] - log.qpos[0, 0:2]))),
+                "distance_m": float(np.hypot(pose["x_m"][-1] - pose["x_m"][0], pose["y_m"][-1] - pose["y_m"][0])),
             })
+            steps += 1
             if progress is not None:
-                progress(f"{length} trial {i + 1}")
+                progress(steps, total)
     # Random streams: [seed, 1, length, trial, gyro] gyro power-ups, [seed, 2, length, trial] accelerometer,
     # [seed, 3, unit, gyro] calibration sweeps.
     forces = {length: [accel_unit.measure(t.specific_force_m_s2, sample_rate_hz=1.0 / t.sample_period_s,
-                                          rng=np.random.default_rng([settings.seed, 2, li, i]))
+                                          rng=np.random.default_rng([seed, 2, li, i]))
                        for i, t in enumerate(truths[length])]
               for li, length in enumerate(LENGTHS)}
 
@@ -404,10 +407,10 @@ def attitude_trials(
     for spec in specs:
         gi = list(PRESETS).index(spec.slug)   # the gyro's own random stream, whichever others are evaluated
         unit = GyroUnit.draw(spec, unit_seed=settings.unit_seed)
-        calibration, _ = calibrate_on_rotary_stage(unit, rng=np.random.default_rng([settings.seed, 3, settings.unit_seed, gi]))
+        calibration, _ = calibrate_on_rotary_stage(unit, rng=np.random.default_rng([seed, 3, settings.unit_seed, gi]))
         sensors = _Sensors(unit=unit, calibrated=GyroInterface.from_calibration(calibration), accelerometer=accel_unit,
                            fusion=FusionSettings.for_sensors(spec, accel_unit.spec, gravity_m_s2=params.sim.gravity),
-                           rest=RestSettings(search_s=settings.rest_s))
+                           rest=RestSettings(search_s=settings.rest))
         calibration_rms = rms([fit.residual_after_rms_rad_s for fit in calibration.axes])
         gyro_result: dict = {"name": spec.name, "unit_seed": settings.unit_seed,
                              "calibration_residual_rms_dps": calibration_rms / DEG, "saturation": {}}
@@ -420,7 +423,7 @@ def attitude_trials(
                 continue
             gyro_result["saturation"][length] = _saturation(truths[length], spec.input_range_rad_s)
             for i, truth in enumerate(truths[length]):
-                estimates, accepted = _estimates(truth, sensors, forces[length][i], (settings.seed, 1, li, i, gi))
+                estimates, accepted = _estimates(truth, sensors, forces[length][i], (seed, 1, li, i, gi))
                 acceptance[length].append(accepted)
                 for variant in VARIANTS:
                     errors = attitude_errors(estimates[variant], truth.attitude_xyzw)
@@ -440,23 +443,91 @@ def attitude_trials(
                     summary["gravity_acceptance"] = float(np.mean(acceptance[length]))
             gyro_result[variant] = entry
         _add_failure_reasons(gyro_result, truths["short"], forces["short"], sensors, calibration_rms, limit,
-                             lambda i, gi=gi: (settings.seed, 1, 0, i, gi))
+                             lambda i, gi=gi: (seed, 1, 0, i, gi))
         results[spec.slug] = gyro_result
+        steps += 1
         if progress is not None:
-            progress(f"gyro {spec.slug}")
+            progress(steps, total)
+    return AttitudeTrials(settings=settings, seed=seed, trials=trial_rows, reference=reference, gyros=results,
+                          curves=curves)
 
-    result = {
-        "motion": motion_name,
-        "settings": dataclasses.asdict(settings),
-        "spec_limit_deg": settings.spec_limit_deg(),
-        "thesis_table5": TABLE5,
-        "trials": trial_rows,
-        "reference": reference,
-        "gyros": results,
-        "yaw_note": ("yaw is unobservable from gravity; without a magnetometer the fusion's yaw drifts as the calibrated "
-                     "integration's does"),
-    }
-    return result, curves
+
+YAW_NOTE = "yaw is unobservable from gravity; without a magnetometer the fusion's yaw drifts as the calibrated integration's does"
+COLUMNS = (("gyro", "variant") + tuple(f"{axis}_{length}_rms_deg" for length in LENGTHS for axis in ("pitch", "yaw", "roll", "tilt"))
+           + ("pitch_long_max_deg", "meets_spec", "failure_reasons"))
+
+
+@dataclass
+class AttitudeTrials(Result):
+    """Per gyro and variant, Table 5's statistics over the short and long trials and why a variant misses §3.7's
+    target; the trials themselves, the true-rate reference, and the error-growth curves of the figure."""
+
+    settings: AttitudeTrialSettings
+    seed: int
+    trials: dict[str, list[dict]]        # per length, one row per simulated trial
+    reference: dict[str, dict]           # per length, the true rates integrated
+    gyros: dict[str, dict]               # per gyro slug: its variants' statistics, saturation and calibration
+    curves: dict[str, dict] = field(repr=False)   # per gyro and length: each second's largest error, rad
+
+    stem = "attitude_trials"
+    title = "Attitude trials (§3.7, Table 5)"
+    columns = COLUMNS
+
+    def to_json(self) -> dict:
+        s = self.settings
+        return {
+            "motion": s.controller,
+            "settings": {"trials": s.trials, "short_s": s.duration_short, "long_trials": s.long_trials,
+                         "long_s": s.duration_long, "rest_s": s.rest, "unit_seed": s.unit_seed, "seed": self.seed,
+                         "accelerometer": accelerometer_preset(s.accelerometer).slug},
+            "spec_limit_deg": s.spec_limit_deg(),
+            "thesis_table5": TABLE5,
+            "trials": self.trials,
+            "reference": self.reference,
+            "gyros": self.gyros,
+            "yaw_note": YAW_NOTE,
+        }
+
+    def rows(self) -> list[dict]:
+        """One row per gyro and variant: the RMS final errors (deg), the long trial's largest pitch error, the verdict."""
+        rows = []
+        for slug, gyro in self.gyros.items():
+            for variant in VARIANTS:
+                entry = gyro[variant]
+                row = {"gyro": slug, "variant": variant, "meets_spec": entry["meets_spec"],
+                       "failure_reasons": " | ".join(entry["failure_reasons"])}
+                for length in LENGTHS:
+                    for axis in MEASURES:
+                        row[f"{axis}_{length}_rms_deg"] = entry[length][f"{axis}_rms_deg"]
+                row["pitch_long_max_deg"] = entry["long"]["pitch_max_deg"]
+                rows.append(row)
+        return rows
+
+    def report(self) -> str:
+        s = self.settings
+        short, long = f"{s.duration_short:g} s", f"{s.duration_long:g} s"
+        title = (f"Attitude trials ({s.controller}; {s.trials} x {short} and {s.long_trials} x {long}): RMS over trials "
+                 f"of the final error (deg); short/long = {short}/{long}")
+        rows = self.rows()
+        lines = [format_table(rows, COLUMNS[:-1], title=title),
+                 f"Table 5 (VG941-3D, pronking): pitch {TABLE5['short']['pitch_rms_deg']} / yaw {TABLE5['short']['yaw_rms_deg']} "
+                 f"deg over 1 min, {TABLE5['long']['pitch_rms_deg']} / {TABLE5['long']['yaw_rms_deg']} deg over 10 min. True "
+                 "rates integrated: " + ", ".join(f"{length} pitch {self.reference[length]['pitch_rms_deg']:.3f} deg"
+                                                  for length in LENGTHS),
+                 f"target: {s.spec_limit_deg():.3g} deg over {short} (§3.7: 3 deg per minute). {YAW_NOTE}."]
+        lines += [f"  {row['gyro']} {row['variant']}: {reason}"
+                  for row in rows for reason in (row["failure_reasons"].split(" | ") if row["failure_reasons"] else [])]
+        return "\n".join(lines)
+
+    def figures(self, out: Path | None) -> list[Path]:
+        if out is None:
+            return []
+        from rhex.plotting.attitude import plot_error_growth
+
+        path = out / "error_growth.png"
+        plot_error_growth(self.curves, path, title=f"Attitude error growth, {self.settings.controller}, "
+                                                   f"{self.settings.duration_long:g} s trial (dashed: §3.7's 3°)")
+        return [path]
 
 
 def _add_failure_reasons(gyro_result: dict, truths: Sequence[TrialTruth], forces: Sequence[NDArray[np.float64]],
@@ -506,21 +577,12 @@ def _add_failure_reasons(gyro_result: dict, truths: Sequence[TrialTruth], forces
         gyro_result[variant]["failure_reasons"] = reasons
 
 
-def plot_error_growth(curves: dict, path: Path, *, length: str = "long", title: str = "") -> None:
-    """Each second's largest |pitch| and |yaw| error in the first trial of ``length``, one column per gyro (PNG, degrees)."""
-    slugs = [s for s in curves if length in curves[s]]
-    fig, axes = plt.subplots(2, max(1, len(slugs)), figsize=(4.0 * max(1, len(slugs)), 6.0), sharex=True, squeeze=False)
-    for column, slug in enumerate(slugs):
-        data = curves[slug][length]
-        for row, axis in ((0, 1), (1, 2)):
-            ax = axes[row, column]
-            for variant in VARIANTS:
-                ax.semilogy(data["time_s"], np.maximum(data[variant][:, axis] / DEG, 1e-4), lw=0.8, label=variant)
-            ax.axhline(SPEC_DEG_PER_MINUTE, color="k", lw=0.6, ls="--")
-            ax.set_ylim(1e-3, 360.0)
-            ax.set_title(f"{slug}: largest |{AXES[axis]} error| each {ENVELOPE_S:g} s", fontsize="medium")
-            ax.set_xlabel("time (s)")
-            ax.set_ylabel("error (deg)")
-    axes[0, 0].legend(fontsize="small")
-    fig.suptitle(title or f"Attitude error growth, first {length} trial (dashed: §3.7's 3°)")
-    save_figure(fig, path, dpi=100)
+EXPERIMENT = register(Experiment(
+    name="attitude-trials", help="§3.7's attitude trials (Table 5) for each gyro: uncalibrated, calibrated, fused",
+    description="Simulate the §3.7 trials on the 3D model (a rest, then the chosen motion; ten one-minute trials and "
+                "one ten-minute trial by default) and estimate the attitude with each Table 4 gyro: raw rates, rates "
+                "through the rotary-stage calibration (§3.5-3.6), and the calibrated gyro fused with an accelerometer "
+                "(Kalman filter, §3.8). Prints the RMS over trials of the final pitch, yaw and roll errors against the "
+                "simulation's true attitude (degrees, as Table 5) and why a variant misses §3.7's 3 degrees per minute; "
+                "writes attitude_trials.json, attitude_trials.csv and error_growth.png to --out.",
+    settings=AttitudeTrialSettings, run=attitude_trials, out="runs/attitude-trials", progress="step"))

@@ -26,6 +26,8 @@ on a Buehler clock, §1.3, Fig. 3) with its defaults on the 3D model.
 Pronking: ``rhex.control.pronk.PronkController(params)`` with its defaults on
 the sagittal model, on the pronking run's own parameters (RHex pronked on its
 four-bar legs, ch. 6). Both start standing and are under way by ANALYSIS_START.
+
+Command: ``rhex current validate`` (:data:`EXPERIMENT`).
 """
 
 from __future__ import annotations
@@ -34,21 +36,19 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rhex.control.interface import Controller  # noqa: E402
-from rhex.control.pronk import PronkController  # noqa: E402
-from rhex.control.tripod import TripodWalk  # noqa: E402
-from rhex.estimation.motor_current import MotorCurrentEstimator  # noqa: E402
-from rhex.experiments.statistics import rms  # noqa: E402
-from rhex.params import LEG_SETS, RobotParams  # noqa: E402
-from rhex.sensing.current_sensor import HallCurrentSensor, HallSensorSpec  # noqa: E402
-from rhex.simulation import RunLog, Simulation  # noqa: E402
-from rhex.experiments.figures import save_figure  # noqa: E402
+from rhex.control.interface import Controller
+from rhex.control.pronk import PronkController
+from rhex.control.tripod import TripodWalk
+from rhex.estimation.motor_current import MotorCurrentEstimator
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.statistics import rms
+from rhex.params import LEG_SETS, RobotParams, on_leg_set
+from rhex.sensing.current_sensor import HallCurrentSensor, HallSensorSpec
+from rhex.settings import Settings, setting
+from rhex.simulation import RunLog, Simulation
+from rhex.tables import format_table
 
 # §2.3: RMS error 0.68 A = 6.8 % FS walking, 0.87 A = 8.7 % FS pronking; regression coefficient
 # "between 0.8 and 0.82" for both runs; after correction 0.57 A = 5.7 % and 0.75 A = 7.5 %.
@@ -59,7 +59,8 @@ THESIS = {
                  "rms_error_corrected_pct_fs": 7.5},
 }
 ANALYSIS_START = 1.0     # s (chosen): both controllers leave standing at 0.2 s and are in their gait within 0.5 s
-FIGURE_WINDOW = 1.0      # s of leg 1 on the time plots (chosen: a few strides, like Fig. 8-11)
+MIN_DURATION = ANALYSIS_START + 0.5    # s: at least half a second of gait to analyse
+MAX_DURATION = 600.0     # s (chosen)
 
 # model kind and controller class (built with the parameters) of each run
 RUNS: dict[str, tuple[str, type[Controller]]] = {"walking": ("3d", TripodWalk), "pronking": ("sagittal", PronkController)}
@@ -79,8 +80,7 @@ def record_runs(params: dict[str, RobotParams], duration: float, seed: int,
 def turned_hip_speed(log: RunLog) -> np.ndarray:
     """(n - 1, 6) each motor's hip speed over every period, the angle it turned / the period, rad/s: the speed
     the plant's back-EMF saw (its substeps end at the speeds whose mean this is)."""
-    rob = log.robot
-    return np.diff(log.qpos[: log.n][:, rob.motor_hip_qpos], axis=0) / log.period
+    return np.diff(log.hip_angle, axis=0) / log.period
 
 
 def plant_input_estimate(log: RunLog, params: RobotParams) -> np.ndarray:
@@ -169,7 +169,7 @@ def analyse_run(name: str, log: RunLog, params: RobotParams, sensor: HallCurrent
     fit = current_fit(estimate[w], measured[w], full_scale)
     error, current = (estimate - measured)[w].ravel(), true[w].ravel()
     summary = {
-        "run": name, "model": log.robot.kind, "controller": RUNS[name][1].name, "complete": log.complete,
+        "run": name, "model": log.robot.kind.name, "controller": RUNS[name][1].name, "complete": log.complete,
         "failure": None if log.complete else str(log.failure),
         "analysis_window_s": [w.start * log.period, w.stop * log.period],
         "samples": int(error.size),
@@ -186,17 +186,103 @@ def analyse_run(name: str, log: RunLog, params: RobotParams, sensor: HallCurrent
     return RunAnalysis(name, summary, log.time[: n - 1][w], true[w], measured[w], estimate[w])
 
 
-def current_validation(params: RobotParams, duration: float = 5.0, seed: int = 0,
-                       progress: Callable[[float], None] | None = None, *, pronk_params: RobotParams | None = None
-                       ) -> tuple[dict[str, RunAnalysis], dict[str, RunLog]]:
-    """Both runs (the pronk on ``pronk_params``, default ``params`` on the four-bar legs), recorded and
-    analysed; each run's sensors draw from their own seeded stream."""
-    runs = {"walking": params,
-            "pronking": params.with_overrides(LEG_SETS["four-bar"]) if pronk_params is None else pronk_params}
-    logs = record_runs(runs, duration, seed, progress)
+@dataclass(frozen=True)
+class CurrentSettings(Settings):
+    """The two runs of §2.3's comparison."""
+
+    duration: float = setting(5.0, "s", f"simulated time of each run (the first {ANALYSIS_START:g} s are start-up; "
+                              "chosen: a few seconds of each gait, as Fig. 8-11)", low=MIN_DURATION, low_open=False,
+                              high=MAX_DURATION)
+    legs: str = setting("four-bar", "", "leg set of the pronking run (four-bar: RHex's pronking legs, ch. 6; radial: "
+                        "Table 9 as read); the walking run uses the radial legs; --params and --set apply on top",
+                        choices=tuple(LEG_SETS))
+
+
+def current_validation(params: RobotParams, settings: CurrentSettings = CurrentSettings(), *, seed: int = 0,
+                       progress: Progress | None = None) -> CurrentValidation:
+    """Both runs, recorded and analysed: the walk on ``params``' radial legs, the pronk on ``settings.legs``
+    (:func:`rhex.params.on_leg_set`); each run's sensors draw from their own seeded stream."""
+    runs = {"walking": on_leg_set(params, "radial"), "pronking": on_leg_set(params, settings.legs)}
+    total = len(runs) * settings.duration
+    logs = record_runs(runs, settings.duration, seed, None if progress is None else (lambda t: progress(t, total)))
     analyses = {name: analyse_run(name, log, runs[name], HallCurrentSensor(rng=np.random.default_rng([seed, i])))
                 for i, (name, log) in enumerate(logs.items())}
-    return analyses, logs
+    return CurrentValidation(runs=analyses, failures=[f"{name}: {log.failure}" for name, log in logs.items()
+                                                      if not log.complete],
+                             seed=seed, duration=settings.duration, full_scale=params.drive.continuous_current)
+
+
+COLUMNS = (
+    "run", "model", "RMS error (A)", "RMS error (% FS)", "thesis (% FS)", "coefficient a", "thesis a",
+    "corrected (% FS)", "thesis corrected (% FS)", "corr(error, I)", "error/I slope", "RMS current (A)",
+)
+BUDGET_COLUMNS = (
+    "run", "Eq. 10 on plant inputs (A)", "+ encoder speed (A)",
+    "+ measured V_s (A)", "Hall sensor alone (A)", "total (A)",
+)
+BUDGET_KEYS = ("eq10_on_plant_inputs", "with_encoder_speed", "with_measured_bus_voltage", "hall_sensor_alone", "total")
+
+
+@dataclass
+class CurrentValidation(Result):
+    """Per run, Eq. 10 against the Hall sensor beside §2.3's figures, and its error budget; Fig. 8-12."""
+
+    runs: dict[str, RunAnalysis]
+    failures: list[str]          # "run: why" of each run that stopped early
+    seed: int
+    duration: float              # s
+    full_scale: float            # A, the drive's continuous current (§2.3's FS)
+
+    stem = "current_validation"
+    title = "Eq. 10 against the Hall sensor (§2.3); error = estimate - measured"
+    columns = COLUMNS + BUDGET_COLUMNS[1:]
+
+    def to_json(self) -> dict:
+        return {**{name: a.summary for name, a in self.runs.items()}, "sensor": sensor_summary(),
+                "settings": {"duration_s": self.duration, "seed": self.seed, "analysis_start_s": ANALYSIS_START,
+                             "full_scale_a": self.full_scale}}
+
+    def fit_rows(self) -> list[dict]:
+        """One row per run: the §2.3 figures beside the thesis's."""
+        return [_fit_row(a.summary) for a in self.runs.values()]
+
+    def budget_rows(self) -> list[dict]:
+        """One row per run: the RMS error as Eq. 10's inputs move from the plant's to the robot's."""
+        return [{"run": a.name, **dict(zip(BUDGET_COLUMNS[1:], (a.summary["error_budget_a"][k] for k in BUDGET_KEYS)))}
+                for a in self.runs.values()]
+
+    def rows(self) -> list[dict]:
+        return [{**fit, **budget} for fit, budget in zip(self.fit_rows(), self.budget_rows())]
+
+    def report(self) -> str:
+        return "\n\n".join([
+            format_table(self.fit_rows(), COLUMNS, title=f"{self.title}, FS = {self.full_scale:g} A"),
+            format_table(self.budget_rows(), BUDGET_COLUMNS,
+                         title="Error budget: RMS error (A) as Eq. 10's inputs move from the plant's to the robot's")])
+
+    def figures(self, out: Path | None) -> list[Path]:
+        if out is None:
+            return []
+        from rhex.plotting.current import write_figures
+
+        return write_figures(self.runs, out, self.seed)
+
+    def status(self) -> tuple[int, str | None]:
+        if self.failures:
+            return 1, f"{'; '.join(self.failures)}; the figures cover the partial runs"
+        return 0, None
+
+
+def _fit_row(s: dict) -> dict:
+    t = s["thesis"]
+    low, high = t["regression_coefficient"]
+    return {
+        "run": s["run"], "model": s["model"], "RMS error (A)": s["rms_error_a"], "RMS error (% FS)": s["rms_error_pct_fs"],
+        "thesis (% FS)": t["rms_error_pct_fs"], "coefficient a": s["regression_coefficient"],
+        "thesis a": f"{low:g}-{high:g}", "corrected (% FS)": s["rms_error_corrected_pct_fs"],
+        "thesis corrected (% FS)": t["rms_error_corrected_pct_fs"], "corr(error, I)": s["error_current_correlation"],
+        "error/I slope": s["error_current_slope"], "RMS current (A)": s["rms_current_a"],
+    }
 
 
 def sensor_summary(spec: HallSensorSpec = HallSensorSpec()) -> dict:
@@ -210,101 +296,13 @@ def sensor_summary(spec: HallSensorSpec = HallSensorSpec()) -> dict:
     }
 
 
-# --- figures (PNG; like Fig. 8-12) ------------------------------------------------------------------------------
-
-def write_figures(analyses: dict[str, RunAnalysis], out: Path, seed: int) -> list[str]:
-    """Fig. 8-11 per run and Fig. 12 for the sensor; returns the file names written."""
-    out.mkdir(parents=True, exist_ok=True)
-    names = []
-    for a in analyses.values():
-        for suffix, draw in (("currents", _currents_figure), ("error_vs_current", _error_figure),
-                             ("corrected", _corrected_figure)):
-            path = out / f"{a.name}_{suffix}.png"
-            draw(a, path)
-            names.append(path.name)
-    _sensor_figure(out / "sensor_noise.png", np.random.default_rng([seed, len(analyses)]))
-    names.append("sensor_noise.png")
-    return names
-
-
-def _window(a: RunAnalysis) -> slice:
-    return slice(0, int(np.searchsorted(a.time, a.time[0] + FIGURE_WINDOW))) if a.time.size else slice(0, 0)
-
-
-def _currents_figure(a: RunAnalysis, path: Path) -> None:
-    """Fig. 8/9: leg 1's measured current and Eq. 10's estimate against time."""
-    k = _window(a)
-    fig, ax = plt.subplots(figsize=(9, 4))
-    ax.plot(a.time[k], a.true[k, 0], color="0.7", lw=2.5, label="plant (true mean)")
-    ax.plot(a.time[k], a.measured[k, 0], lw=0.8, label="Hall sensor (measured)")
-    ax.plot(a.time[k], a.estimate[k, 0], lw=1.0, label="Eq. 10 estimate")
-    s = a.summary
-    ax.set_title(f"{a.name}, leg 1: RMS error {s['rms_error_a']:.2f} A = {s['rms_error_pct_fs']:.1f} % FS "
-                 f"(all legs; thesis {s['thesis']['rms_error_pct_fs']} %), cf. Fig. {8 if a.name == 'walking' else 9}")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("motor current (A)")
-    ax.legend(fontsize="small")
-    save_figure(fig, path)
-
-
-def _error_figure(a: RunAnalysis, path: Path) -> None:
-    """Error against measured current, all legs, with the fitted line."""
-    s = a.summary
-    m, error = a.measured.ravel(), (a.estimate - a.measured).ravel()
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    ax.plot(m, error, ".", ms=1.5, alpha=0.3, rasterized=True)
-    if m.size > 1:
-        line = np.array([m.min(), m.max()])
-        intercept = float(np.mean(error) - s["error_current_slope"] * np.mean(m))
-        ax.plot(line, intercept + s["error_current_slope"] * line, "k-",
-                label=f"slope {s['error_current_slope']:.3f} A/A, r = {s['error_current_correlation']:.2f}")
-        ax.legend(fontsize="small")
-    ax.axhline(0.0, color="0.5", lw=0.5)
-    ax.set_xlabel("measured current (A)")
-    ax.set_ylabel("estimate - measured (A)")
-    ax.set_title(f"{a.name}: error against current (§2.3)")
-    save_figure(fig, path)
-
-
-def _corrected_figure(a: RunAnalysis, path: Path) -> None:
-    """Fig. 10/11: measured against estimate with the fitted coefficient, and leg 1 before and after correction."""
-    s = a.summary
-    coef = s["regression_coefficient"]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [1, 1.6]})
-    e, m = a.estimate.ravel(), a.measured.ravel()
-    ax1.plot(e, m, ".", ms=1.5, alpha=0.3, rasterized=True)
-    if e.size:
-        line = np.array([e.min(), e.max()])
-        ax1.plot(line, line, "k--", lw=0.8, label="measured = estimate")
-        ax1.plot(line, coef * line, "r-", lw=1.0, label=f"measured = {coef:.3f} x estimate")
-        ax1.legend(fontsize="small")
-    ax1.set_xlabel("Eq. 10 estimate (A)")
-    ax1.set_ylabel("measured (A)")
-    k = _window(a)
-    ax2.plot(a.time[k], a.measured[k, 0], lw=0.8, label="measured")
-    ax2.plot(a.time[k], coef * a.estimate[k, 0], lw=1.0, label=f"{coef:.3f} x estimate")
-    ax2.set_xlabel("time (s)")
-    ax2.set_ylabel("leg 1 motor current (A)")
-    ax2.legend(fontsize="small")
-    fig.suptitle(f"{a.name}: RMS error {s['rms_error_pct_fs']:.1f} % FS before, {s['rms_error_corrected_pct_fs']:.1f} % "
-                 f"after correction (thesis {s['thesis']['rms_error_pct_fs']} / "
-                 f"{s['thesis']['rms_error_corrected_pct_fs']} %), cf. Fig. {10 if a.name == 'walking' else 11}")
-    save_figure(fig, path)
-
-
-def _sensor_figure(path: Path, rng: np.random.Generator, spec: HallSensorSpec = HallSensorSpec()) -> None:
-    """Fig. 12: one second of the sensor measuring a constant 5.0 A."""
-    t = np.arange(1000) * 1e-3
-    reading = HallCurrentSensor(spec, rng=rng).measure(np.full(t.size, spec.reference_current))
-    noise = rms(reading - spec.reference_current)
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(t, reading, lw=0.6, label="sensor reading")
-    ax.axhline(spec.reference_current, color="k", lw=1.0, label=f"{spec.reference_current:.1f} A source")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("measured current (A)")
-    ax.set_title(f"Hall sensor at a constant {spec.reference_current:.1f} A: {noise:.3f} A RMS "
-                 f"(thesis up to {spec.noise_at_reference} A, Fig. 12)")
-    ax.legend(fontsize="small")
-    save_figure(fig, path)
-
-
+EXPERIMENT = register(Experiment(
+    name="current validate", help="walk and pronk, compare Eq. 10 with a Hall sensor: RMS error, regression, Fig. 8-12",
+    description="Record a tripod walk (3D model) and a pronk (sagittal model), measure every motor's current with a "
+                "simulated Honeywell CSLB1AD Hall sensor (0.32 A RMS at 5 A, Fig. 12) and compare it with Eq. 10 "
+                "computed from the logged duty, measured bus voltage and encoder speed (§2.3). Prints, per run, the "
+                "RMS error (A, % of the 10 A full scale), the regression coefficient of measured on estimate and the "
+                "corrected error beside the thesis's, and an error budget; writes current_validation.csv, "
+                "current_validation.json and the figures (PNG) of Fig. 8-12.",
+    settings=CurrentSettings, run=current_validation, out="runs/current", progress="s",
+    epilog="exit status 1: a run stopped early (the figures cover the partial runs)"))

@@ -14,32 +14,50 @@ The default, 25 +- 5 cm, is a short drop whose gravity correction is small.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from rhex.control import Controller, HoldPosture
 from rhex.control.pronk import FRONT, TABLE7_BACK, TABLE7_FRONT, PronkController
-from rhex.errors import ExperimentFailed
+from rhex.errors import ExperimentFailed, InputError
+from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import crossing_time
 from rhex.experiments.statistics import mean_std
 from rhex.model.robot import END_STOP_MARGIN
-from rhex.model import slip
+from rhex.model import MODEL_KINDS, slip
 from rhex.params import RobotParams
-from rhex.simulation import InitialState, RunLog, Simulation
+from rhex.settings import Namer, Settings, setting
+from rhex.simulation import BodyState, InitialState, RunLog, Simulation
 
 TABLE8_STANCE_MS = (83, 94, 82, 84, 88, 86, 84, 83, 83, 84)  # Table 8, stance time per trial (ms)
 
 
 @dataclass(frozen=True)
-class DropSettings:
-    drops: int = 10
-    height: float = 0.25            # m, toes' lowest point above the floor at release
-    height_spread: float = 0.05     # m, uniform +- spread between drops
-    pitch_spread: float = math.radians(0.5)  # rad, uniform +- spread of the release pitch
-    leg_angle: float = 0.0          # rad, hips held here (0 = straight down)
-    seed: int = 0
+class DropSettings(Settings):
+    """The drops: how many, from how high, and what holds the legs."""
+
+    drops: int = setting(10, "", "number of drops (Table 8: 10)", low=1, low_open=False, high=1000)
+    height: float = setting(0.25, "m", "release height of the toes' lowest point above the floor", edge="cm",
+                            low=0.01, low_open=False, high=1.0)
+    height_spread: float = setting(0.05, "m", "uniform +- variation of the height between drops (chosen: a hand-held "
+                                   "drop)", edge="cm", low=0.0, low_open=False)
+    pitch_spread: float = setting(math.radians(0.5), "rad", "uniform +- spread of the release pitch (chosen)",
+                                  edge="deg", low=0.0, low_open=False, high=math.radians(10), cli=False)
+    leg_angle: float | None = setting(None, "rad", "hip angle held, 0 = straight down (default 0; --controller hold only)",
+                                      edge="deg", low=-math.radians(30), low_open=False, high=math.radians(30),
+                                      optional=True)
+    model: str = setting("sagittal", "", "sagittal-plane (§4.9) or full 3D model", choices=MODEL_KINDS)
+    controller: str = setting("hold", "", "hold: hips held at --leg-angle (Table 8); pronk: the pronking controller "
+                              "lands and protracts (legs at the Table 7 touchdown angles)", choices=("hold", "pronk"))
+
+    def check(self, name: Namer) -> None:
+        if self.height_spread >= self.height:
+            raise InputError(f"{name.of('height_spread')} = {name.show('height_spread', self.height_spread)} is out of "
+                             f"range; allowed: 0 to below {name.of('height')}")
+        if self.leg_angle is not None and self.controller != "hold":
+            raise InputError(f"{name.of('leg_angle')} is for {name.of('controller')} hold; the pronking controller "
+                             "lands at the Table 7 touchdown angles")
 
 
 @dataclass(frozen=True)
@@ -92,11 +110,10 @@ def drop_log(sim: Simulation, controller: Controller, *, height: float, leg_angl
     ``leg_angle`` (rad, one or per model leg) and the given velocity (m/s, vertical <= 0); the run stops
     ``linger`` s after the toes last left the floor, or ``max_stance`` s after the fall."""
     p = sim.params
-    toe_geoms, r = sim.robot.toe_geoms, p.leg.toe_radius
     state = {"landed": False, "left": None}
 
-    def stop(data, t: float) -> bool:
-        touching = bool(np.any(data.geom_xpos[toe_geoms, 2] - r <= 0.0))
+    def stop(body: BodyState, t: float) -> bool:
+        touching = bool(np.any(body.toe_clearance <= 0.0))
         state["landed"] |= touching
         if touching:
             state["left"] = None
@@ -122,27 +139,25 @@ def run_drop(sim: Simulation, controller: Controller, *, height: float, pitch: f
     return Drop(height, pitch, touchdown, liftoff), log
 
 
-def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, kind: str = "sagittal",
-              controller: str = "hold", progress: Callable[[int], None] | None = None) -> dict:
+def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, seed: int = 0,
+              progress: Progress | None = None) -> DropResult:
     """Run the drops and compare their stance time with Eq. 20, the damped model (radial legs) and Table 8.
 
-    ``controller``: "hold" keeps the hips at ``settings.leg_angle``; "pronk" drops the robot with the
-    pronking controller in flight, legs at the Table 7 touchdown angles, so the stance is its
+    ``settings.controller``: "hold" keeps the hips at ``settings.leg_angle``; "pronk" drops the robot with
+    the pronking controller in flight, legs at the Table 7 touchdown angles, so the stance is its
     detected touchdown and two-speed protraction (§4.5)."""
-    rng = np.random.default_rng(settings.seed)
-    sim = Simulation(params, kind, seed=settings.seed)
-    if controller == "pronk":
+    rng = np.random.default_rng(seed)
+    sim = Simulation(params, settings.model, seed=seed)
+    if settings.controller == "pronk":
         leg_angle = pronk_touchdown_angles(sim.robot)
 
         def factory() -> Controller:
             return PronkController(params, airborne=True)
-    elif controller == "hold":
-        leg_angle = settings.leg_angle
+    else:
+        leg_angle = settings.leg_angle or 0.0
 
         def factory() -> Controller:
-            return HoldPosture(settings.leg_angle)
-    else:
-        raise ValueError(f"controller must be 'hold' or 'pronk', got {controller!r}")
+            return HoldPosture(leg_angle)
     drops = []
     for i in range(settings.drops):
         height = settings.height + rng.uniform(-1, 1) * settings.height_spread
@@ -150,23 +165,61 @@ def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, k
         drop, _ = run_drop(sim, factory(), height=height, pitch=pitch, leg_angle=leg_angle)
         drops.append(drop)
         if progress is not None:
-            progress(i + 1)
+            progress(i + 1, settings.drops)
     stance_ms = np.array([d.stance_time * 1e3 for d in drops])
     k_total = params.total_stiffness
     radial = params.leg.compliance_angle == 0.0        # the damped spring-mass describes a radial leg only
     damped = [slip.drop_stance_time(params.sprung_mass, k_total, 6 * params.leg.damping, params.sim.gravity, d.height) * 1e3
               if radial else None for d in drops]
-    return {
-        "drops": [{"drop": i + 1, "height_m": d.height, "pitch_deg": math.degrees(d.pitch),
-                   "touchdown_ms": d.touchdown * 1e3, "liftoff_ms": d.liftoff * 1e3,
-                   "stance_time_ms": d.stance_time * 1e3, "damped_model_ms": m}
-                  for i, (d, m) in enumerate(zip(drops, damped))],
-        "stance_time_ms": {**{k: v for k, v in mean_std(stance_ms).items() if k != "n"}, "per_drop": stance_ms.tolist()},
-        "eq20_ms": slip.stance_time(params.total_mass, k_total) * 1e3,
-        "damped_model_ms": {"mean": float(np.mean(damped)) if radial else None},
-        "table8_ms": {**mean_std(TABLE8_STANCE_MS), "min": min(TABLE8_STANCE_MS), "max": max(TABLE8_STANCE_MS)},
-        "settings": {"drops": settings.drops, "height_m": settings.height, "height_spread_m": settings.height_spread,
-                     "pitch_spread_deg": math.degrees(settings.pitch_spread),
-                     "leg_angle_deg": np.degrees(leg_angle).tolist(), "seed": settings.seed, "model": kind,
-                     "controller": controller},
-    }
+    return DropResult(
+        drops=[{"drop": i + 1, "height_m": d.height, "pitch_deg": math.degrees(d.pitch),
+                "touchdown_ms": d.touchdown * 1e3, "liftoff_ms": d.liftoff * 1e3,
+                "stance_time_ms": d.stance_time * 1e3, "damped_model_ms": m}
+               for i, (d, m) in enumerate(zip(drops, damped))],
+        stance_time_ms={**{k: v for k, v in mean_std(stance_ms).items() if k != "n"}, "per_drop": stance_ms.tolist()},
+        eq20_ms=slip.stance_time(params.total_mass, k_total) * 1e3,
+        damped_model_ms={"mean": float(np.mean(damped)) if radial else None},
+        settings={"drops": settings.drops, "height_m": settings.height, "height_spread_m": settings.height_spread,
+                  "pitch_spread_deg": math.degrees(settings.pitch_spread),
+                  "leg_angle_deg": np.degrees(leg_angle).tolist(), "seed": seed, "model": settings.model,
+                  "controller": settings.controller},
+    )
+
+
+@dataclass
+class DropResult(Result):
+    """Each drop's stance time (Table 8's columns) and their statistics beside Eq. 20 and Table 8."""
+
+    drops: list[dict]
+    stance_time_ms: dict
+    eq20_ms: float
+    damped_model_ms: dict
+    settings: dict
+
+    stem = "drop_test"
+    title = "Drop test (Table 8): stance time from toe contact"
+    columns = ("drop", "height_m", "pitch_deg", "touchdown_ms", "liftoff_ms", "stance_time_ms", "damped_model_ms")
+
+    def to_json(self) -> dict:
+        return {"drops": self.drops, "stance_time_ms": self.stance_time_ms, "eq20_ms": self.eq20_ms,
+                "damped_model_ms": self.damped_model_ms, "table8_ms": TABLE8, "settings": self.settings}
+
+    def rows(self) -> list[dict]:
+        return self.drops
+
+    def report(self) -> str:
+        s, damped = self.stance_time_ms, self.damped_model_ms["mean"]
+        return (super().report() + "\n"
+                + f"stance time {s['mean']:.1f} +- {s['std']:.1f} ms (std); Eq. 20 pi*sqrt(m/k) = {self.eq20_ms:.1f} ms; "
+                + (f"damped spring-mass with gravity = {damped:.1f} ms; " if damped is not None
+                   else "damped spring-mass: radial legs only; ")
+                + f"Table 8: {TABLE8['mean']:.1f} +- {TABLE8['std']:.1f} ms")
+
+
+TABLE8 = {**mean_std(TABLE8_STANCE_MS), "min": min(TABLE8_STANCE_MS), "max": max(TABLE8_STANCE_MS)}
+
+EXPERIMENT = register(Experiment(
+    name="drop-test", help="drop the robot with legs held still and measure the stance time (Table 8)",
+    description="Drop the robot flat from --height with its hips held at --leg-angle and measure the stance time "
+                "from the toes' contact (Table 8). Compares with Eq. 20 and the damped spring-mass model.",
+    settings=DropSettings, run=drop_test, legs="four-bar", out="runs/drop-test", progress="drop"))

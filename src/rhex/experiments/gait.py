@@ -152,7 +152,7 @@ def _tilt(log: RunLog) -> np.ndarray:
     """The body's tilt (rad): |pitch|, and |roll| where larger on the 3D model."""
     pose = log.body_pose()
     tilt = np.abs(pose["pitch_rad"])
-    return np.maximum(tilt, np.abs(pose["roll_rad"])) if log.robot.kind == "3d" else tilt
+    return np.maximum(tilt, np.abs(pose["roll_rad"])) if not log.robot.kind.planar else tilt
 
 
 def failure(log: RunLog, after: float = 0.0, stubs_after: float | None = None,
@@ -189,7 +189,7 @@ def toe_stubs(log: RunLog, start: int = 0) -> list[int]:
     previous one are the same stub."""
     rob = log.robot
     vx = log.body_pose()["vx_mps"]
-    hip_speed = log.qvel[: log.n][:, rob.hip_dof]
+    hip_speed = log.leg_hip_speed
     contact = log.contact()
     flicker = int(round(MIN_FLIGHT / log.period))
     touches = []
@@ -277,7 +277,7 @@ def gait_summary(log: RunLog, *, start: float | None = None, end: float | None =
         "flight_time_ms": mean_std(flight * 1e3),
         "ground_clearance_m": mean_std(clearance),
         "pitch_deg": value_range(np.degrees(pose["pitch_rad"][k0:n])),
-        **(_lateral(pose, k0, n, duration) if log.robot.kind == "3d" else {}),
+        **(_lateral(pose, k0, n, duration) if not log.robot.kind.planar else {}),
         **({} if hops.stance else {"note": NO_HOPS}),
         **({} if startup is None else {"startup": startup_summary(log, startup, stubs)}),
         "failure": (describe_failure(failure(log, stubs=stubs)) if startup is None

@@ -37,26 +37,24 @@ stronger, the reverse of §5.5. Plane, middle legs at 15 deg
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rhex.control.interface import Controller  # noqa: E402
-from rhex.control.pitch_control import (FRONT, REAR, THESIS_EQ32_INERTIA, THESIS_REACTION_FACTOR,  # noqa: E402
-                                        KinematicPitchDrop, StanceGeometry, TouchdownPlaneDrop, check_moment,
-                                        reaction_factor, touchdown_plane_angles)
-from rhex.errors import ExperimentFailed  # noqa: E402
-from rhex.experiments.drop_test import release_height  # noqa: E402
-from rhex.experiments.gait import crossing_time  # noqa: E402
-from rhex.params import RobotParams  # noqa: E402
-from rhex.simulation import InitialState, RunLog, Simulation  # noqa: E402
-from rhex.experiments.figures import save_figure  # noqa: E402
+from rhex.control.interface import Controller
+from rhex.control.pitch_control import (FRONT, MAX_LEG_ANGLE, REAR, SINGULAR_ANGLE, THESIS_EQ32_INERTIA,
+                                        THESIS_REACTION_FACTOR, KinematicPitchDrop, StanceGeometry,
+                                        TouchdownPlaneDrop, check_moment, reaction_factor, touchdown_plane_angles)
+from rhex.errors import ExperimentFailed, InputError
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.drop_test import release_height
+from rhex.experiments.gait import crossing_time
+from rhex.params import RobotParams
+from rhex.settings import Namer, Settings, setting
+from rhex.simulation import BodyState, InitialState, RunLog, Simulation
+from rhex.tables import format_table
 
 METHODS = ("kinematic", "plane")
 THESIS_MOMENTS = (-100.0, 0.0, 100.0)        # N*m (§5.4; symmetric, so the same set in the thesis's sign and ours)
@@ -65,15 +63,75 @@ THESIS_MIDDLE_ANGLE = math.radians(15.0)     # rad (§5.4)
 # §5.4's +-2 deg planes are out of reach at its 15 deg middle angle (-1.09 to +1.54 deg here,
 # rhex.control.pitch_control); chosen: +-1 deg, the largest whole degrees inside that reach.
 REACHABLE_PLANES = (math.radians(-1.0), 0.0, math.radians(1.0))
+MAX_COMMANDS = 20
+# The settings of each method; those of the other method must stay unset.
+METHOD_SETTINGS = {"kinematic": ("moments", "touchdown_angle"), "plane": ("planes", "middle_angle")}
 
 
 @dataclass(frozen=True)
-class RigSettings:
-    """The drop rig (Fig. 52): release height, how long to wait for a flight, the sensor-noise seed."""
+class PitchDropSettings(Settings):
+    """The method, its commands and posture (unset: §5.4's), and the drop rig of Fig. 52."""
 
-    height: float = 0.25    # m, lowest toe above the floor at release (chosen: the Table 8 drop test's height)
-    timeout: float = 0.6    # s after release: a robot that has not flown by then is caught anyway (chosen)
-    seed: int = 0           # bus-voltage noise
+    method: str = setting("kinematic", "", "kinematic pitch control (Eq. 24-33) or touchdown plane control (Eq. 34)",
+                          choices=METHODS)
+    moments: tuple[float, ...] | None = setting(None, "N*m", "kinematic: pitch moments to command, positive nose down "
+                                                "(default -100,0,100, §5.4); write --moments=-100,0,100", low=None,
+                                                optional=True, sep=",", metavar="N,N,...")
+    touchdown_angle: float | None = setting(None, "rad", "kinematic: every leg's angle at touchdown, toes ahead "
+                                            "(default 10, §5.4; below 3 the legs are in §5.2's singular posture)",
+                                            edge="deg", low=SINGULAR_ANGLE, low_open=False, high=MAX_LEG_ANGLE,
+                                            optional=True)
+    planes: tuple[float, ...] | None = setting(None, "rad", "plane: touchdown plane angles, positive = front toes "
+                                               "lower (default -1,0,1: §5.4's -2,0,2 are beyond the legs' reach at "
+                                               "15 deg)", edge="deg", low=-math.pi / 4, high=math.pi / 4,
+                                               high_open=True, optional=True, sep=",", metavar="DEG,DEG,...")
+    middle_angle: float | None = setting(None, "rad", "plane: the middle legs' angle at touchdown, toes ahead "
+                                         "(default 15, §5.4)", edge="deg", low=0.0, low_open=False,
+                                         high=MAX_LEG_ANGLE, optional=True)
+    height: float = setting(0.25, "m", "release height of the lowest toe above the floor (chosen: the Table 8 drop "
+                            "test's)", edge="cm", low=0.01, low_open=False, high=1.0)
+    timeout: float = setting(0.6, "s", "after release: a robot that has not flown by then is caught anyway (chosen)",
+                             high=10.0, cli=False)
+
+    def check(self, name: Namer) -> None:
+        for method, fields in METHOD_SETTINGS.items():
+            for field in fields:
+                if method != self.method and getattr(self, field) is not None:
+                    raise InputError(f"{name.of(field)} applies to {name.of('method')} {method}, not to "
+                                     f"{name.of('method')} {self.method}")
+        field = METHOD_SETTINGS[self.method][0]
+        given = getattr(self, field)
+        if given is not None:
+            if not 1 <= len(given) <= MAX_COMMANDS:
+                raise InputError(f"{name.of(field)} has {len(given)} values; allowed: 1 to {MAX_COMMANDS}")
+            if len(set(given)) != len(given):
+                raise InputError(f"{name.of(field)} repeats a value: "
+                                 f"{', '.join(name.show(field, v) for v in given)}")
+
+    def check_robot(self, params: RobotParams, name: Namer) -> None:
+        """Every command within the robot's reach: Eq. 32's torques within the motors' (kinematic), the plane
+        within the legs' (plane)."""
+        for command in self.commands:
+            if self.method == "kinematic":
+                check_moment(command, self.angle, params)
+            else:
+                touchdown_plane_angles(self.angle, command, params)
+
+    @property
+    def commands(self) -> tuple[float, ...]:
+        """The commands, N*m (kinematic) or rad (plane), this package's sign (-0 made 0)."""
+        if self.method == "kinematic":
+            given, default = self.moments, THESIS_MOMENTS
+        else:
+            given, default = self.planes, REACHABLE_PLANES
+        return tuple(c + 0.0 for c in (default if given is None else given))
+
+    @property
+    def angle(self) -> float:
+        """The posture angle, rad, toes ahead: every leg's at touchdown (kinematic), the middle legs' (plane)."""
+        if self.method == "kinematic":
+            return THESIS_TOUCHDOWN_ANGLE if self.touchdown_angle is None else self.touchdown_angle
+        return THESIS_MIDDLE_ANGLE if self.middle_angle is None else self.middle_angle
 
 
 @dataclass(frozen=True)
@@ -90,9 +148,11 @@ class Trial:
     caught: str               # "apex" (the wrangle caught the first flight) or "timeout" (it never flew)
 
 
-def drop(params: RobotParams, method: str, command: float, angle: float, settings: RigSettings = RigSettings()) -> Trial:
-    """One drop: ``command`` N*m at touchdown angle ``angle`` (kinematic), or plane ``command`` rad with the
-    middle leg at ``angle`` (plane); angles in rad, toes ahead positive."""
+def drop(params: RobotParams, command: float, settings: PitchDropSettings = PitchDropSettings(), *,
+         seed: int = 0) -> Trial:
+    """One drop: ``command`` N*m at the touchdown angle (kinematic), or plane ``command`` rad with the middle
+    leg at the middle angle (plane); ``seed``: the bus-voltage noise."""
+    method, angle = settings.method, settings.angle
     if method == "kinematic":
         check_moment(command, angle, params)
         hips = np.full(3, -angle)
@@ -102,18 +162,17 @@ def drop(params: RobotParams, method: str, command: float, angle: float, setting
         controller = TouchdownPlaneDrop(params, hips[[0, 1, 2, 0, 1, 2]])
     else:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    sim = Simulation(params, "sagittal", seed=settings.seed)
-    toe_geoms, r = sim.robot.toe_geoms, params.leg.toe_radius
+    sim = Simulation(params, "sagittal", seed=seed)
     rig = {"landed": False, "bounce": False, "caught": "timeout"}
 
-    def wrangle(data, t: float) -> bool:
+    def wrangle(body: BodyState, t: float) -> bool:
         """Catch the robot at the apex of its first bounce (true contact: the rig's view, not the robot's)."""
-        touching = bool(np.any(data.geom_xpos[toe_geoms, 2] - r <= 0.0))
+        touching = bool(np.any(body.toe_clearance <= 0.0))
         if touching:
             rig["landed"], rig["bounce"] = True, False
         elif rig["landed"] and not rig["bounce"]:
-            rig["bounce"] = data.qvel[1] > 0.0     # qvel[1]: vertical speed; rising: a flight, not a toe skip
-        elif rig["bounce"] and data.qvel[1] <= 0.0:
+            rig["bounce"] = body.vertical_speed > 0.0     # rising: a flight, not a toe skip
+        elif rig["bounce"] and body.vertical_speed <= 0.0:
             rig["caught"] = "apex"
             return True
         return False
@@ -189,31 +248,109 @@ def _share(steps: np.ndarray, total: int) -> float:
     return float(steps.mean() / total) if total else 0.0
 
 
-def pitch_drop(params: RobotParams, method: str, commands: Sequence[float], angle: float,
-               settings: RigSettings = RigSettings(),
-               progress: Callable[[int], None] | None = None) -> tuple[dict, list[Trial]]:
-    """Every command's drop, its row, and the §5.5 comparison (commands in N*m or rad, this package's sign)."""
+def pitch_drop(params: RobotParams, settings: PitchDropSettings = PitchDropSettings(), *, seed: int = 0,
+               progress: Progress | None = None) -> PitchDropResult:
+    """Every command's drop, its row, and the §5.5 comparison (each command checked against the robot first,
+    :meth:`PitchDropSettings.check_robot`)."""
+    commands = settings.commands
     trials = []
     for i, command in enumerate(commands):
-        trials.append(drop(params, method, command, angle, settings))
+        trials.append(drop(params, command, settings, seed=seed))
         if progress is not None:
-            progress(i + 1)
+            progress(i + 1, len(commands))
     rows = [summarise(tr) for tr in trials]
-    geometry = StanceGeometry.of(params)
-    result = {
-        "method": method, "trials": rows, "findings": findings(method, rows),
-        "settings": {"method": method, "height_m": settings.height, "timeout_s": settings.timeout,
-                     "seed": settings.seed, "model": "sagittal",
-                     ("touchdown_angle_deg" if method == "kinematic" else "middle_angle_deg"): math.degrees(angle)},
-        "pitch_sign": "about +y, positive nose down; the thesis's pitch and moments are nose-up positive",
-    }
-    if method == "kinematic":
-        result["reaction_factor"] = {
-            "used": geometry.reaction, "source": "Eq. 32 with Table 9's body.pitch_inertia, body.mass, body.length/2",
-            "thesis": THESIS_REACTION_FACTOR,
-            "thesis_from": reaction_factor(THESIS_EQ32_INERTIA, 7.6, 0.2),
+    return PitchDropResult(settings, seed, trials, rows, findings(settings.method, rows),
+                           StanceGeometry.of(params).reaction)
+
+
+COLUMNS = {
+    "kinematic": ("moment_nm", "moment_thesis_sign_nm", "touchdown_ms", "window_start_ms", "liftoff_ms", "stance_ms",
+                  "pitch_liftoff_deg", "pitch_rate_liftoff_dps", "peak_pitch_rate_dps", "pitch_caught_deg",
+                  "saturated_front", "saturated_rear", "front_left_model", "rear_left_model"),
+    "plane": ("plane_deg", "hip_front_deg", "hip_middle_deg", "hip_rear_deg", "touchdown_front_ms",
+              "touchdown_middle_ms", "touchdown_rear_ms", "detected_front_ms", "detected_middle_ms",
+              "detected_rear_ms", "liftoff_ms", "stance_ms", "pitch_liftoff_deg", "pitch_rate_liftoff_dps",
+              "peak_pitch_rate_dps", "pitch_caught_deg"),
+}
+
+
+@dataclass
+class PitchDropResult(Result):
+    """Each command's drop (its trial and row of :func:`summarise`), the §5.5 comparison of :func:`findings`
+    and Eq. 32's reaction factor for the robot; files: the table, every trial's log and figure, an overlay."""
+
+    settings: PitchDropSettings
+    seed: int
+    trials: list[Trial]
+    summaries: list[dict]
+    findings: dict
+    reaction: float        # Eq. 32's c from Table 9's body.pitch_inertia, body.mass, body.length/2
+
+    stem = "pitch_drop"
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return COLUMNS[self.settings.method]
+
+    def rows(self) -> list[dict]:
+        return self.summaries
+
+    def to_json(self) -> dict:
+        s = self.settings
+        out = {
+            "method": s.method, "trials": self.summaries, "findings": self.findings,
+            "settings": {"method": s.method, "height_m": s.height, "timeout_s": s.timeout, "seed": self.seed,
+                         "model": "sagittal",
+                         ("touchdown_angle_deg" if s.method == "kinematic" else "middle_angle_deg"):
+                             math.degrees(s.angle)},
+            "pitch_sign": "about +y, positive nose down; the thesis's pitch and moments are nose-up positive",
         }
-    return result, trials
+        if s.method == "kinematic":
+            out["reaction_factor"] = {
+                "used": self.reaction, "source": "Eq. 32 with Table 9's body.pitch_inertia, body.mass, body.length/2",
+                "thesis": THESIS_REACTION_FACTOR, "thesis_from": reaction_factor(THESIS_EQ32_INERTIA, 7.6, 0.2),
+            }
+        return out
+
+    def report(self) -> str:
+        angle = math.degrees(self.settings.angle)
+        if self.settings.method == "kinematic":
+            title = (f"Kinematic pitch control drop test (§5.4), touchdown angle {angle:g} deg; N about +y, + nose "
+                     "down (thesis sign = -N)")
+        else:
+            title = f"Touchdown plane drop test (§5.4), middle legs at {angle:g} deg; plane + = front toes lower"
+        lines = [format_table(self.rows(), self.columns, title=title)]
+        if self.settings.method == "kinematic":
+            c = self.to_json()["reaction_factor"]
+            lines.append(f"Eq. 32 reaction factor {c['used']:.3f} from Table 9 (thesis: {c['thesis']}, = 0.1/(0.1 + "
+                         f"7.6*0.2^2) = {c['thesis_from']:.4f}, its I0 = 0.1 kg*m^2)")
+        lines.append("§5.5 reports substantial control over pitch for both methods and, for the kinematic method, a "
+                     "stronger response to negative commands (thesis sign).")
+        lines.append(f"Here ({self.findings['measure']}): {self.findings['verdict']}")
+        return "\n".join(lines)
+
+    def write(self, out: Path | None) -> list[Path]:
+        """The table and JSON, and every trial's log as ``timeseries_<label>.csv``."""
+        written = super().write(out)
+        if out is None:
+            return written
+        for trial in self.trials:
+            trial.log.write_csv(out / f"timeseries_{label(trial)}.csv")
+            written.append(out / f"timeseries_{label(trial)}.csv")
+        return written
+
+    def figures(self, out: Path | None) -> list[Path]:
+        """Each trial's pitch and pitch rate (Fig. 53-58 style) and every trial's on one figure."""
+        if out is None:
+            return []
+        from rhex.plotting.pitch import plot_overlay, plot_trial
+
+        paths = []
+        for trial in self.trials:
+            plot_trial(trial, out / f"{label(trial)}.png")
+            paths.append(out / f"{label(trial)}.png")
+        plot_overlay(self.trials, out / "pitch_drop_all.png")
+        return [*paths, out / "pitch_drop_all.png"]
 
 
 def findings(method: str, rows: list[dict]) -> dict:
@@ -257,53 +394,13 @@ def label(trial: Trial) -> str:
     return f"plane_{math.degrees(trial.command):+g}deg"
 
 
-def legend(trial: Trial) -> str:
-    if trial.method == "kinematic":
-        return f"N = {trial.command:+g} N*m (thesis {-trial.command + 0.0:+g})"
-    return f"plane {math.degrees(trial.command):+g} deg"
-
-
-def plot_trial(trial: Trial, path: Path) -> None:
-    """Fig. 53-58 style: pitch and pitch rate (deg, deg/s; + nose down) against time after touchdown, the
-    stance (true contact) shaded, the kinematic method's torque window marked."""
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
-    _draw(axes, trial, "k")
-    log = trial.log
-    on = log.contact().any(axis=1)
-    t = log.time - trial.touchdown
-    for ax in axes:
-        ax.fill_between(t, 0, 1, where=on, transform=ax.get_xaxis_transform(), color="0.9", lw=0, label="stance")
-        if trial.method == "kinematic" and trial.controller.stance_start is not None:
-            start = trial.controller.stance_start - trial.touchdown
-            ax.axvspan(start, start + trial.controller.window, fill=False, hatch="//", ec="tab:orange", lw=0,
-                       label="torque window")
-    axes[0].legend(fontsize="small", loc="best")
-    method = "Kinematic pitch control" if trial.method == "kinematic" else "Touchdown plane control"
-    fig.suptitle(f"{method}, {legend(trial)} (cf. Fig. {'53-55' if trial.method == 'kinematic' else '56-58'})")
-    save_figure(fig, path)
-
-
-def plot_overlay(trials: Sequence[Trial], path: Path) -> None:
-    """Every command's pitch and pitch rate on one pair of axes, aligned at touchdown."""
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
-    for i, trial in enumerate(trials):
-        _draw(axes, trial, f"C{i}", name=legend(trial))
-    axes[0].legend(fontsize="small", loc="best")
-    method = "Kinematic pitch control" if trials[0].method == "kinematic" else "Touchdown plane control"
-    fig.suptitle(f"{method}: every command (cf. Fig. {'53-55' if trials[0].method == 'kinematic' else '56-58'})")
-    save_figure(fig, path)
-
-
-def _draw(axes, trial: Trial, colour: str, name: str | None = None) -> None:
-    pose = trial.log.body_pose()
-    t = trial.log.time - trial.touchdown
-    axes[0].plot(t, np.degrees(pose["pitch_rad"]), color=colour, label=name)
-    axes[1].plot(t, np.degrees(pose["pitch_rate_radps"]), color=colour)
-    if trial.liftoff is not None:
-        for ax in axes:
-            ax.axvline(trial.liftoff - trial.touchdown, color=colour, ls=":", lw=0.8)
-    axes[0].set_ylabel("pitch (deg, + nose down)")
-    axes[1].set_ylabel("pitch rate (deg/s)")
-    axes[1].set_xlabel("time after touchdown (s); dotted: liftoff")
-
-
+EXPERIMENT = register(Experiment(
+    name="pitch-drop", help="drop the robot level and control its pitch in stance (§5.4, Fig. 52-58)",
+    description="The pitch-control drop tests of §5.4: release the sagittal robot level from --height, control its "
+                "pitch in stance (kinematic: a commanded pitch moment through Eq. 32; plane: the toes on a touchdown "
+                "plane, Eq. 34) and catch it at the apex of its first bounce. Per command: pitch and pitch rate at "
+                "liftoff, the peak pitch rate after impact, figures like Fig. 53-58. Signs: pitch and moments about "
+                "+y, positive nose down (the thesis's are nose up, so its +100 N*m is -100 here); planes positive = "
+                "front toes lower; angles in degrees, toes ahead of the hips positive.",
+    settings=PitchDropSettings, run=pitch_drop, out="runs/pitch-drop", progress="drop",
+    epilog="exit status 1: a drop's simulation stopped early (diverged); no drop's files are written"))

@@ -36,48 +36,91 @@ every method). As in §5.5, neither method makes the open-loop pronk better.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable, Sequence
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rhex.control.pitch_control import FRONT, REAR  # noqa: E402
-from rhex.control.pitch_pronk import PitchControlledPronk, PitchGains  # noqa: E402
-from rhex.experiments.gait import intervals  # noqa: E402
-from rhex.experiments.speed_trials import TABLE6, TrialSettings, timed_run  # noqa: E402
-from rhex.experiments.statistics import mean_std  # noqa: E402
-from rhex.params import RobotParams  # noqa: E402
-from rhex.sensing.gyro import gyro_preset  # noqa: E402
-from rhex.simulation import RunLog  # noqa: E402
-from rhex.experiments.figures import save_figure  # noqa: E402
+from rhex.control.pitch_control import FRONT, REAR
+from rhex.control.pitch_pronk import METHODS, PitchControlledPronk, PitchGains
+from rhex.control.pronk import PronkGait
+from rhex.control.touchdown import TouchdownSettings
+from rhex.errors import InputError
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.gait import intervals
+from rhex.experiments.speed_trials import TABLE6, TimedRun, TrialSettings, timed_run
+from rhex.experiments.statistics import mean_std
+from rhex.model import MODEL_KINDS
+from rhex.params import RobotParams
+from rhex.sensing.gyro import gyro_preset
+from rhex.settings import Namer, setting
+from rhex.simulation import RunLog
+from rhex.tables import format_table, write_csv
 
 GYRO = "vg941-3d"
 START_DELAY = 1.4                  # s: 0.4 s settling + §3.3's 1 s bias average (module docstring)
 SKID_SLIP = 0.005                  # m, chosen: half the toe sphere's radius; rolling error is a fraction of a mm
 REVERSAL_SPEED = 1.0               # rad/s, chosen: a tenth of Table 7's 560 deg/s phase I sweep speed
+SUMMARY_COLUMNS = ("method", "runs", "successes", "speed_mps", "power_w", "specific_resistance", "timed_runs",
+                   "timed_speed_mps", "timed_power_w", "timed_specific_resistance", "pitch_range_deg",
+                   "estimate_error_max_deg", "slip_mm", "skid_share", "reversal_share", "command_mean_abs",
+                   "command_limited_share", "startup_stubs")
+TRIAL_COLUMNS = ("method", "run", "success", "elapsed_s", "speed_mps", "power_w", "specific_resistance",
+                 "stance_time_ms", "pitch_range_deg", "max_abs_pitch_deg", "estimate_error_max_deg", "slip_mm",
+                 "slip_front_mm", "slip_middle_mm", "slip_rear_mm", "skid_share", "reversal_share", "command_mean_abs",
+                 "command_limited_share", "failure", "startup_failure")
 
 ControllerFactory = Callable[[RobotParams, float], PitchControlledPronk]
 
 
-def trial_settings(runs: int, *, timeout: float = 20.0, seed: int = 0) -> TrialSettings:
-    """The speed trials' settings with the later start (module docstring); timeout counted from release."""
-    return replace(TrialSettings(runs=runs, timeout=timeout, seed=seed), start_delay=START_DELAY)
+@dataclass(frozen=True)
+class PitchPronkSettings(TrialSettings):
+    """The speed trials (§4.6) with the later start (module docstring; timeout counted from release), the
+    methods compared, the model, the feedback gains' scale and the pronking controller's settings."""
+
+    runs: int = setting(10, "", "runs per method", low=1, low_open=False, high=1000)
+    start_delay: float = setting(START_DELAY, "s", "the gait starts this long after release (module docstring)",
+                                 low=0.0, low_open=False, cli=False)
+    methods: tuple[str, ...] = setting(METHODS, "", f"pitch feedback methods, from {', '.join(METHODS)} (§5.3)",
+                                       sep=",", metavar="M,M,...")
+    model: str = setting("sagittal", "", "sagittal-plane (§4.9) or full 3D model", choices=MODEL_KINDS)
+    gain_scale: float = setting(1.0, "", "multiply every feedback gain by this (1: the gains chosen from Table 9's "
+                                "pitch inertia and Eq. 20's stance time)", high=1000.0, metavar="X")
+    gait: PronkGait = setting(doc="the pronking gait (Table 7)", default_factory=PronkGait, cli=False)
+    touchdown: TouchdownSettings = setting(doc="the current-based touchdown detector (§4.5, Fig. 36)",
+                                           default_factory=TouchdownSettings, cli=False)
+
+    def check(self, name: Namer) -> None:
+        super().check(name)
+        given = ",".join(self.methods)
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown or not self.methods:
+            what = f"unknown {', '.join(map(repr, unknown))}" if unknown else "none given"
+            raise InputError(f"{name.of('methods')} {given!r}: {what}; allowed: one or more of {', '.join(METHODS)}")
+        if len(set(self.methods)) != len(self.methods):
+            raise InputError(f"{name.of('methods')} {given!r} repeats a method")
+
+    def controller(self, params: RobotParams, method: str, feedback: PitchGains | None,
+                   start: float) -> PitchControlledPronk:
+        """Pitch feedback ``method`` in the pronk, its gait starting at ``start`` (s)."""
+        return PitchControlledPronk(params, method, feedback, self.gait.front, self.gait.back,
+                                    touchdown=self.touchdown, start_time=start)
 
 
-def timed_trial(params: RobotParams, index: int, settings: TrialSettings, factory: ControllerFactory, *,
-                kind: str = "sagittal") -> tuple[dict, RunLog, PitchControlledPronk]:
-    """:func:`rhex.experiments.speed_trials.timed_run` with the controller from ``factory(params, start)``
-    and the gyro fitted, diagnosed over the timed 2 m (or the whole run after the start); returns the row,
-    the log and the controller."""
-    run = timed_run(params, index, settings, factory, kind=kind, gyro=gyro_preset(GYRO))
+def factory(settings: PitchPronkSettings, method: str, feedback: PitchGains | None = None) -> ControllerFactory:
+    """A controller factory for one method (feedback gains: :meth:`PitchGains.of` the trial's robot if None)."""
+    return lambda params, start: settings.controller(params, method, feedback, start)
+
+
+def timed_trial(params: RobotParams, index: int, settings: PitchPronkSettings, make: ControllerFactory, *,
+                seed: int = 0) -> TimedRun:
+    """:func:`rhex.experiments.speed_trials.timed_run` with the controller from ``make(params, start)``
+    and the gyro fitted, its row diagnosed over the timed 2 m (or the whole run after the start)."""
+    run = timed_run(params, index, settings, make, seed=seed, kind=settings.model, gyro=gyro_preset(GYRO))
     window = run.window or (int(run.row["start_s"] / run.log.period), run.log.n)
     run.row.update(diagnose(run.log, run.controller, window))
-    return run.row, run.log, run.controller
+    return run
 
 
 def diagnose(log: RunLog, controller: PitchControlledPronk, window: tuple[int, int]) -> dict:
@@ -88,8 +131,7 @@ def diagnose(log: RunLog, controller: PitchControlledPronk, window: tuple[int, i
     pitch = pose["pitch_rad"]
     estimate = np.array([h[1] for h in controller.history])
     command = np.array([h[2] for h in controller.history])
-    hip = log.qpos[: log.n][:, rob.hip_qpos]
-    hip_speed = log.qvel[: log.n][:, rob.hip_dof]
+    hip, hip_speed = log.leg_hip_angle, log.leg_hip_speed
     toes, contact = log.toe_positions(), log.contact()
     r = rob.params.leg.toe_radius
     positions = {"front": rob.motor_to_joint[FRONT], "middle": rob.motor_to_joint[~FRONT & ~REAR],
@@ -128,52 +170,103 @@ def _slip(values: np.ndarray) -> float:
     return float(np.mean(values) * 1e3) if np.size(values) else float("nan")
 
 
-def factory(method: str, gains: PitchGains | None = None) -> ControllerFactory:
-    """A controller factory for one method (gains: :meth:`PitchGains.of` the trial's parameters if None)."""
-    return lambda params, start: PitchControlledPronk(params, method, gains, start_time=start)
-
-
-def pitch_pronking(params: RobotParams, methods: Sequence[str], settings: TrialSettings, *, kind: str = "sagittal",
-                   gain_scale: float = 1.0, progress: Callable[[int], None] | None = None) -> tuple[dict, dict]:
-    """Every method's trials and summary; returns the result and, per method, run 1's (log, controller)."""
-    gains = PitchGains.of(params).scaled(gain_scale)
+def pitch_pronking(params: RobotParams, settings: PitchPronkSettings = PitchPronkSettings(), *, seed: int = 0,
+                   progress: Progress | None = None) -> PitchPronking:
+    """Every method's trials (the same seeded runs) and summary, and run 1's log and controller per method."""
+    settings.validate()
+    feedback = PitchGains.of(params).scaled(settings.gain_scale)
     trials, summaries, examples = [], [], {}
-    done = 0
-    for method in methods:
-        rows = []
+    total = settings.runs * len(settings.methods)
+    for method in settings.methods:
+        rows, kinds = [], []
         for i in range(settings.runs):
-            row, log, ctl = timed_trial(params, i, settings, factory(method, gains), kind=kind)
-            rows.append({"method": method, **row})
+            run = timed_trial(params, i, settings, factory(settings, method, feedback), seed=seed)
+            rows.append({"method": method, **run.row})
+            kinds.append(run.failure_kind)
             if i == 0:
-                examples[method] = (log, ctl)
-            done += 1
+                examples[method] = (run.log, run.controller)
             if progress is not None:
-                progress(done)
+                progress(len(trials) + len(rows), total)
         trials.extend(rows)
-        summaries.append(summarise(method, rows))
-    result = {
-        "summary": summaries, "trials": trials, "findings": findings(summaries),
-        "gains": {"kp_nm_per_rad": gains.kp, "kd_nms_per_rad": gains.kd, "plane_rad_per_rad": gains.plane,
-                  "scale": gain_scale},
-        "signs": "pitch and N about +y, positive nose down (the thesis's gamma = -pitch); plane + = front toes lower",
-        "gyro": GYRO, "thesis_table6": TABLE6,
-        "settings": {"runs": settings.runs, "run_up_m": settings.run_up, "distance_m": settings.distance,
-                     "timeout_s": settings.timeout, "start_delay_s": settings.start_delay,
-                     "start_spread_s": settings.start_spread, "seed": settings.seed, "model": kind,
-                     "skid_slip_m": SKID_SLIP, "reversal_speed_radps": REVERSAL_SPEED},
-    }
-    return result, examples
+        summaries.append(summarise(method, rows, kinds))
+    return PitchPronking(summaries, trials, findings(summaries), feedback, settings, seed, examples)
 
 
-def summarise(method: str, rows: list[dict]) -> dict:
-    """One method's success rate, speed, power and ε (successful and all timed runs), pitch range, diagnosis."""
+@dataclass
+class PitchPronking(Result):
+    """Per method the summary (:func:`summarise`) and every trial's row, §5.5's comparison (:func:`findings`),
+    the feedback gains and run 1's (log, controller) per method for the figure; files: the trials' and the
+    summaries' tables, the JSON and the figure."""
+
+    summaries: list[dict]
+    trials: list[dict]
+    findings: dict
+    feedback: PitchGains
+    settings: PitchPronkSettings
+    seed: int
+    examples: dict[str, tuple[RunLog, PitchControlledPronk]]
+    folder: Path | None = None     # where write() put the files
+
+    stem = "pitch_pronk"
+    columns = TRIAL_COLUMNS
+
+    def to_json(self) -> dict:
+        s, g = self.settings, self.feedback
+        return {
+            "summary": self.summaries, "trials": self.trials, "findings": self.findings,
+            "gains": {"kp_nm_per_rad": g.kp, "kd_nms_per_rad": g.kd, "plane_rad_per_rad": g.plane,
+                      "scale": s.gain_scale},
+            "signs": "pitch and N about +y, positive nose down (the thesis's gamma = -pitch); plane + = front toes lower",
+            "gyro": GYRO, "thesis_table6": TABLE6,
+            "settings": {"runs": s.runs, "run_up_m": s.run_up, "distance_m": s.distance, "timeout_s": s.timeout,
+                         "start_delay_s": s.start_delay, "start_spread_s": s.start_spread, "seed": self.seed,
+                         "model": s.model, "skid_slip_m": SKID_SLIP, "reversal_speed_radps": REVERSAL_SPEED},
+        }
+
+    def rows(self) -> list[dict]:
+        return self.trials
+
+    def write(self, out: Path | None) -> list[Path]:
+        """``pitch_pronk.csv`` (the trials), ``pitch_pronk_summary.csv`` and ``pitch_pronk.json``."""
+        written = super().write(out)
+        write_csv(out / "pitch_pronk_summary.csv", self.summaries, SUMMARY_COLUMNS)
+        self.folder = out
+        return [*written, out / "pitch_pronk_summary.csv"]
+
+    def figures(self, out: Path | None) -> list[Path]:
+        from rhex.plotting.pitch import plot_pitch
+
+        plot_pitch(self.examples, out / "pitch_pronk.png", f"Run 1 per method ({self.settings.model}; gyro {GYRO})")
+        return [out / "pitch_pronk.png"]
+
+    def report(self) -> str:
+        g = self.feedback
+        lines = [format_table(self.summaries, SUMMARY_COLUMNS,
+                              title=f"Pitch feedback in the pronk, {self.settings.runs} runs per method (speed, power, "
+                                    "ε over successful runs; timed_*: every run that crossed both lines)"),
+                 f"gains: kp {g.kp:.3g} N*m/rad, kd {g.kd:.3g} N*m*s/rad, plane {g.plane:.3g} rad/rad (scale "
+                 f"{self.settings.gain_scale:g}); command_mean_abs: |N| in N*m (kinematic) or |plane| in rad; skid: a "
+                 f"contact slipping over {SKID_SLIP * 1e3:g} mm; reversal: a front/rear stance with the hip turning "
+                 f"forwards faster than {REVERSAL_SPEED:g} rad/s"]
+        lines += [f"{s['method']} failures: " + "; ".join(f"{n} x {why}" for why, n in s["failures"].items())
+                  for s in self.summaries if s["failures"]]
+        lines.append("§5.5: plane control 'appeared to disturb the robot's touchdown angles enough to cause "
+                     "skidding'; kinematic control 'disrupted the backward motion of the legs during stance with "
+                     "forward torques'.")
+        lines.append(f"wrote {self.folder}/pitch_pronk.csv, pitch_pronk_summary.csv, pitch_pronk.json, pitch_pronk.png")
+        return "\n".join(lines)
+
+
+def summarise(method: str, rows: list[dict], failure_kinds: list[str]) -> dict:
+    """One method's success rate, speed, power and ε (successful and all timed runs), pitch range, diagnosis;
+    its failures counted by kind (:attr:`rhex.experiments.speed_trials.TimedRun.failure_kind`)."""
     good = [r for r in rows if r["success"]]
     timed = [r for r in rows if "elapsed_s" in r]
 
     def mean(key: str, among: list[dict]) -> float:
         return mean_std(r[key] for r in among if key in r)["mean"]
 
-    reasons = Counter(r["failure"].split(" at t =")[0] for r in rows if r["failure"])
+    reasons = Counter(kind for kind in failure_kinds if kind)
     return {
         "method": method, "runs": len(rows), "successes": len(good), "success_rate": len(good) / len(rows),
         "speed_mps": mean("speed_mps", good), "power_w": mean("power_w", good),
@@ -209,16 +302,12 @@ def findings(summaries: list[dict]) -> dict:
     return out
 
 
-def plot_pitch(examples: dict, path: Path, title: str) -> None:
-    """Run 1 of each method: true pitch (solid) and the gyro's estimate (dashed) against time, + nose down."""
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for i, (method, (log, ctl)) in enumerate(examples.items()):
-        estimate = np.degrees([h[1] for h in ctl.history])
-        ax.plot(log.time, np.degrees(log.body_pose()["pitch_rad"]), color=f"C{i}", lw=0.9, label=f"{method}: true")
-        ax.plot(log.time, estimate, color=f"C{i}", lw=0.9, ls="--", label=f"{method}: gyro estimate")
-        ax.axvline(ctl.start_time, color=f"C{i}", lw=0.6, ls=":")
-    ax.set_xlabel("time (s); dotted: pronk start")
-    ax.set_ylabel("pitch (deg, + nose down)")
-    ax.set_title(title, fontsize="medium")
-    ax.legend(fontsize="x-small", ncol=2, loc="best")
-    save_figure(fig, path)
+EXPERIMENT = register(Experiment(
+    name="pitch-pronk", help="speed trials with pitch feedback in the pronk: none, kinematic, plane (§5.5)",
+    description="The Table 6 speed trials with the VG941-3D gyro fitted and pitch feedback on its estimate (bias "
+                "averaged over a still second before the start, §3.3): none, kinematic pitch control in stance "
+                "(Eq. 32, N = -(kp pitch + kd rate)) or touchdown-plane control in flight (Eq. 34, plane = k pitch). "
+                "Per method: successes, speed, power, specific resistance, pitch range, toe slip (skidding) and hip "
+                "reversals in stance, against §5.5. Signs: pitch and N positive nose down (the thesis's are nose "
+                "up); plane positive = front toes lower.",
+    settings=PitchPronkSettings, run=pitch_pronking, legs="four-bar", out="runs/pitch-pronk", progress="run"))

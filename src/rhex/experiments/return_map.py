@@ -25,24 +25,22 @@ restitution; the others are named for how the hop died.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rhex.control.pronk import PronkController  # noqa: E402
-from rhex.errors import ExperimentFailed  # noqa: E402
-from rhex.experiments.drop_test import drop_log, pronk_touchdown_angles  # noqa: E402
-from rhex.experiments.gait import MIN_FLIGHT, merge_gaps  # noqa: E402
-from rhex.model import slip  # noqa: E402
-from rhex.params import RobotParams  # noqa: E402
-from rhex.simulation import Simulation  # noqa: E402
-from rhex.experiments.figures import save_figure  # noqa: E402
+from rhex.control.pronk import PronkController
+from rhex.errors import ExperimentFailed
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.drop_test import drop_log, pronk_touchdown_angles
+from rhex.experiments.gait import MIN_FLIGHT, merge_gaps
+from rhex.model import MODEL_KINDS, slip
+from rhex.params import TABLE9_LEG_DAMPING, LegParams, RobotParams
+from rhex.settings import Settings, setting
+from rhex.simulation import Simulation
 
 RELEASE_CLEARANCE = 0.002   # m: toes this far above the floor at release (chosen: lands within 2 ms)
 MAX_STANCE = 0.5            # s: a stance this long is no hop (the robot has stalled or is shuffling); the run ends
@@ -127,22 +125,54 @@ def one_stance(params: RobotParams, *, forward_speed: float, vertical_speed: flo
             "stance_time_s": (b - a) * log.period if outcome in (LIFTOFF, LEAVES_MOVING_DOWN) else None}
 
 
-def return_map(params: RobotParams, dampings: Sequence[float], *, tilts: Sequence[float] | None = None,
-               forward_speeds: Sequence[float] = (1.0,), vertical_speed: float = -0.6, kind: str = "sagittal",
-               progress: Callable[[int], None] | None = None) -> dict:
-    """One stance per forward speed (m/s), spring tilt (rad, default the parameters') and leg damping (N*s/m
-    per leg). Each row gives the stance's ``outcome`` and compares the measured vertical restitution with the
-    passive radial spring-mass rebound at the same damping and touchdown speed; a stance that does not lift
-    off (any outcome but ``liftoff``) has no liftoff state or restitution (None), and a stance time only if
-    its toes left the floor (``leaves moving down``)."""
-    tilts = [params.leg.compliance_angle] if tilts is None else list(tilts)
+TILT_LIMIT = next(f.metadata["high"] for f in dataclasses.fields(LegParams) if f.name == "compliance_angle")  # rad
+
+
+@dataclass(frozen=True)
+class ReturnMapSettings(Settings):
+    """The touchdowns and the legs to try: every forward speed with every spring tilt and leg damping."""
+
+    forward_speed: tuple[float, ...] | None = setting(None, "m/s", "forward speed at touchdown, default 1",
+                                                      low=0.0, low_open=False, high=2.0, optional=True, repeat=True,
+                                                      metavar="M/S")
+    vertical_speed: float = setting(-0.6, "m/s", "vertical speed at touchdown, negative (Fig. 45's -0.57)", low=-2.0,
+                                    low_open=False, high=-0.05, high_open=True, metavar="M/S")
+    damping: tuple[float, ...] | None = setting(None, "N*s/m", "leg damping per leg, default Table 9's 16.28 read "
+                                                "per leg, per leg pair and for the six legs (16.28, 8.14, 2.71) "
+                                                "and the parameters'", optional=True, repeat=True, metavar="NS/M")
+    compliance_angle: tuple[float, ...] | None = setting(None, "rad", "tilt of the leg spring's axis, default 0 (the "
+                                                         "radial leg) and the parameters'", edge="deg",
+                                                         low=-TILT_LIMIT, low_open=False, high=TILT_LIMIT,
+                                                         optional=True, repeat=True)
+    model: str = setting("sagittal", "", "sagittal-plane (§4.9) or full 3D model", choices=MODEL_KINDS)
+
+    def grid(self, params: RobotParams) -> tuple[list[float], list[float], list[float]]:
+        """The forward speeds (m/s), spring tilts (rad) and leg dampings (N*s/m) to try, the defaults filled in
+        from ``params``."""
+        speeds = list(self.forward_speed or (1.0,))
+        tilts = list(self.compliance_angle or sorted({0.0, params.leg.compliance_angle}))
+        dampings = list(self.damping or sorted({TABLE9_LEG_DAMPING, TABLE9_LEG_DAMPING / 2, TABLE9_LEG_DAMPING / 6,
+                                                params.leg.damping}, reverse=True))
+        return speeds, tilts, dampings
+
+
+def return_map(params: RobotParams, settings: ReturnMapSettings = ReturnMapSettings(), *, seed: int = 0,
+               progress: Progress | None = None) -> ReturnMap:
+    """One stance per forward speed, spring tilt and leg damping (:meth:`ReturnMapSettings.grid`). Each row
+    gives the stance's ``outcome`` and compares the measured vertical restitution with the passive radial
+    spring-mass rebound at the same damping and touchdown speed; a stance that does not lift off (any outcome
+    but ``liftoff``) has no liftoff state or restitution (None), and a stance time only if its toes left the
+    floor (``leaves moving down``)."""
+    speeds, tilts, dampings = settings.grid(params)
+    total = len(speeds) * len(tilts) * len(dampings)
     rows = []
-    for v in forward_speeds:
+    for v in speeds:
         for tilt in tilts:
             for c in dampings:
                 p = params.with_overrides({"leg.damping": float(c), "leg.compliance_angle": float(tilt)})
                 m, k = p.sprung_mass, p.total_stiffness
-                s = one_stance(p, forward_speed=float(v), vertical_speed=vertical_speed, kind=kind)
+                s = one_stance(p, forward_speed=float(v), vertical_speed=settings.vertical_speed, kind=settings.model,
+                               seed=seed)
                 td, lo = s["touchdown"], s["liftoff"]
                 v_td = td["vertical_speed_mps"]
                 _, v_passive = slip.rebound(m, k, 6 * c, p.sim.gravity, -v_td)
@@ -161,57 +191,72 @@ def return_map(params: RobotParams, dampings: Sequence[float], *, tilts: Sequenc
                     "passive_restitution": v_passive / -v_td,
                 })
                 if progress is not None:
-                    progress(len(rows))
-    return {"rows": rows, "settings": {"forward_speeds_mps": [float(v) for v in forward_speeds],
-                                       "compliance_angles_deg": [math.degrees(t) for t in tilts],
-                                       "vertical_speed_mps": vertical_speed, "model": kind,
-                                       "stiffness_npm": params.leg.stiffness}}
+                    progress(len(rows), total)
+    return ReturnMap(rows, [float(v) for v in speeds], [math.degrees(t) for t in tilts], settings.vertical_speed,
+                     settings.model, params.leg.stiffness)
 
 
-NO_LIFTOFF_MARKERS = {FALLS_BACK: "v", SKIDS_TO_A_STOP: ">", LEAVES_MOVING_DOWN: "x", BODY_HITS_FLOOR: "X"}
+@dataclass
+class ReturnMap(Result):
+    """One row per stance (``stances``), the forward speeds (m/s) and spring tilts (deg) they were run at, and
+    the touchdown's vertical speed (m/s), the model and the leg stiffness (N/m per leg)."""
+
+    stances: list[dict]
+    forward_speeds: list[float]
+    compliance_angles_deg: list[float]
+    vertical_speed: float
+    model: str
+    stiffness: float
+    folder: Path | None = None     # where write() put the files
+
+    stem = "return_map"
+    columns = ("forward_speed_mps", "compliance_angle_deg", "damping_nspm", "damping_ratio", "touchdown_vz_mps",
+               "outcome", "liftoff_vx_mps", "liftoff_vz_mps", "liftoff_pitch_deg", "stance_time_ms", "restitution",
+               "passive_restitution")
+
+    @property
+    def title(self) -> str:
+        return (f"Return map: one pronking stance from touchdown at vz = {self.vertical_speed:g} m/s "
+                "(restitution = liftoff vz / -touchdown vz; 1 sustains the hop)")
+
+    def to_json(self) -> dict:
+        return {"rows": self.stances, "settings": {"forward_speeds_mps": self.forward_speeds,
+                                                   "compliance_angles_deg": self.compliance_angles_deg,
+                                                   "vertical_speed_mps": self.vertical_speed, "model": self.model,
+                                                   "stiffness_npm": self.stiffness}}
+
+    def rows(self) -> list[dict]:
+        return self.stances
+
+    def write(self, out: Path | None) -> list[Path]:
+        self.folder = out
+        return super().write(out)
+
+    def figures(self, out: Path | None) -> list[Path]:
+        from rhex.plotting.return_map import restitution_figure
+
+        restitution_figure(self, out / "restitution.png")
+        return [out / "restitution.png"]
+
+    def report(self) -> str:
+        """The table, what each outcome other than a liftoff means, and the files written."""
+        missed = sorted({r["outcome"] for r in self.stances} - {LIFTOFF}, key=list(OUTCOMES).index)
+        return "\n".join([super().report(),
+                          *(f"{outcome}: {OUTCOMES[outcome]} (no liftoff state or restitution: -)" for outcome in missed),
+                          f"wrote {self.folder}/return_map.csv, return_map.json and restitution.png"])
 
 
-def restitution_figure(result: dict, path: Path) -> None:
-    """Vertical restitution against leg damping, per forward speed and spring tilt, with the passive radial
-    spring-mass rebound; a sustained pronk needs 1. A stance that does not lift off has no restitution: it is
-    marked in a strip below the plot ("no liftoff"), at its damping, in its series' colour and on its series'
-    own row, with its outcome's marker (legend)."""
-    rows = result["rows"]
-    settings = result["settings"]
-    if any(r["outcome"] != LIFTOFF for r in rows):
-        fig, (ax, strip) = plt.subplots(2, 1, figsize=(6, 5), sharex=True, gridspec_kw={"height_ratios": [4, 1]})
-    else:
-        fig, ax = plt.subplots(figsize=(6, 4))
-        strip = None
-    missed = set()
-    series = 0
-    for v in settings["forward_speeds_mps"]:
-        for tilt in settings["compliance_angles_deg"]:
-            mine = sorted((r for r in rows if r["forward_speed_mps"] == v and r["compliance_angle_deg"] == tilt),
-                          key=lambda r: r["damping_nspm"])
-            line, = ax.plot([r["damping_nspm"] for r in mine],
-                            [np.nan if r["restitution"] is None else r["restitution"] for r in mine],
-                            "o-", label=f"pronking controller, {v:g} m/s, spring tilt {tilt:.0f} deg")
-            for r in mine:
-                if r["outcome"] != LIFTOFF:
-                    strip.plot(r["damping_nspm"], series, NO_LIFTOFF_MARKERS.get(r["outcome"], "s"),
-                               color=line.get_color(), ms=7, ls="none")
-                    missed.add(r["outcome"])
-            series += 1
-    for outcome in (o for o in OUTCOMES if o in missed):
-        ax.plot([], [], NO_LIFTOFF_MARKERS.get(outcome, "s"), color="k", ls="none",
-                label=f"{outcome}: no liftoff, no restitution")
-    first = settings["forward_speeds_mps"][0], settings["compliance_angles_deg"][0]
-    passive = sorted((r for r in rows if (r["forward_speed_mps"], r["compliance_angle_deg"]) == first),
-                     key=lambda r: r["damping_nspm"])
-    ax.plot([r["damping_nspm"] for r in passive], [r["passive_restitution"] for r in passive], "k--",
-            label="passive radial spring-mass legs")
-    ax.axhline(1.0, color="grey", lw=0.8)
-    if strip is not None:
-        strip.set_ylim(-0.7, series - 0.3)
-        strip.set_yticks([])
-        strip.set_ylabel("no liftoff", fontsize=8)
-    (ax if strip is None else strip).set_xlabel("leg damping per leg (N s/m)")
-    ax.set_ylabel("vertical restitution (1)")
-    ax.legend(fontsize=8)
-    save_figure(fig, path)
+EXPERIMENT = register(Experiment(
+    name="return-map", help="one pronking stance from a chosen touchdown per leg damping and spring tilt: "
+                            "liftoff state and vertical restitution",
+    description="Land the robot level at --forward-speed and --vertical-speed with its legs at the Table 7 "
+                "touchdown angles under the pronking controller and run one stance, once per --damping value "
+                "(N*s/m per leg; default: Table 9's 16.28 read per leg, per leg pair and for the six legs "
+                "together, and the parameters' own) and --compliance-angle (deg; default: the radial leg and "
+                "the parameters' tilt); each replaces the parameters' value for its stance. "
+                "A sustained pronk needs a vertical restitution (liftoff over touchdown speed) of 1 and the "
+                "forward speed kept; the passive radial spring-mass rebound is shown beside it. Each stance's "
+                "outcome is 'liftoff' or names how the hop died instead ("
+                + "; ".join(f"'{o}'" for o in OUTCOMES if o != LIFTOFF)
+                + "); only a liftoff has liftoff speeds and a restitution.",
+    settings=ReturnMapSettings, run=return_map, legs="four-bar", out="runs/return-map", progress="stance"))

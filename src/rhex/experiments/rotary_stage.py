@@ -6,8 +6,9 @@ speed knob through a series of levels from about -FS to +FS ("roughly -500
 to 500 degree/s" for the ±500 °/s VG941-3D, §3.6): uneven steps, held for a
 while, changed with smooth human ramps, and the speed wobbles a little in
 proportion to itself. Time, the gyro's three outputs, the encoder angle and the
-gyro's temperature are logged at 1000 samples/s (§3.6). Everything not in the
-thesis is marked "chosen".
+gyro's temperature are logged at 1000 samples/s (§3.6), and
+:func:`calibrate_on_rotary_stage` fits §3.6's calibration to one sweep per
+axis. Everything not in the thesis is marked "chosen".
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import signal
 
+from rhex.estimation.calibration import AxisResiduals, CalibrationSettings, fit_calibration
+from rhex.estimation.calibration_file import GyroCalibration
 from rhex.sensing.gyro import GyroUnit
 
 
@@ -105,3 +108,21 @@ def run_rotary_stage(
         true_stage_rate_rad_s=rate,
     )
 
+
+def calibrate_on_rotary_stage(
+    unit: GyroUnit,
+    *,
+    rng: np.random.Generator,
+    stage: StageSettings = StageSettings(),
+    settings: CalibrationSettings = CalibrationSettings(),
+) -> tuple[GyroCalibration, tuple[AxisResiduals, AxisResiduals, AxisResiduals]]:
+    """Sweep ``unit`` on the stage once per axis (x, y, z) and fit each (§3.6); seeded by ``rng``."""
+    sweeps = [run_rotary_stage(unit, stage_axis=axis, rng=rng, settings=stage) for axis in range(3)]
+    return fit_calibration(
+        sweeps,
+        gyro=unit.spec.slug,
+        unit_seed=unit.unit_seed,
+        decoupling_matrix=unit.decoupling_matrix,
+        full_scale_rad_s=unit.spec.input_range_rad_s,
+        settings=settings,
+    )

@@ -9,7 +9,9 @@ standing angle (+-1 deg), the start delay (0.2 +- 0.05 s), and the
 sensor-noise seed. A run succeeds if it reaches the second line within the
 timeout (else it stalled), with no flip or body strike before it and no toe
 stub between the lines (the timed trial); a stub during the run-up is
-reported as ``startup_failure``.
+reported as ``startup_failure``. A failed run's ``failure`` says what and
+when; its kind (what, without the time: :attr:`TimedRun.failure_kind`) is
+kept as data, for :mod:`rhex.experiments.surfaces` to group runs by.
 """
 
 from __future__ import annotations
@@ -21,28 +23,69 @@ from dataclasses import dataclass
 import numpy as np
 
 from rhex.control.interface import Controller
-from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController
-from rhex.experiments.gait import Hops, crossing_time, describe_failure, failure, specific_resistance, toe_stubs
+from rhex.control.pronk import GaitParams, PronkController, PronkGait, ServoGains
+from rhex.control.touchdown import TouchdownSettings
+from rhex.errors import InputError
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.gait import (FLIP_WHY, STRIKE_WHY, STUB_WHY, Hops, crossing_time, describe_failure, failure,
+                                   specific_resistance, toe_stubs)
 from rhex.experiments.statistics import mean_std
-from rhex.model import slip
+from rhex.model import MODEL_KINDS, slip
 from rhex.params import RobotParams
 from rhex.sensing.gyro import GyroSpec
-from rhex.simulation import InitialState, RunLog, Simulation
+from rhex.settings import Namer, Settings, setting
+from rhex.simulation import BodyState, InitialState, RunLog, Simulation
+from rhex.tables import format_table
 
 TABLE6 = {"speed_mps": 0.97, "power_w": 140.0, "specific_resistance": 1.85, "runs": 25, "successes": 20}  # §4.6
 
 
 @dataclass(frozen=True)
-class TrialSettings:
-    runs: int = 25
-    run_up: float = 2.0                       # m before the first line
-    distance: float = 2.0                     # m between the lines (§4.6)
-    timeout: float = 20.0                     # s
-    pitch_spread: float = math.radians(1.0)   # rad, uniform +-
-    leg_spread: float = math.radians(1.0)     # rad, uniform +- per model leg
-    start_delay: float = 0.2                  # s
-    start_spread: float = 0.05                # s, uniform +-
-    seed: int = 0
+class TrialSettings(Settings):
+    """The timed runs (§4.6): how many, how long each may take, the course, the seeded variations of the start."""
+
+    runs: int = setting(25, "", "number of runs (Table 6: 25)", low=1, low_open=False, high=1000)
+    timeout: float = setting(20.0, "s", "give up on a run this long after release", low=2.0, low_open=False,
+                             high=600.0, metavar="S")
+    run_up: float = setting(2.0, "m", "run-up to the first line (chosen: time to settle into the gait)", cli=False)
+    distance: float = setting(2.0, "m", "from the first line to the second (§4.6)", cli=False)
+    pitch_spread: float = setting(math.radians(1.0), "rad", "uniform +- spread of the initial body pitch (chosen)",
+                                  edge="deg", low=0.0, low_open=False, high=math.radians(10), cli=False)
+    leg_spread: float = setting(math.radians(1.0), "rad", "uniform +- spread of each model leg's standing angle "
+                                "(chosen)", edge="deg", low=0.0, low_open=False, high=math.radians(10), cli=False)
+    start_delay: float = setting(0.2, "s", "the gait starts this long after release (chosen)", low=0.0,
+                                 low_open=False, cli=False)
+    start_spread: float = setting(0.05, "s", "uniform +- spread of the start delay (chosen)", low=0.0,
+                                  low_open=False, cli=False)
+
+    def check(self, name: Namer) -> None:
+        if self.start_spread > self.start_delay:
+            raise InputError(f"{name.of('start_spread')} = {name.show('start_spread', self.start_spread)} is out "
+                             f"of range; allowed: 0 to {name.of('start_delay')} (the gait cannot start before release)")
+        if self.start_delay + self.start_spread >= self.timeout:
+            raise InputError(f"{name.of('timeout')} = {name.show('timeout', self.timeout)} is too short: the gait "
+                             f"may start as late as {self.start_delay + self.start_spread:g} s")
+
+
+@dataclass(frozen=True)
+class SpeedTrialSettings(TrialSettings):
+    """The speed trials: the timed runs, the model, and the pronking controller's settings (§4.5-4.6)."""
+
+    model: str = setting("sagittal", "", "sagittal-plane (§4.9) or full 3D model", choices=MODEL_KINDS)
+    gait: PronkGait = setting(doc="override a Table 7 gait value (SI inside; degrees and deg/s here), e.g. "
+                                  "--gait front.touchdown_angle=20", default_factory=PronkGait,
+                              metavar="GROUP.NAME=VALUE")
+    gains: ServoGains = setting(doc="the servo gains per phase (§4.5)", default_factory=ServoGains, cli=False)
+    touchdown: TouchdownSettings = setting(doc="the current-based touchdown detector (§4.5, Fig. 36)",
+                                           default_factory=TouchdownSettings, cli=False)
+
+    def controller(self, params: RobotParams, start: float) -> PronkController:
+        """The pronking controller, its gait starting at ``start`` (s)."""
+        return PronkController(params, self.gait.front, self.gait.back, gains=self.gains, touchdown=self.touchdown,
+                               start_time=start)
+
+
+DIVERGED = "simulation diverged"   # the failure kind of a run whose simulation diverged
 
 
 def line_crossing(time: np.ndarray, x: np.ndarray, line: float) -> float | None:
@@ -60,23 +103,24 @@ class TimedRun:
     log: RunLog
     controller: Controller
     window: tuple[int, int] | None
+    failure_kind: str      # the row's failure without its time (FLIP_WHY, STRIKE_WHY, STUB_WHY, DIVERGED or the
+                           # stall), "" for a success
 
 
 def timed_run(params: RobotParams, index: int, settings: TrialSettings,
-              make_controller: Callable[[RobotParams, float], Controller], *, kind: str = "sagittal",
-              gyro: GyroSpec | None = None) -> TimedRun:
-    """One timed run of the controller ``make_controller(params, start_time)`` (module docstring)."""
-    rng = np.random.default_rng([settings.seed, index])
-    sim = Simulation(params, kind, seed=settings.seed * 1000 + index, gyro=gyro)
+              make_controller: Callable[[RobotParams, float], Controller], *, seed: int = 0,
+              kind: str = "sagittal", gyro: GyroSpec | None = None) -> TimedRun:
+    """Run ``index`` of the trials seeded by ``seed``, of the controller ``make_controller(params, start_time)``
+    (module docstring)."""
+    rng = np.random.default_rng([seed, index])
+    sim = Simulation(params, kind, seed=seed * 1000 + index, gyro=gyro)
     n_legs = sim.robot.n_legs
     start = settings.start_delay + rng.uniform(-1, 1) * settings.start_spread
     initial = InitialState(hip_angles=tuple(rng.uniform(-1, 1, n_legs) * settings.leg_spread),
                            pitch=float(rng.uniform(-1, 1) * settings.pitch_spread))
     finish = settings.run_up + settings.distance
-    x_adr = 0
-
-    def past_finish(data, t: float) -> bool:
-        return data.qpos[x_adr] > finish + 0.05
+    def past_finish(body: BodyState, t: float) -> bool:
+        return body.x > finish + 0.05
 
     controller = make_controller(params, start)
     log = sim.run(controller, settings.timeout, initial=initial, stop=past_finish)
@@ -86,15 +130,16 @@ def timed_run(params: RobotParams, index: int, settings: TrialSettings,
     stubs = toe_stubs(log)
     found = failure(log, stubs=stubs)
     startup = ""
-    if found is not None and found[1].startswith("toe stub") and (t1 is None or found[0] < t1):
+    if found is not None and found[1] == STUB_WHY and (t1 is None or found[0] < t1):
         # a stub in the run-up is reported apart; flips and strikes count from the start, stubs from line 1
         startup = describe_failure(found)
         found = failure(log, stubs_after=t1 if t1 is not None else log.duration, stubs=stubs)
     if found is not None and t2 is not None and found[0] > t2:
         found = None                           # after the finish line: not part of the trial
     why = describe_failure(found)
+    what = "" if found is None else found[1] if found[1] in (FLIP_WHY, STRIKE_WHY, STUB_WHY) else DIVERGED
     if not why and t2 is None:
-        why = f"stall: did not reach the second line within {settings.timeout:g} s"
+        why = what = f"stall: did not reach the second line within {settings.timeout:g} s"
     row = {"run": index + 1, "success": not why, "failure": why, "startup_failure": startup, "start_s": start}
     window = None
     if t1 is not None and t2 is not None:
@@ -118,62 +163,107 @@ def timed_run(params: RobotParams, index: int, settings: TrialSettings,
             "apex_height_m": float(np.mean(apex)) if apex else float("nan"),
             "ground_clearance_m": float(np.mean(clearance)) if clearance else float("nan"),
         })
-    return TimedRun(row, log, controller, window)
+    return TimedRun(row, log, controller, window, what)
 
 
-def speed_trial(params: RobotParams, index: int, settings: TrialSettings, *, kind: str = "sagittal",
-                front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK) -> tuple[dict, RunLog]:
-    """One timed run of the pronking controller; returns its Table 6 row and its log."""
-    run = timed_run(params, index, settings, lambda p, start: PronkController(p, front, back, start_time=start),
-                    kind=kind)
-    return run.row, run.log
-
-
-def speed_trials(params: RobotParams, settings: TrialSettings = TrialSettings(), *, kind: str = "sagittal",
-                 front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK,
-                 progress: Callable[[int], None] | None = None) -> dict:
-    """All runs, the statistics over the successful ones, and the SLIP model's predictions beside them."""
-    rows = []
+def speed_trials(params: RobotParams, settings: SpeedTrialSettings = SpeedTrialSettings(), *, seed: int = 0,
+                 progress: Progress | None = None) -> SpeedTrials:
+    """All runs of the pronking controller, the statistics over the successful ones, and the SLIP model's
+    predictions beside them."""
+    rows, kinds = [], []
     for i in range(settings.runs):
-        row, _ = speed_trial(params, i, settings, kind=kind, front=front, back=back)
-        rows.append(row)
+        run = timed_run(params, i, settings, settings.controller, seed=seed, kind=settings.model)
+        rows.append(run.row)
+        kinds.append(run.failure_kind)
         if progress is not None:
-            progress(i + 1)
-    good = [r for r in rows if r["success"]]
+            progress(i + 1, settings.runs)
+    statistics = trial_statistics(rows)
+    return SpeedTrials(rows, kinds, statistics, slip_comparison(params, statistics, settings.gait.front), settings,
+                       seed)
 
-    timed = [r for r in rows if "elapsed_s" in r]
+
+def reached_second_line(rows: list[dict]) -> list[dict]:
+    """The runs timed between the lines, successful or not (stubs or a fall after the first line)."""
+    return [r for r in rows if "elapsed_s" in r]
+
+
+def trial_statistics(rows: list[dict]) -> dict:
+    """Table 6's statistics over the successful runs, and speed, power and ε over every run that reached the
+    second line."""
+    good = [r for r in rows if r["success"]]
+    timed = reached_second_line(rows)
 
     def stats(key: str, among: list[dict] | None = None) -> dict:
         return mean_std(r[key] for r in (good if among is None else among) if key in r)
 
-    result = {"runs": len(rows), "successes": len(good), "speed_mps": stats("speed_mps"), "power_w": stats("power_w"),
-              "specific_resistance": stats("specific_resistance"), "stance_time_ms": stats("stance_time_ms"),
-              "flight_time_ms": stats("flight_time_ms"), "apex_height_m": stats("apex_height_m"),
-              "ground_clearance_m": stats("ground_clearance_m"),
-              # the same over every run that reached the second line, successful or not
-              "all_timed_runs": {"runs": len(timed), "speed_mps": stats("speed_mps", timed),
-                                 "power_w": stats("power_w", timed),
-                                 "specific_resistance": stats("specific_resistance", timed)}}
-    result["slip_model"] = slip_comparison(params, result, front)
-    result["thesis_table6"] = TABLE6
-    result["trials"] = rows
-    result["settings"] = {"runs": settings.runs, "run_up_m": settings.run_up, "distance_m": settings.distance,
-                          "timeout_s": settings.timeout, "pitch_spread_deg": math.degrees(settings.pitch_spread),
-                          "leg_spread_deg": math.degrees(settings.leg_spread), "start_delay_s": settings.start_delay,
-                          "start_spread_s": settings.start_spread, "seed": settings.seed, "model": kind}
-    return result
+    return {"runs": len(rows), "successes": len(good), "speed_mps": stats("speed_mps"), "power_w": stats("power_w"),
+            "specific_resistance": stats("specific_resistance"), "stance_time_ms": stats("stance_time_ms"),
+            "flight_time_ms": stats("flight_time_ms"), "apex_height_m": stats("apex_height_m"),
+            "ground_clearance_m": stats("ground_clearance_m"),
+            "all_timed_runs": {"runs": len(timed), "speed_mps": stats("speed_mps", timed),
+                               "power_w": stats("power_w", timed),
+                               "specific_resistance": stats("specific_resistance", timed)}}
 
 
-def slip_comparison(params: RobotParams, result: dict, front: GaitParams) -> dict:
+@dataclass
+class SpeedTrials(Result):
+    """The runs' Table 6 rows (``trials``) and their failures' kinds, the statistics (:func:`trial_statistics`)
+    and the SLIP model beside them (:func:`slip_comparison`)."""
+
+    trials: list[dict]
+    failure_kinds: list[str]       # per run: TimedRun.failure_kind
+    statistics: dict
+    slip_model: dict
+    settings: SpeedTrialSettings
+    seed: int
+
+    stem = "speed_trials"
+    columns = ("run", "success", "elapsed_s", "speed_mps", "power_w", "distance_m", "specific_resistance",
+               "stance_time_ms", "flight_time_ms", "failure", "startup_failure")
+
+    @property
+    def title(self) -> str:
+        return f"Speed trials (Table 6): {self.settings.distance:g} m between the lines"
+
+    def to_json(self) -> dict:
+        s = self.settings
+        return {**self.statistics, "slip_model": self.slip_model, "thesis_table6": TABLE6, "trials": self.trials,
+                "settings": {"runs": s.runs, "run_up_m": s.run_up, "distance_m": s.distance, "timeout_s": s.timeout,
+                             "pitch_spread_deg": math.degrees(s.pitch_spread),
+                             "leg_spread_deg": math.degrees(s.leg_spread), "start_delay_s": s.start_delay,
+                             "start_spread_s": s.start_spread, "seed": self.seed, "model": s.model}}
+
+    def rows(self) -> list[dict]:
+        return self.trials
+
+    def report(self) -> str:
+        r, t = self.statistics, TABLE6
+        s, pw, e, a = r["speed_mps"], r["power_w"], r["specific_resistance"], r["all_timed_runs"]
+        slip_rows = [{"quantity": k, "model": v.get("model"), "measured": v.get("measured", v.get("commanded_front"))}
+                     for k, v in self.slip_model.items()]
+        return "\n".join([
+            super().report(),
+            f"{r['successes']} of {r['runs']} runs succeeded; speed {s['mean']:.3f} +- {s['std']:.3f} m/s, "
+            f"power {pw['mean']:.1f} +- {pw['std']:.1f} W, specific resistance {e['mean']:.2f} +- {e['std']:.2f} "
+            f"(Table 6: {t['successes']} of {t['runs']}, {t['speed_mps']:g} m/s, {t['power_w']:g} W, "
+            f"{t['specific_resistance']:g})",
+            f"over all {a['runs']} runs that reached the second line: speed {a['speed_mps']['mean']:.3f} m/s, "
+            f"power {a['power_w']['mean']:.1f} W, specific resistance {a['specific_resistance']['mean']:.2f}",
+            format_table(slip_rows, ["quantity", "model", "measured"],
+                         title="SLIP model (Eq. 20-23) beside the measurements")])
+
+
+def slip_comparison(params: RobotParams, statistics: dict, front: GaitParams) -> dict:
     """The SLIP model's stance time (Eq. 20), flight time (Eq. 23, from the measured apex), touchdown
-    angle for the measured speed (Eq. 21) and top speed at 25 deg (Eq. 22), beside the measurements."""
+    angle for the measured speed (Eq. 21) and top speed at 25 deg (Eq. 22), beside the measurements
+    (``statistics``: :func:`trial_statistics`)."""
     stance = slip.stance_time(params.total_mass, params.total_stiffness)
-    speed, apex = result["speed_mps"]["mean"], result["apex_height_m"]["mean"]
-    out = {"stance_time_ms": {"model": stance * 1e3, "measured": result["stance_time_ms"]["mean"]},
+    speed, apex = statistics["speed_mps"]["mean"], statistics["apex_height_m"]["mean"]
+    out = {"stance_time_ms": {"model": stance * 1e3, "measured": statistics["stance_time_ms"]["mean"]},
            "top_speed_mps": {"model": slip.top_speed(math.radians(25), stance, params.leg.length), "measured": speed}}
     if math.isfinite(apex) and apex >= 0:
         out["flight_time_ms"] = {"model": slip.flight_time(apex, params.sim.gravity) * 1e3,
-                                 "measured": result["flight_time_ms"]["mean"]}
+                                 "measured": statistics["flight_time_ms"]["mean"]}
     if math.isfinite(speed):
         try:
             angle = math.degrees(slip.touchdown_angle(speed, stance, params.leg.length))
@@ -181,3 +271,11 @@ def slip_comparison(params: RobotParams, result: dict, front: GaitParams) -> dic
             angle = float("nan")
         out["touchdown_angle_deg"] = {"model": angle, "commanded_front": math.degrees(front.touchdown_angle)}
     return out
+
+
+EXPERIMENT = register(Experiment(
+    name="speed-trials", help="time pronking runs across two lines 2 m apart (Table 6)",
+    description="Pronking runs across two lines 2 m apart (§4.6, Table 6), with small seeded variations of the "
+                "initial state; per run: elapsed time, mean speed, mean electrical power, specific resistance; "
+                "statistics over the successful runs and the SLIP model's predictions beside them.",
+    settings=SpeedTrialSettings, run=speed_trials, legs="four-bar", out="runs/speed-trials", progress="run"))

@@ -31,8 +31,7 @@ def mechanical_energy(log: RunLog, rows: np.ndarray) -> np.ndarray:
     data = mujoco.MjData(model)
     out = np.empty(rows.size)
     for i, k in enumerate(rows):
-        data.qpos[:] = log.qpos[k]
-        data.qvel[:] = log.qvel[k]
+        log.load_row(k, data)
         mujoco.mj_forward(model, data)
         out[i] = data.energy[0] + data.energy[1]
     return out
@@ -45,9 +44,9 @@ def stance_energy(log: RunLog, *, start: float = 1.0) -> dict:
     joint_torque = np.zeros((n, rob.n_legs))
     for motor, joint in enumerate(rob.motor_to_joint):
         joint_torque[:, joint] += log.hip_torque[:, motor]
-    hip_power = (joint_torque * log.qvel[:n][:, rob.hip_dof]).sum(axis=1)
+    hip_power = (joint_torque * log.leg_hip_speed).sum(axis=1)
     damping = rob.legs_damping()
-    damper_power = (damping * log.qvel[:n][:, rob.spring_dof] ** 2).sum(axis=1)
+    damper_power = (damping * log.spring_speed ** 2).sum(axis=1)
     vz = log.body_pose()["vz_mps"]
     mass = p.total_mass
     stances = Hops.of(log, start).stance

@@ -25,7 +25,7 @@ def run_summary(log: RunLog) -> dict:
             xy = toes[start:stop, j, :2]
             creep = max(creep, float(np.max(np.linalg.norm(xy - xy[0], axis=1))))
     half = slice(n // 2, n)
-    compression = log.qpos[half][:, rob.spring_qpos]
+    compression = log.spring_compression[half]
     return {
         "simulated_time_s": log.duration,
         "complete": log.complete,

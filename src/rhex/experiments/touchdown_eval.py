@@ -36,7 +36,7 @@ def _outcomes(log: RunLog) -> list[tuple[int, str, int | None, float | None]]:
     flight without touchdown or detection, e.g. at the log's end)."""
     contact = log.contact()
     flicker = int(round(MIN_FLIGHT / log.period))
-    loaded = log.qpos[: log.n][:, log.robot.spring_qpos] >= LANDING_LOAD * log.robot.static_compression()
+    loaded = log.spring_compression >= LANDING_LOAD * log.robot.static_compression()
     out: list[tuple[int, str, int | None, float | None]] = []
     for motors in GROUPS.values():
         legs = sorted({int(log.robot.motor_to_joint[m]) for m in motors})

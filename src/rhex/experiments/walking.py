@@ -27,54 +27,163 @@ floor. The *margin* is the COM's distance to the nearest hull edge
 5 rev/s no-load leg speed, which gives ~0.7 m/s with 14 cm legs.
 :func:`recirculation_limit` is that argument for any sweep, duty factor and
 hip speed.
+
+Two experiments: ``rhex walk`` (:func:`walk`: :class:`WalkSettings` in, a :class:`WalkRun` out) and
+``rhex walk-sweep`` (:func:`walk_sweep`: :class:`WalkSweepSettings` in, a :class:`WalkSweep` out).
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from pathlib import Path
 
-import matplotlib
 import mujoco
 import numpy as np
 
-matplotlib.use("Agg")
-from matplotlib import pyplot as plt  # noqa: E402
-
-from rhex.control.tripod import TRIPOD_A, TripodGait, TripodWalk, WalkGains  # noqa: E402
-from rhex.errors import InputError  # noqa: E402
-from rhex.experiments.gait import describe_failure, failure, merge_gaps, specific_resistance, value_range  # noqa: E402
-from rhex.params import RobotParams  # noqa: E402
-from rhex.simulation import RunLog, Simulation  # noqa: E402
-from rhex.experiments.figures import save_figure  # noqa: E402
+from rhex.control.tripod import STATES, TRIPOD_A, TripodGait, TripodWalk, WalkGains
+from rhex.errors import InputError
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.gait import describe_failure, failure, merge_gaps, specific_resistance, value_range
+from rhex.params import RobotParams
+from rhex.settings import Namer, Settings, setting
+from rhex.simulation import RunLog, Simulation
+from rhex.simulation.record import write_run
+from rhex.tables import format_table
 
 THESIS_SPEED_MPS = 0.7            # §1.4: "maximum walking speed of approximately 0.7 m/s"
 THESIS_RECIRCULATION_S = 0.2      # §1.4: "~300 degree arc (approximately 200 ms ...)"
 THESIS_LEG_SPEED = 5 * 2 * math.pi   # rad/s, §1.4: "no-load maximum leg speed of 5 rev/s"
 SUPPORT_CLEARANCE = 1e-3          # m, toe height up to which a loaded leg still supports (see above)
 SUPPORT_COMPRESSION = 1e-3        # m, spring compression of a leg that carries load (1.9 N at 1879 N/m, Table 9)
+START_S = 0.2                     # s standing before the walk starts (chosen)
+SETTLE_S = 1.0                    # s after the clock starts before measuring (chosen: the first steps from standing)
+MAX_DURATION_S = 3600.0           # s, the longest walk
+MAX_GRID = 400                    # walks in one sweep (chosen: a bound on a sweep's run time)
+
+
+def walk_time(period: float, settle: float) -> float:
+    """How long a walk needs after its start (s): half a cycle to lift a tripod, ``settle``, one whole cycle."""
+    return period / 2 + settle + period
 
 
 @dataclass(frozen=True)
-class WalkSettings:
-    """Timing of one walk (s): start walking at ``start``, stop at ``stop`` (None: walk to the end),
-    measure from ``settle`` after the clock starts."""
+class WalkSettings(TripodGait):
+    """One walk: its gait (the clock's period, duty, sweep and offset, RHexLib's walk unless given: the fields
+    of :class:`TripodGait`), when it starts and stops, how long it runs, when it is measured, and the gains."""
 
-    duration: float = 10.0
-    start: float = 0.2
-    stop: float | None = None
-    settle: float = 1.0
-    seed: int = 0
+    duration: float = setting(10.0, "s", "simulated time", high=MAX_DURATION_S)
+    start: float = setting(START_S, "s", "start walking at this time", low=0.0, low_open=False)
+    stop: float | None = setting(None, "s", "stop at the next half cycle after this time and stand", optional=True)
+    settle: float = setting(SETTLE_S, "s", "measure from this long after the clock starts", low=0.0, low_open=False,
+                            cli=False)
+    gains: WalkGains = setting(doc="the hips' PD gains (chosen)", default_factory=WalkGains, cli=False)
+
+    @property
+    def gait(self) -> TripodGait:
+        return TripodGait(self.period, self.duty, self.sweep, self.offset)
+
+    def check_robot(self, params: RobotParams, name: Namer) -> None:
+        """The hips can turn the gait at their rated speed (Table 9)."""
+        self.check_speed(params.motor.max_hip_speed, name)
+
+    def check(self, name: Namer) -> None:
+        """The gait's rule, and a run that reaches at least one whole clock cycle after the settling time."""
+        super().check(name)
+        if self.start >= self.duration:
+            raise InputError(f"{name.of('start')} = {name.show('start', self.start)} is out of range; allowed: 0 to "
+                             f"below {name.of('duration')}")
+        if self.stop is not None and not self.start < self.stop <= self.duration:
+            raise InputError(f"{name.of('stop')} = {name.show('stop', self.stop)} is out of range; allowed: after "
+                             f"{name.of('start')} = {name.show('start', self.start)}, up to {name.of('duration')}")
+        end, what = (self.duration, "duration") if self.stop is None else (self.stop, "stop")
+        needed = self.start + walk_time(self.period, self.settle)
+        if end < needed:
+            raise InputError(f"{name.of(what)} = {name.show(what, end)} is too short: the gait needs at least "
+                             f"{needed:.4g} s ({name.of('start')}, then half a cycle to lift a tripod, "
+                             f"{self.settle:g} s settling and one whole cycle to measure)")
 
 
-def walk(params: RobotParams, gait: TripodGait, settings: WalkSettings = WalkSettings(), *,
-         gains: WalkGains = WalkGains(), progress: Callable[[float], None] | None = None) -> tuple[dict, RunLog]:
-    """One tripod walk in the 3D model; returns its summary and log."""
-    controller = TripodWalk(params, gait, gains=gains, start_time=settings.start, stop_time=settings.stop)
-    log = Simulation(params, "3d", seed=settings.seed).run(controller, settings.duration, progress=progress)
-    return walk_summary(log, controller, settings), log
+def walk(params: RobotParams, settings: WalkSettings = WalkSettings(), *, seed: int = 0,
+         progress: Progress | None = None) -> WalkRun:
+    """One tripod walk in the 3D model (module docstring): its log and summary."""
+    controller = TripodWalk(params, settings.gait, gains=settings.gains, start_time=settings.start,
+                            stop_time=settings.stop)
+    log = Simulation(params, "3d", seed=seed).run(
+        controller, settings.duration, progress=None if progress is None else lambda t: progress(t, settings.duration))
+    return WalkRun(log, walk_summary(log, controller, settings), settings, params, seed)
+
+
+@dataclass
+class WalkRun(Result):
+    """A walk: its log and the summary of :func:`walk_summary` (the JSON); files: ``timeseries.csv``,
+    ``run.json`` (what ran and the summary) and five figures of the legs and the body."""
+
+    log: RunLog
+    summary: dict
+    settings: WalkSettings
+    params: RobotParams
+    seed: int
+    folder: Path | None = None     # where write() put the files
+
+    def to_json(self) -> dict:
+        return self.summary
+
+    def write(self, out: Path | None) -> list[Path]:
+        s = self.settings
+        write_run(out, self.log, self.params, seed=self.seed, summary=self.summary, experiment=WALK.name,
+                  settings=s.to_dict(), controller=TripodWalk.name, gait=gait_record(s.gait), start_s=s.start,
+                  stop_s=s.stop)
+        self.folder = out
+        return [out / "timeseries.csv", out / "run.json"]
+
+    def figures(self, out: Path | None) -> list[Path]:
+        from rhex.plotting import gait as figures
+
+        paths = [out / name for name in ("leg_angles.png", "leg1_trajectory.png", "body_motion.png",
+                                         "horizontal_motion.png", "electrical.png")]
+        figures.leg_angles(self.log, paths[0])
+        figures.leg_trajectory(self.log, paths[1], leg=1, state_names=STATES)
+        figures.body_motion(self.log, paths[2])
+        figures.horizontal_motion(self.log, paths[3])
+        figures.electrical(self.log, paths[4])
+        return paths
+
+    def rows(self) -> list[dict]:
+        s = self.summary
+        rows = [{"quantity": "mean speed", "value": s.get("speed_mps"), "unit": "m/s"},
+                {"quantity": "rigid-leg rolling speed", "value": s["kinematic_speed_mps"], "unit": "m/s"},
+                {"quantity": "mean electrical power", "value": s.get("power_w"), "unit": "W"},
+                {"quantity": "specific resistance", "value": s.get("specific_resistance"), "unit": "1"}]
+        if "roll_deg" in s:
+            duty = s["duty_factor"]
+            groups = ", ".join(f"{'-'.join(map(str, g['legs'])) or 'none'} {100 * g['fraction']:.0f}%"
+                               for g in s["stance_groups"][:4])
+            rows += [{"quantity": "roll min / max", "value": f"{s['roll_deg']['min']:.1f} / {s['roll_deg']['max']:.1f}",
+                      "unit": "deg"},
+                     {"quantity": "pitch min / max",
+                      "value": f"{s['pitch_deg']['min']:.1f} / {s['pitch_deg']['max']:.1f}", "unit": "deg"},
+                     {"quantity": "duty factor commanded", "value": duty["commanded"], "unit": ""},
+                     {"quantity": "duty factor legs 1-6", "value": " ".join(f"{d:.3f}" for d in duty["measured"]),
+                      "unit": ""},
+                     {"quantity": "legs down together", "value": groups, "unit": "% of time"},
+                     {"quantity": "statically stable", "value": s["statically_stable"], "unit": ""},
+                     {"quantity": "min support margin", "value": s["min_support_margin_m"] * 100, "unit": "cm"}]
+        rows.append({"quantity": "failure", "value": s["failure"] or "none", "unit": ""})
+        return rows
+
+    def report(self) -> str:
+        s = self.summary
+        title = (f"rhex walk: 3d model, {s.get('window_s', 0.0):.2f} s ({s.get('cycles', 0)} cycles) after "
+                 f"{self.settings.settle:g} s of walking")
+        return "\n".join([format_table(self.rows(), ["quantity", "value", "unit"], title=title),
+                          f"wrote {self.folder}/timeseries.csv, run.json and 5 figures"])
+
+    def status(self) -> tuple[int, str | None]:
+        if not self.log.complete:
+            return 1, f"{self.log.failure}; the partial log in {self.folder} is marked incomplete"
+        return 0, None
 
 
 def measurement_window(log: RunLog, controller: TripodWalk, settings: WalkSettings) -> tuple[int, int] | None:
@@ -211,7 +320,7 @@ def centre_of_mass(log: RunLog) -> np.ndarray:
     mass[0] = 0.0   # the world body
     out = np.empty((log.n, 3))
     for k in range(log.n):
-        data.qpos[:] = log.qpos[k]
+        log.load_row(k, data)
         mujoco.mj_kinematics(m, data)
         out[k] = mass @ data.xipos / mass.sum()
     return out
@@ -220,8 +329,7 @@ def centre_of_mass(log: RunLog) -> np.ndarray:
 def supporting(log: RunLog) -> np.ndarray:
     """(n, n_legs) bool: the leg carries load (spring compressed at least ``SUPPORT_COMPRESSION``) on a toe
     within ``SUPPORT_CLEARANCE`` of the floor."""
-    compression = log.qpos[: log.n][:, log.robot.spring_qpos]
-    return (log.toe_clearance() <= SUPPORT_CLEARANCE) & (compression >= SUPPORT_COMPRESSION)
+    return (log.toe_clearance() <= SUPPORT_CLEARANCE) & (log.spring_compression >= SUPPORT_COMPRESSION)
 
 
 def support_margin(log: RunLog) -> np.ndarray:
@@ -251,25 +359,83 @@ def support_margin(log: RunLog) -> np.ndarray:
     return margin
 
 
-def walk_sweep(params: RobotParams, periods: Sequence[float], sweeps: Sequence[float], *, duty: float,
-               offset: float, settings: WalkSettings = WalkSettings(duration=6.0), gains: WalkGains = WalkGains(),
-               progress: Callable[[int], None] | None = None) -> dict:
-    """Walk every (period, sweep) pair (s, rad) at one duty factor and offset; a pair the hips cannot turn at
-    their rated speed is listed as infeasible with the reason. Returns the rows and the fastest statically
-    stable walk."""
+CRITERION = ("support polygon: at every instant of the measurement window at least three loaded legs "
+             f"(spring compressed >= {SUPPORT_COMPRESSION * 1e3:g} mm, toe within {SUPPORT_CLEARANCE * 1e3:g} mm "
+             "of the floor) and the whole robot's COM projected strictly inside the hull of their toes; no failure")
+SWEEP_COLUMNS = ("period_s", "sweep_deg", "feasible", "speed_mps", "kinematic_speed_mps", "power_w",
+                 "specific_resistance", "roll_range_deg", "pitch_range_deg", "min_legs_down", "min_support_margin_m",
+                 "statically_stable", "note")
+
+
+@dataclass(frozen=True)
+class WalkSweepSettings(Settings):
+    """§1.4's speed study: a grid of clock periods and stance sweeps at one duty factor and offset."""
+
+    periods: tuple[float, ...] = setting((0.35, 0.4, 0.45, 0.5, 0.55, 0.6), "s", "clock periods", sep=",",
+                                         metavar="S,S,...")
+    sweeps: tuple[float, ...] = setting(tuple(math.radians(d) for d in (30, 35, 40, 45, 50, 60)), "rad",
+                                        "stance sweep angles", edge="deg", high=2 * math.pi, high_open=True, sep=",",
+                                        metavar="DEG,DEG,...")
+    duty: float = setting(0.5, "", "duty factor of every walk (§1.4's stance as long as the recirculation)",
+                          high=1.0, high_open=True)
+    offset: float = setting(0.0, "rad", "mid-stance hip angle of every walk, + = toe behind the hip", edge="deg",
+                            low=-math.pi / 2, high=math.pi / 2, high_open=True)
+    duration: float = setting(6.0, "s", "simulated time per walk", high=MAX_DURATION_S)
+    gains: WalkGains = setting(doc="the hips' PD gains (chosen)", default_factory=WalkGains, cli=False)
+
+    def check(self, name: Namer) -> None:
+        """At most ``MAX_GRID`` walks, each reaching a whole clock cycle after its settling time."""
+        walks = len(self.periods) * len(self.sweeps)
+        if walks > MAX_GRID:
+            raise InputError(f"{name.of('periods')} x {name.of('sweeps')} has {walks} walks; allowed: at most "
+                             f"{MAX_GRID}")
+        needed = START_S + walk_time(max(self.periods), SETTLE_S)
+        if self.duration < needed:
+            raise InputError(f"{name.of('duration')} = {name.show('duration', self.duration)} is too short: the "
+                             f"longest period's walk needs at least {needed:.4g} s ({START_S:g} s standing, then half "
+                             f"a cycle to lift a tripod, {SETTLE_S:g} s settling and one whole cycle to measure)")
+
+    def gaits(self) -> list[TripodGait]:
+        """The grid's gaits, period by period."""
+        return [TripodGait(period=period, duty=self.duty, sweep=sweep, offset=self.offset)
+                for period, sweep in itertools.product(self.periods, self.sweeps)]
+
+    def check_robot(self, params: RobotParams, name: Namer) -> None:
+        """At least one pair of the grid the hips can turn at their rated speed (Table 9)."""
+        refusals = [gait_refusal(gait, params.motor.max_hip_speed) for gait in self.gaits()]
+        if all(refusals):
+            raise InputError(f"no (period, sweep) pair of the grid is feasible, e.g. {refusals[0]}")
+
+
+def gait_refusal(gait: TripodGait, max_hip_speed: float) -> str | None:
+    """Why the hips cannot walk ``gait`` at their rated speed (:class:`TripodWalk`'s checks), or None."""
+    try:
+        gait.validate(prefix="tripod gait ")
+        gait.check_speed(max_hip_speed)
+    except InputError as exc:
+        return str(exc)
+    return None
+
+
+def walk_sweep(params: RobotParams, settings: WalkSweepSettings = WalkSweepSettings(), *, seed: int = 0,
+               progress: Progress | None = None) -> WalkSweep:
+    """Walk every (period, sweep) pair of the grid; a pair the hips cannot turn at their rated speed is listed
+    as infeasible with the reason (InputError if no pair is feasible). Returns the rows and the fastest
+    statically stable walk beside §1.4's prediction."""
+    p = params
+    gaits = settings.gaits()
+    refusals = [gait_refusal(gait, p.motor.max_hip_speed) for gait in gaits]
     rows = []
-    for period, sweep in itertools.product(periods, sweeps):
-        gait = TripodGait(period=period, duty=duty, sweep=sweep, offset=offset)
-        row = {"period_s": period, "sweep_deg": round(math.degrees(sweep), 9), "duty": duty, "offset_deg": math.degrees(offset),
-               "recirculation_speed_radps": gait.recirculation_speed}
-        try:
-            gait.check(params.motor.max_hip_speed)
-        except InputError as exc:
-            beyond = gait.recirculation_speed > params.motor.max_hip_speed
+    for gait, why in zip(gaits, refusals):
+        row = {"period_s": gait.period, "sweep_deg": round(math.degrees(gait.sweep), 9), "duty": gait.duty,
+               "offset_deg": math.degrees(gait.offset), "recirculation_speed_radps": gait.recirculation_speed}
+        if why is not None:
+            beyond = gait.recirculation_speed > p.motor.max_hip_speed
             row.update({"feasible": False, "note": f"recirculation {gait.recirculation_speed:.3g} rad/s above the rated "
-                                                   f"{params.motor.max_hip_speed:g} rad/s" if beyond else str(exc)})
+                                                   f"{p.motor.max_hip_speed:g} rad/s" if beyond else why})
         else:
-            summary, _ = walk(params, gait, replace(settings, stop=None), gains=gains)
+            summary = walk(p, WalkSettings(gait.period, gait.duty, gait.sweep, gait.offset, duration=settings.duration,
+                                           gains=settings.gains), seed=seed).summary
             row.update({"feasible": True, "speed_mps": summary.get("speed_mps", float("nan")),
                         "kinematic_speed_mps": summary["kinematic_speed_mps"],
                         "power_w": summary.get("power_w", float("nan")),
@@ -282,57 +448,88 @@ def walk_sweep(params: RobotParams, periods: Sequence[float], sweeps: Sequence[f
                         "note": summary["failure"]})
         rows.append(row)
         if progress is not None:
-            progress(len(rows))
+            progress(len(rows), len(gaits))
     stable = [r for r in rows if r.get("statically_stable") and math.isfinite(r["speed_mps"])]
     best = max(stable, key=lambda r: r["speed_mps"]) if stable else None
-    p = params
     no_load = no_load_hip_speed(p)
     if best is not None:
         sweep = math.radians(best["sweep_deg"])
-        best = {**best, "limit_at_rated_speed_mps": recirculation_limit(sweep, duty, p.leg.length, p.motor.max_hip_speed),
-                "limit_at_no_load_speed_mps": recirculation_limit(sweep, duty, p.leg.length, no_load)}
-    return {
-        "rows": rows,
-        "fastest_statically_stable": best,
-        "criterion": "support polygon: at every instant of the measurement window at least three loaded legs "
-                     f"(spring compressed >= {SUPPORT_COMPRESSION * 1e3:g} mm, toe within {SUPPORT_CLEARANCE * 1e3:g} mm "
-                     "of the floor) and the whole robot's COM projected strictly inside the hull of their toes; "
-                     "no failure",
-        "thesis": {"speed_mps": THESIS_SPEED_MPS, "recirculation_s": THESIS_RECIRCULATION_S,
-                   "recirculation_limit_60deg_5revps_mps": recirculation_limit(math.radians(60), 0.5, p.leg.length,
-                                                                              THESIS_LEG_SPEED)},
-        "settings": {"duty": duty, "offset_deg": math.degrees(offset), "duration_s": settings.duration,
-                     "settle_s": settings.settle, "start_s": settings.start, "seed": settings.seed,
-                     "rated_hip_speed_radps": p.motor.max_hip_speed, "no_load_hip_speed_radps": no_load},
-    }
+        best = {**best, "limit_at_rated_speed_mps": recirculation_limit(sweep, settings.duty, p.leg.length,
+                                                                        p.motor.max_hip_speed),
+                "limit_at_no_load_speed_mps": recirculation_limit(sweep, settings.duty, p.leg.length, no_load)}
+    thesis = {"speed_mps": THESIS_SPEED_MPS, "recirculation_s": THESIS_RECIRCULATION_S,
+              "recirculation_limit_60deg_5revps_mps": recirculation_limit(math.radians(60), 0.5, p.leg.length,
+                                                                         THESIS_LEG_SPEED)}
+    return WalkSweep(rows, best, thesis, settings, seed, p.motor.max_hip_speed, no_load)
 
 
-def speed_map(result: dict, path) -> None:
-    """PNG of the sweep: measured speed over the (sweep, period) grid; grey = beyond the rated hip speed,
-    'S' = statically stable, red box = the fastest statically stable walk."""
-    rows = result["rows"]
-    periods = sorted({r["period_s"] for r in rows})
-    sweeps = sorted({r["sweep_deg"] for r in rows})
-    speed = np.full((len(periods), len(sweeps)), np.nan)
-    fig, ax = plt.subplots(figsize=(max(7.0, 1.1 * len(sweeps) + 3), max(4.0, 0.55 * len(periods) + 2.5)))
-    for r in rows:
-        i, j = periods.index(r["period_s"]), sweeps.index(r["sweep_deg"])
-        if r["feasible"]:
-            speed[i, j] = r["speed_mps"]
-            ax.text(j, i, f"{r['speed_mps']:.2f}" + ("\nS" if r["statically_stable"] else ""), ha="center",
-                    va="center", color="white", fontsize="small", fontweight="bold")
-    cmap = plt.get_cmap("viridis").with_extremes(bad="0.8")
-    image = ax.imshow(speed, origin="lower", cmap=cmap, aspect="auto")
-    best = result["fastest_statically_stable"]
-    if best is not None:
-        i, j = periods.index(best["period_s"]), sweeps.index(best["sweep_deg"])
-        ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="red", linewidth=3))
-    ax.set_xticks(range(len(sweeps)), [f"{s:g}" for s in sweeps])
-    ax.set_yticks(range(len(periods)), [f"{p:g}" for p in periods])
-    ax.set_xlabel("stance sweep (deg)")
-    ax.set_ylabel("clock period (s)")
-    settings = result["settings"]
-    ax.set_title(f"Tripod walk speed, duty {settings['duty']:g}, offset {settings['offset_deg']:g} deg\n"
-                 "S: statically stable; red box: fastest of those; grey: beyond the rated hip speed", fontsize="medium")
-    fig.colorbar(image, ax=ax, label="forward speed (m/s)")
-    save_figure(fig, path)
+@dataclass
+class WalkSweep(Result):
+    """The sweep's rows (one per (period, sweep) pair), the fastest statically stable walk with §1.4's speed
+    limit for its sweep, and §1.4's prediction; files: the table, its JSON and the speed map."""
+
+    walks: list[dict]
+    fastest_statically_stable: dict | None
+    thesis: dict
+    settings: WalkSweepSettings
+    seed: int
+    rated_hip_speed: float     # rad/s, motor.max_hip_speed
+    no_load_hip_speed: float   # rad/s, no_load_hip_speed()
+    folder: Path | None = None     # where write() put the files
+
+    stem = "walk_sweep"
+    columns = SWEEP_COLUMNS
+
+    def to_json(self) -> dict:
+        s = self.settings
+        return {"rows": self.walks, "fastest_statically_stable": self.fastest_statically_stable, "criterion": CRITERION,
+                "thesis": self.thesis,
+                "settings": {"duty": s.duty, "offset_deg": math.degrees(s.offset), "duration_s": s.duration,
+                             "settle_s": SETTLE_S, "start_s": START_S, "seed": self.seed,
+                             "rated_hip_speed_radps": self.rated_hip_speed,
+                             "no_load_hip_speed_radps": self.no_load_hip_speed}}
+
+    def rows(self) -> list[dict]:
+        return self.walks
+
+    @property
+    def title(self) -> str:
+        s = self.settings
+        return f"Tripod walks, duty {s.duty:g}, offset {math.degrees(s.offset):g} deg, {s.duration:g} s each"
+
+    def write(self, out: Path | None) -> list[Path]:
+        self.folder = out
+        return super().write(out)
+
+    def figures(self, out: Path | None) -> list[Path]:
+        from rhex.plotting.walking import speed_map
+
+        speed_map(self, out / "walk_sweep_speed.png")
+        return [out / "walk_sweep_speed.png"]
+
+    def report(self) -> str:
+        best, thesis = self.fastest_statically_stable, self.thesis
+        if best is None:
+            verdict = "no walk of the grid was statically stable"
+        else:
+            verdict = (f"fastest statically stable walk: {best['speed_mps']:.3f} m/s at period {best['period_s']:g} s, "
+                       f"sweep {best['sweep_deg']:g} deg, duty {self.settings.duty:g} ({best['power_w']:.0f} W, "
+                       f"specific resistance {best['specific_resistance']:.2f}); §1.4 predicts "
+                       f"~{thesis['speed_mps']:g} m/s")
+        return "\n".join([super().report(), verdict, f"criterion: {CRITERION}",
+                          f"wrote {self.folder}/walk_sweep.csv, walk_sweep.json and walk_sweep_speed.png"])
+
+
+WALK = register(Experiment(
+    name="walk", help="walk the alternating tripod (3D model); print speed, power, specific resistance, duty factors",
+    description="Start standing, walk the alternating tripod gait (Buehler clock, §1.3, Fig. 3; RHexLib's WalkMachine "
+                "defaults unless given) and optionally stop back to standing; write timeseries.csv, run.json and "
+                "figures of the leg angles and body motion.",
+    settings=WalkSettings, run=walk, out="runs/walk", progress="s", partial_log=True))
+
+WALK_SWEEP = register(Experiment(
+    name="walk-sweep", help="walk a grid of periods x stance sweeps; find the fastest statically stable walk (§1.4)",
+    description="Walk every (period, sweep) pair at one duty factor and offset; report speed, power, specific "
+                "resistance, attitude and static stability (support polygon), and the fastest statically stable walk "
+                "beside §1.4's ~0.7 m/s. Pairs the hips cannot turn at their rated speed are listed as infeasible.",
+    settings=WalkSweepSettings, run=walk_sweep, out="runs/walk-sweep", progress="walk"))

@@ -1,7 +1,7 @@
 """MuJoCo models of RHex generated from the parameter set: the robot apart from the scene (ground surface).
 
-The names below come from :mod:`rhex.model.build`, which imports MuJoCo; it is imported on first use of
-one of them, so that MuJoCo-free modules (``from rhex.model import slip``, e.g. the controllers) can be
+The model kinds (:mod:`rhex.model.kinds`) import no MuJoCo; ``RobotModel`` and ``build_model`` come from
+:mod:`rhex.model.build`, which does, imported on first use of one of them, so that MuJoCo-free modules (``from rhex.model import slip``, e.g. the controllers) can be
 imported without it.
 """
 
@@ -10,14 +10,17 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-if TYPE_CHECKING:
-    from rhex.model.build import MODEL_KINDS, RobotModel, build_model
+from rhex.model.kinds import MODEL_KINDS, ModelKind, model_kind
 
-__all__ = ["MODEL_KINDS", "RobotModel", "build_model"]
+if TYPE_CHECKING:
+    from rhex.model.build import RobotModel, build_model
+
+__all__ = ["MODEL_KINDS", "ModelKind", "model_kind", "RobotModel", "build_model"]
+_LAZY = ("RobotModel", "build_model")
 
 
 def __getattr__(name: str) -> Any:
-    if name in __all__:
+    if name in _LAZY:
         value = getattr(importlib.import_module("rhex.model.build"), name)
         globals()[name] = value
         return value

@@ -8,22 +8,19 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from rhex.model.robot import END_STOP_MARGIN, LEGS_3D, SAGITTAL_LEGS, robot_mjcf
+from rhex.model.kinds import MODEL_KINDS, ModelKind, model_kind
+from rhex.model.robot import END_STOP_MARGIN, robot_mjcf
 from rhex.model.scene import ROBOT_FILE, scene_mjcf
 from rhex.params import RobotParams
 
-MODEL_KINDS = ("sagittal", "3d")
-
-# Which model joint each of the six motors drives: in the sagittal model the
-# left and right motor of a pair (legs 1 and 4, 2 and 5, 3 and 6) share a leg.
-_MOTOR_TO_JOINT = {"sagittal": np.array([0, 1, 2, 0, 1, 2]), "3d": np.arange(6)}
+__all__ = ["MODEL_KINDS", "RobotModel", "build_model"]
 
 
 @dataclass
 class RobotModel:
     """A compiled model with the addresses of its hips, springs, toes and body."""
 
-    kind: str
+    kind: ModelKind
     params: RobotParams
     model: mujoco.MjModel
     robot_xml: str
@@ -53,14 +50,12 @@ class RobotModel:
     def body_rate_dofs(self) -> tuple[np.ndarray, np.ndarray]:
         """(qvel addresses, body axes) of the body's angular velocity in body axes, what a gyro at the body's
         origin reads: the sagittal body turns only in pitch (y); a free joint's angular velocity is in body axes."""
-        if self.kind == "sagittal":
-            return np.array([2]), np.array([1])
-        return np.array([3, 4, 5]), np.array([0, 1, 2])
+        return np.array(self.kind.rate_dofs), np.array(self.kind.rate_axes)
 
     @property
     def height_qpos(self) -> int:
         """qpos address of the body's height (z)."""
-        return 1 if self.kind == "sagittal" else 2
+        return self.kind.z_qpos
 
     def legs_damping(self) -> np.ndarray:
         """(n_legs,) damping of each model leg's spring, N*s/m (a sagittal leg is a pair)."""
@@ -90,7 +85,7 @@ class RobotModel:
         z = self.standing_height() if height is None else height
         data.qpos[self.hip_qpos] = q
         data.qpos[self.spring_qpos] = compression
-        if self.kind == "sagittal":
+        if self.kind.planar:
             data.qpos[0:3] = (0.0, z, pitch)
             data.qvel[0:3] = (velocity[0], velocity[1], pitch_rate)
         else:
@@ -101,14 +96,13 @@ class RobotModel:
         mujoco.mj_forward(self.model, data)
 
 
-def build_model(params: RobotParams, kind: str = "sagittal") -> RobotModel:
+def build_model(params: RobotParams, kind: str | ModelKind = "sagittal") -> RobotModel:
     """Generate the robot and scene MJCF for ``kind`` ('sagittal' or '3d') and compile them."""
-    if kind not in MODEL_KINDS:
-        raise ValueError(f"model kind must be one of {MODEL_KINDS}, got {kind!r}")
+    kind = model_kind(kind)
     robot_xml = robot_mjcf(params, kind)
     scene_xml = scene_mjcf(params)
     model = mujoco.MjModel.from_xml_string(scene_xml, assets={ROBOT_FILE: robot_xml.encode()})
-    legs = SAGITTAL_LEGS if kind == "sagittal" else LEGS_3D
+    legs = kind.leg_names
 
     def jnt(name: str) -> int:
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
@@ -123,7 +117,7 @@ def build_model(params: RobotParams, kind: str = "sagittal") -> RobotModel:
     assert model.sensor_adr[accel] == model.sensor_adr[gyro] + 3, "the accelerometer must follow the gyro"
     return RobotModel(
         kind=kind, params=params, model=model, robot_xml=robot_xml, scene_xml=scene_xml, leg_names=legs,
-        motor_to_joint=_MOTOR_TO_JOINT[kind],
+        motor_to_joint=kind.motor_joint(),
         hip_qpos=model.jnt_qposadr[hips].copy(), hip_dof=model.jnt_dofadr[hips].copy(),
         spring_qpos=model.jnt_qposadr[springs].copy(), spring_dof=model.jnt_dofadr[springs].copy(),
         toe_geoms=np.array([geom(f"{n}_toe") for n in legs]), body_geom=geom("body"), floor_geom=geom("floor"),

@@ -25,10 +25,8 @@ from __future__ import annotations
 
 import math
 
+from rhex.model.kinds import ModelKind
 from rhex.params import RobotParams
-
-SAGITTAL_LEGS = ("front", "middle", "rear")
-LEGS_3D = ("left_front", "left_middle", "left_rear", "right_front", "right_middle", "right_rear")
 
 # The spring's end stops (full extension and ``leg.travel``), MuJoCo's soft limit constraint (chosen):
 # (time constant s, damping ratio) = 1 ms, twice the 0.5 ms physics step (the stiffest MuJoCo allows), critically
@@ -39,10 +37,10 @@ END_STOP_SOLREF = (0.001, 1.0)
 END_STOP_MARGIN = 0.0005
 
 
-def robot_mjcf(params: RobotParams, kind: str) -> str:
+def robot_mjcf(params: RobotParams, kind: ModelKind) -> str:
     """MJCF text of the robot alone (no floor, no physics options)."""
     b, leg = params.body, params.leg
-    pair = 2.0 if kind == "sagittal" else 1.0
+    pair = float(kind.legs_per_model_leg)
     half_len = b.length / 2
     armature = pair * params.motor.rotor_inertia * params.motor.gear_ratio ** 2
     link_mass = pair * (leg.mass - leg.toe_mass)
@@ -52,18 +50,16 @@ def robot_mjcf(params: RobotParams, kind: str) -> str:
     ixx = b.mass * (b.width ** 2 + b.height ** 2) / 12
     izz = b.pitch_inertia + b.mass * (b.width ** 2 - b.height ** 2) / 12
 
-    if kind == "sagittal":
+    if kind.planar:
         root = ('<joint name="root_x" type="slide" axis="1 0 0" class="root"/>\n'
                 '      <joint name="root_z" type="slide" axis="0 0 1" class="root"/>\n'
                 '      <joint name="root_pitch" type="hinge" axis="0 1 0" class="root"/>')
-        hips = [(name, x, 0.0) for name, x in zip(SAGITTAL_LEGS, (half_len, 0.0, -half_len))]
-    elif kind == "3d":
+        hips = [(name, x, 0.0) for name, x in zip(kind.leg_names, (half_len, 0.0, -half_len))]
+    else:
         root = '<freejoint name="root"/>'
         y = b.width / 2 + leg.lateral_offset
         hips = [(name, x, side * y) for name, (x, side) in
-                zip(LEGS_3D, [(half_len, 1), (0.0, 1), (-half_len, 1), (half_len, -1), (0.0, -1), (-half_len, -1)])]
-    else:
-        raise ValueError(f"unknown model kind {kind!r}")
+                zip(kind.leg_names, [(half_len, 1), (0.0, 1), (-half_len, 1), (half_len, -1), (0.0, -1), (-half_len, -1)])]
 
     legs = "\n".join(_leg_xml(name, x, y, link_len, link_mass, i_link, toe_mass) for name, x, y in hips)
     actuators = "\n".join(f'    <general name="{name}_hip" joint="{name}_hip" class="hip_motor"/>' for name, _, _ in hips)

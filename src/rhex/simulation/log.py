@@ -119,6 +119,74 @@ class RunLog:
         """(n, 6) each motor's mean hip torque over the period, N*m."""
         return self.motor[: self.n, 2]
 
+    @property
+    def hip_angle(self) -> np.ndarray:
+        """(n, 6) true hip angle each motor drives, rad (a sagittal model leg's angle for both its motors)."""
+        return self.qpos[: self.n][:, self.robot.motor_hip_qpos]
+
+    @property
+    def hip_speed(self) -> np.ndarray:
+        """(n, 6) true hip speed each motor drives, rad/s."""
+        return self.qvel[: self.n][:, self.robot.hip_dof[self.robot.motor_to_joint]]
+
+    @property
+    def leg_hip_angle(self) -> np.ndarray:
+        """(n, n_legs) true hip angle of each model leg, rad."""
+        return self.qpos[: self.n][:, self.robot.hip_qpos]
+
+    @property
+    def leg_hip_speed(self) -> np.ndarray:
+        """(n, n_legs) true hip speed of each model leg, rad/s."""
+        return self.qvel[: self.n][:, self.robot.hip_dof]
+
+    @property
+    def spring_compression(self) -> np.ndarray:
+        """(n, n_legs) each model leg's spring compression, m (positive = compressed)."""
+        return self.qpos[: self.n][:, self.robot.spring_qpos]
+
+    @property
+    def spring_speed(self) -> np.ndarray:
+        """(n, n_legs) each model leg's spring compression rate, m/s."""
+        return self.qvel[: self.n][:, self.robot.spring_dof]
+
+    @property
+    def toe_contact(self) -> np.ndarray:
+        """(n, n_legs) bool: the toe touches the floor (true contact, for analysis only)."""
+        return self.contact()
+
+    @property
+    def forward_position(self) -> np.ndarray:
+        """(n,) body centre's forward (x) position, m."""
+        return self.qpos[: self.n, self.robot.kind.x_qpos]
+
+    @property
+    def height(self) -> np.ndarray:
+        """(n,) body centre's height, m."""
+        return self.qpos[: self.n, self.robot.kind.z_qpos]
+
+    @property
+    def body_rate(self) -> np.ndarray:
+        """(n, 3) the body's true angular velocity in body axes at each row's time, rad/s (the IMU site)."""
+        return self.imu[: self.n, 0:3]
+
+    @property
+    def specific_force(self) -> np.ndarray:
+        """(n, 3) what an ideal accelerometer at the IMU site reads (body axes), m/s^2."""
+        return self.imu[: self.n, 3:6]
+
+    @property
+    def attitude_quaternion(self) -> np.ndarray:
+        """(n, 4) the body's attitude, scalar first (w, x, y, z), MuJoCo's order (3D model only)."""
+        adr = self.robot.kind.quat_qpos
+        if adr is None:
+            raise ValueError(f"the {self.robot.kind.name} model has no attitude quaternion (its body turns in pitch only)")
+        return self.qpos[: self.n, adr:adr + 4]
+
+    def load_row(self, k: int, data: mujoco.MjData) -> None:
+        """Put row k's state (qpos, qvel) into ``data`` (for MuJoCo kinematics or dynamics of a logged row)."""
+        data.qpos[:] = self.qpos[k]
+        data.qvel[:] = self.qvel[k]
+
     def _kinematics(self) -> None:
         """Toe centres and the body box's lowest corner for every logged row (MuJoCo kinematics of qpos)."""
         rob = self.robot
@@ -128,7 +196,7 @@ class RunLog:
         self._toes = np.empty((self.n, rob.n_legs, 3))
         self._body_low = np.empty(self.n)
         for k in range(self.n):
-            data.qpos[:] = self.qpos[k]
+            self.load_row(k, data)
             mujoco.mj_kinematics(rob.model, data)
             self._toes[k] = data.geom_xpos[rob.toe_geoms]
             rot = data.geom_xmat[rob.body_geom].reshape(3, 3)
@@ -167,7 +235,7 @@ class RunLog:
     def body_pose(self) -> dict[str, np.ndarray]:
         """Body position (m), attitude (rad) and velocity (m/s, rad/s) columns."""
         q, v, n = self.qpos[: self.n], self.qvel[: self.n], self.n
-        if self.robot.kind == "sagittal":
+        if self.robot.kind.planar:
             return {"x_m": q[:, 0], "z_m": q[:, 1], "pitch_rad": q[:, 2],
                     "vx_mps": v[:, 0], "vz_mps": v[:, 1], "pitch_rate_radps": v[:, 2]}
         euler = Rotation.from_quat(q[:, 3:7], scalar_first=True).as_euler("ZYX") if n else np.zeros((0, 3))
@@ -182,8 +250,7 @@ class RunLog:
         cols: dict[str, np.ndarray] = {"time_s": self.time}
         cols.update(self.body_pose())
         m2j = rob.motor_to_joint
-        hip_angle = self.qpos[:n][:, rob.hip_qpos]
-        hip_speed = self.qvel[:n][:, rob.hip_dof]
+        hip_angle, hip_speed = self.leg_hip_angle, self.leg_hip_speed
         enc_angle, enc_speed = self.encoder_readings()
         clearance = self.toe_clearance()
         for i in range(6):
@@ -197,7 +264,7 @@ class RunLog:
             cols[f"{leg}_encoder_speed_radps"] = enc_speed[:, i]
             cols[f"{leg}_state"] = self.leg_state[:n, i]
         for j, name in enumerate(rob.leg_names):
-            cols[f"{name}_compression_m"] = self.qpos[:n, rob.spring_qpos[j]]
+            cols[f"{name}_compression_m"] = self.spring_compression[:, j]
             cols[f"{name}_toe_clearance_m"] = clearance[:, j]
             cols[f"{name}_contact"] = (clearance[:, j] <= 0.0).astype(np.int64)
         cols["bus_voltage_v"] = self.bus_voltage

@@ -18,7 +18,7 @@ def write_run(out: Path, log: RunLog, params: RobotParams, *, seed: int, summary
     (``summary`` None: not computed, e.g. for a run interrupted by Ctrl-C)."""
     out.mkdir(parents=True, exist_ok=True)
     log.write_csv(out / "timeseries.csv")
-    record = run_record(params, seed=seed, model=log.robot.kind, **extra)
+    record = run_record(params, seed=seed, model=log.robot.kind.name, **extra)
     record.update({
         "complete": log.complete,
         "failure": None if log.complete else {"time_s": log.failure.time, "cause": log.failure.cause},

@@ -48,7 +48,41 @@ class InitialState:
     pitch_rate: float = 0.0
 
 
-StopCondition = Callable[[mujoco.MjData, float], bool]
+class BodyState:
+    """A model-independent view of the body's state in a run, for stop conditions: reads the live
+    ``MjData`` through the model kind's addresses (:class:`rhex.model.ModelKind`)."""
+
+    def __init__(self, robot: RobotModel, data: mujoco.MjData):
+        self._kind, self._data = robot.kind, data
+        self._toes, self._toe_radius = robot.toe_geoms, robot.params.leg.toe_radius
+
+    @property
+    def toe_clearance(self) -> np.ndarray:
+        """(n_legs,) each toe's lowest point above the floor, m (<= 0: in contact)."""
+        return self._data.geom_xpos[self._toes, 2] - self._toe_radius
+
+    @property
+    def x(self) -> float:
+        """Body centre's forward position, m."""
+        return float(self._data.qpos[self._kind.x_qpos])
+
+    @property
+    def z(self) -> float:
+        """Body centre's height, m."""
+        return float(self._data.qpos[self._kind.z_qpos])
+
+    @property
+    def forward_speed(self) -> float:
+        """Body centre's forward speed, m/s."""
+        return float(self._data.qvel[self._kind.forward_dof])
+
+    @property
+    def vertical_speed(self) -> float:
+        """Body centre's vertical speed, m/s (positive up)."""
+        return float(self._data.qvel[self._kind.vertical_dof])
+
+
+StopCondition = Callable[[BodyState, float], bool]
 
 # MuJoCo writes its warnings (e.g. an unstable step) to MUJOCO_LOG.TXT in the working directory; the
 # runner keeps the latest in memory instead and names it when it reports a divergence.
@@ -73,7 +107,8 @@ class Simulation:
 
     def run(self, controller: Controller, duration: float, *, initial: InitialState = InitialState(),
             stop: StopCondition | None = None, progress: Callable[[float], None] | None = None) -> RunLog:
-        """Run for ``duration`` s (or until ``stop(data, t)`` is true) and return the log.
+        """Run for ``duration`` s (or until ``stop(state, t)`` is true, ``state`` a :class:`BodyState`) and
+        return the log.
 
         A divergence does not raise: the log comes back with ``complete = False``
         and the cause in ``log.failure``. Ctrl-C raises :class:`rhex.errors.RunInterrupted` carrying
@@ -98,6 +133,7 @@ class Simulation:
         hip_v = rob.hip_dof                        # each model leg's hip speed in qvel
         z_adr = rob.height_qpos
         sensors = Sensors()
+        state = BodyState(rob, d)
         duty = np.zeros(6)
         energy0 = float(d.energy[0] + d.energy[1])
         report_every = max(1, n_steps // 100)
@@ -139,7 +175,7 @@ class Simulation:
                 if not (qpos[z_adr] > 0.0 and energy - energy0 < delivered + 1.0 + 0.01 * abs(energy0)):
                     failure = _diagnose(d, z_adr, energy - energy0, delivered, t + period)
                     break
-                if stop is not None and stop(d, t + period):
+                if stop is not None and stop(state, t + period):
                     break
                 if progress is not None and k % report_every == 0:
                     progress(t)

@@ -5,22 +5,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (after choosing the file-only backend)
-
-from rhex import files  # noqa: E402
-from rhex.estimation.calibration import AxisResiduals  # noqa: E402
-from rhex.estimation.calibration_file import AXIS_NAMES  # noqa: E402
-from rhex.experiments.statistics import rms  # noqa: E402
-from rhex.sensing.gyro import DEG  # noqa: E402
+from rhex import files
+from rhex.estimation.calibration import AxisResiduals
+from rhex.estimation.calibration_file import AXIS_NAMES
+from rhex.experiments.statistics import rms
+from rhex.plotting import pyplot
+from rhex.sensing.gyro import DEG
 
 _POINTS_PER_PANEL = 4000  # every k-th sample, so the file stays small
 
 
 def plot_calibration_residuals(residuals: Sequence[AxisResiduals], path: Path, *, title: str) -> None:
     """PNG at ``path``: one column per axis, the error before (top) and after (bottom) compensation."""
+    plt = pyplot()
     figure, panels = plt.subplots(2, len(residuals), figsize=(4.0 * len(residuals), 6.0), sharex="col", squeeze=False)
     for column, axis_residuals in enumerate(residuals):
         step = max(1, axis_residuals.gyro_rate_rad_s.size // _POINTS_PER_PANEL)

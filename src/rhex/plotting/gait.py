@@ -1,21 +1,18 @@
-"""Figures of a run (PNG; SI units inside, degrees on the plots' angle axes)."""
+"""Figures of a run from its log (PNG; SI units inside, degrees on the plots' angle axes)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rhex import files  # noqa: E402
-from rhex.simulation import RunLog  # noqa: E402
+from rhex.plotting import pyplot, save_figure
+from rhex.simulation import RunLog
 
 
 def body_motion(log: RunLog, path: Path) -> None:
     """Body height and pitch against time."""
+    plt = pyplot()
     cols = log.body_pose()
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
     ax1.plot(log.time, cols["z_m"] * 100)
@@ -29,6 +26,7 @@ def body_motion(log: RunLog, path: Path) -> None:
 
 def leg_angles(log: RunLog, path: Path) -> None:
     """Hip angle of legs 1-6 against time."""
+    plt = pyplot()
     cols = log.columns()
     fig, ax = plt.subplots(figsize=(8, 4))
     for i in range(6):
@@ -41,6 +39,7 @@ def leg_angles(log: RunLog, path: Path) -> None:
 
 def electrical(log: RunLog, path: Path) -> None:
     """Fig. 41: bus voltage, battery current and electrical power, with the battery model V = V0 - I*R."""
+    plt = pyplot()
     v, i, p = log.bus_voltage, log.battery_current, log.power
     b = log.robot.params.battery
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 6))
@@ -59,8 +58,9 @@ def electrical(log: RunLog, path: Path) -> None:
 
 def leg_trajectory(log: RunLog, path: Path, *, leg: int = 1, state_names: tuple[str, ...] = ()) -> None:
     """Fig. 40: one leg's angle against time, the controller's state shaded behind it."""
+    plt = pyplot()
     i = leg - 1
-    angle = np.degrees(log.qpos[: log.n, log.robot.hip_qpos[log.robot.motor_to_joint[i]]])
+    angle = np.degrees(log.hip_angle[:, i])
     state = log.leg_state[: log.n, i]
     fig, ax = plt.subplots(figsize=(9, 4))
     colours = plt.get_cmap("Pastel1")
@@ -78,6 +78,7 @@ def leg_trajectory(log: RunLog, path: Path, *, leg: int = 1, state_names: tuple[
 
 def vertical_orbit(log: RunLog, path: Path, *, start: float = 1.0) -> None:
     """Fig. 42/45: body height against vertical velocity, stance and flight coloured."""
+    plt = pyplot()
     k0 = int(round(start / log.period))
     pose = log.body_pose()
     z, vz = pose["z_m"][k0:], pose["vz_mps"][k0:]
@@ -94,6 +95,7 @@ def vertical_orbit(log: RunLog, path: Path, *, start: float = 1.0) -> None:
 
 def horizontal_motion(log: RunLog, path: Path) -> None:
     """Fig. 46: horizontal position and speed against time."""
+    plt = pyplot()
     pose = log.body_pose()
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
     ax1.plot(log.time, pose["x_m"])
@@ -109,15 +111,3 @@ def _runs(values: np.ndarray) -> list[tuple[int, int]]:
     change = np.flatnonzero(np.diff(values)) + 1
     bounds = np.r_[0, change, values.size]
     return list(zip(bounds[:-1].tolist(), bounds[1:].tolist()))
-
-
-def save_figure(fig, path: Path, dpi: int = 110) -> None:
-    """Lay out, write (PNG, making the folder; atomically, see :mod:`rhex.files`) and close a figure."""
-    path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.tight_layout()
-        with files.atomic_open(path, "wb") as f:
-            fig.savefig(f, dpi=dpi, format=path.suffix[1:].lower() or "png")
-    finally:
-        plt.close(fig)

@@ -1,0 +1,285 @@
+"""One command-line driver for every registered experiment (:mod:`rhex.experiments.contract`).
+
+A command's options come from its settings' fields: ``--name-with-dashes`` (or the field's ``flag``),
+the value in the field's edge unit (degrees, cm; SI otherwise), its range and source in the help, and
+one ``--GROUP KEY=VALUE`` option per nested group (e.g. ``--gait front.touchdown_angle=20``). The driver
+adds the options every command shares (``--params``/``--set``/``--legs`` for a robot, ``--seed``,
+``--out``, ``--settings``, ``--json``), checks all input before anything runs, prepares the output
+folder, shows progress, writes the result's files and figures, prints its table or JSON, and returns
+the exit status (:data:`rhex.experiments.contract.EXIT_CODES`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+from typing import Any
+
+from rhex.cli.output import OutputFolder, check_output_file, output_path
+from rhex.errors import InputError, RunInterrupted
+from rhex.experiments import contract
+from rhex.experiments.contract import EXIT_CODES, Experiment
+from rhex.jsonable import dumps_json
+from rhex.params import LEG_SETS, load_params
+from rhex.settings import EDGES, Namer, Settings, allowed, element_kind, kind_of, option, parse_text
+from rhex.simulation.provenance import run_record
+
+
+def register_all(subparsers: argparse._SubParsersAction) -> None:
+    """A command per registered experiment; a two-word name is a command of a group (``drive pwm``)."""
+    groups: dict[str, argparse._SubParsersAction] = {}
+    for name in contract.names():
+        experiment = contract.load(name)
+        group, _, sub = name.partition(" ")
+        parent = subparsers
+        if sub:
+            if group not in groups:
+                holder = subparsers.add_parser(group, help=GROUP_HELP.get(group, ""), description=GROUP_HELP.get(group))
+                groups[group] = holder.add_subparsers(dest=f"{group}_command", metavar="COMMAND", required=True)
+            parent = groups[group]
+        add_command(parent, experiment, sub or name)
+
+
+GROUP_HELP = {
+    "drive": "the SA60 drive's design calculations (§2.4): PWM ripple, LC filter, heat sink",
+    "gyro": "gyros: calibrate on the rotary stage (§3.6), integrate a log (§3.4), the Table 4 presets",
+    "current": "motor-current model validation: Eq. 10 against a simulated Hall sensor (§2.3)",
+    "params": "the robot's parameters: values, units, allowed ranges and sources",
+}
+
+
+def add_command(subparsers: argparse._SubParsersAction, experiment: Experiment, name: str) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser(name, help=experiment.help, description=experiment.description,
+                                   epilog=experiment.epilog or None, formatter_class=argparse.RawDescriptionHelpFormatter)
+    defaults = experiment.settings()
+    for f in dataclasses.fields(defaults):
+        if f.metadata.get("cli", True):
+            _add_field(parser, f, getattr(defaults, f.name))
+    if experiment.robot:
+        parser.add_argument("--params", type=Path, metavar="FILE", help="TOML file of parameter overrides ([leg] stiffness = 2000)")
+        parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                            help="override one parameter, e.g. --set leg.stiffness=2000 (repeatable; see 'rhex params show')")
+        if experiment.legs is not None:
+            parser.add_argument("--legs", choices=list(LEG_SETS), default=experiment.legs,
+                                help=f"leg set: four-bar (RHex's pronking legs, ch. 6) or radial (Table 9 as read) "
+                                     f"(default {experiment.legs}); --params and --set apply on top")
+    if experiment.seed:
+        parser.add_argument("--seed", type=int, default=0, help="random seed for sensor noise and trial variations (default 0)")
+    if experiment.out:
+        parser.add_argument("--out", type=output_path, default=Path(experiment.out), metavar="DIR",
+                            help=f"output folder for logs, tables and figures (default {experiment.out}); a new or empty "
+                                 f"folder, or one rhex wrote, whose earlier files are replaced")
+    parser.add_argument("--settings", dest="settings_file", type=Path, metavar="FILE",
+                        help="TOML file of this command's settings, SI units (the names and values its JSON file records "
+                             "under run.settings); options given on the command line apply on top")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON instead of a table")
+    parser.set_defaults(func=lambda args: run_command(experiment, args))
+    return parser
+
+
+def _add_field(parser: argparse.ArgumentParser, f: dataclasses.Field, default: Any) -> None:
+    m, flag = f.metadata, option(f)
+    edge = EDGES.get(m.get("edge") or "")
+    unit = edge.unit if edge else m["unit"]
+    if isinstance(default, Settings):
+        keys = ", ".join(row["key"] for row in type(default).describe())
+        parser.add_argument(flag, dest=_dest(f), action="append", default=[], metavar=m.get("metavar") or "KEY=VALUE",
+                            help=f"{m['doc']}: set one value, KEY one of {keys} (repeatable)")
+        return
+    kind = kind_of(f)
+    if kind == "bool":
+        parser.add_argument(flag, dest=_dest(f), action="store_true", help=m["doc"])
+        return
+    element = element_kind(f) if kind.startswith("tuple") else kind
+    shown = _to_cli(f, default)
+    unit_text = f" {unit}" if unit and m["choices"] is None else ""
+    if default is None:
+        help_text = m["doc"] + (f" ({unit.strip()})" if unit_text else "")
+    else:
+        text = " ".join(map(_g, shown)) if isinstance(shown, list) else _g(shown)
+        help_text = f"{m['doc']} (default {text}{unit_text})"
+    if m.get("sep"):
+        help_text += f"; {m['sep']!r}-separated"
+    if m.get("repeat"):
+        help_text += "; repeat the option for more than one"
+    parser.add_argument(flag, dest=_dest(f), default=shown, nargs=m.get("nargs"),
+                        choices=None if m.get("sep") else m["choices"],
+                        action="append" if m.get("repeat") else "store",
+                        type=str if m.get("sep") else _parser_type(f, element),
+                        metavar=m.get("metavar") or (None if m["choices"] else _metavar(element, unit)),
+                        required=m.get("required", False), help=help_text)
+
+
+def _dest(f: dataclasses.Field) -> str:
+    return f.metadata.get("dest") or f.name
+
+
+def _to_cli(f: dataclasses.Field, value: Any) -> Any:
+    """An SI value as the command line shows it: in the edge unit, a tuple as a list or a separated string."""
+    if value is None:
+        return None
+    edge = EDGES.get(f.metadata.get("edge") or "")
+    if isinstance(value, tuple):
+        shown = [_edge_default(edge, v) if edge else v for v in value]
+        sep = f.metadata.get("sep")
+        return sep.join(map(_g, shown)) if sep else shown
+    return _edge_default(edge, value) if edge and not isinstance(value, (str, Path)) else value
+
+
+def _from_cli(f: dataclasses.Field, given: Any) -> Any:
+    """What the command line gave, in SI: edge units converted, a separated string split and parsed."""
+    if given is None:
+        return None
+    edge = EDGES.get(f.metadata.get("edge") or "")
+    if kind_of(f).startswith("tuple"):
+        if f.metadata.get("sep"):
+            items = [t.strip() for t in given.split(f.metadata["sep"])]
+            if not all(items):
+                raise InputError(f"{option(f)} {given!r}: give {f.metadata['sep']!r}-separated values, none empty")
+            return tuple(parse_text(option(f), f, t, kind=element_kind(f)) for t in items)
+        return tuple(edge.to_si(v) if edge else v for v in given)
+    return edge.to_si(given) if edge else given
+
+
+def _edge_default(edge, value: float) -> float:
+    """A default in edge units for the help and argparse: rounded (0.5 deg, not 0.49999999999999994) where
+    the rounded value converts back to the same SI value, else exact."""
+    rounded = float(f"{edge.from_si(value):.12g}")
+    return rounded if edge.to_si(rounded) == value else edge.from_si(value)
+
+
+def _g(value: Any) -> str:
+    return format(value, "g") if isinstance(value, float) else str(value)
+
+
+_METAVARS = {"s": "S", "m": "M", "cm": "CM", "deg": "DEG", "deg/s": "DEG/S", "Hz": "HZ", "V": "V"}
+
+
+def _metavar(kind: str, unit: str) -> str:
+    """The placeholder of an option's value in the help: FILE, its unit (S, DEG, ...), INT or X."""
+    if kind == "Path":
+        return "FILE"
+    return _METAVARS.get(unit, "INT" if kind == "int" else "X")
+
+
+def _parser_type(f: dataclasses.Field, kind: str):
+    if kind == "Path":
+        return output_path if f.metadata.get("output") else Path
+    if kind == "str":
+        return str
+
+    def number(text: str) -> float | int:
+        try:
+            return int(text) if kind == "int" else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a {'whole number' if kind == 'int' else 'number'} "
+                                             f"({allowed(f, cli=True)})") from None
+    number.__name__ = kind
+    return number
+
+
+def settings_from_args(experiment: Experiment, args: argparse.Namespace) -> Settings:
+    """The settings: the defaults, then ``--settings FILE``, then the options given on the command line."""
+    defaults = experiment.settings()
+    base = defaults if args.settings_file is None else experiment.settings.from_toml(args.settings_file)
+    changes: dict[str, Any] = {}
+    for f in dataclasses.fields(defaults):
+        if not f.metadata.get("cli", True):
+            continue
+        given, default = getattr(args, _dest(f)), getattr(defaults, f.name)
+        if isinstance(default, Settings):
+            for item in given:
+                key, sep, text = item.partition("=")
+                changes.update(_group_change(f, default, key.strip(), sep, text.strip()))
+            continue
+        if given != _to_cli(f, default):   # given on the command line: to SI; else keep the exact default
+            changes[f.name] = _from_cli(f, given)
+    return base.with_changes(changes, cli=True) if changes else _validated(base)
+
+
+def _validated(settings: Settings) -> Settings:
+    settings.validate(cli=True)
+    return settings
+
+
+def _group_change(f: dataclasses.Field, group: Settings, key: str, sep: str, text: str) -> dict[str, Any]:
+    """One ``--GROUP KEY=VALUE``: the dotted key inside the group and its value in SI."""
+    flag = option(f)
+    keys = {row["key"] for row in type(group).describe()}
+    if not sep or key not in keys:
+        raise InputError(f"{flag} {key}{sep}{text}: expected KEY=VALUE with KEY one of {', '.join(sorted(keys))}")
+    owner: Any = group
+    *path, leaf = key.split(".")
+    for part in path:
+        owner = getattr(owner, part)
+    sub = next(x for x in dataclasses.fields(owner) if x.name == leaf)
+    return {f"{f.name}.{key}": parse_text(f"{flag} {key}", sub, text)}
+
+
+def run_command(experiment: Experiment, args: argparse.Namespace) -> int:
+    """Check every input, run, write, print; the exit status."""
+    legs = args.legs if experiment.legs is not None else "radial"
+    params = load_params(args.params, args.sets, legs) if experiment.robot else None
+    settings = settings_from_args(experiment, args)
+    seed = getattr(args, "seed", 0)
+    if seed < 0:
+        raise InputError(f"--seed = {seed} is out of range; allowed: 0 or more")
+    if params is not None:
+        settings.check_robot(params, Namer(type(settings), cli=True))
+    out = OutputFolder(args.out) if experiment.out else None
+    for f in dataclasses.fields(settings):
+        value = getattr(settings, f.name)
+        if f.metadata.get("output") and value is not None:
+            check_output_file(option(f), value)
+    if out is not None:
+        out.start()
+    record = {"experiment": experiment.name, "settings": settings.to_dict(),
+              **({"legs": legs} if experiment.legs is not None else {})}
+    with _Progress(experiment) as progress:
+        try:
+            result = experiment.run(params, settings, seed=seed, progress=progress)
+        except RunInterrupted as exc:
+            if out is not None and experiment.partial_log:
+                from rhex.simulation.record import write_run
+
+                write_run(out.path, exc.log, params, seed=seed, summary=None, **record)
+                exc.add_note(f"the partial log in {out.path} is marked incomplete")
+            raise
+    if out is not None:
+        result.provenance = run_record(params, seed=seed, **record) if params is not None else None
+        result.write(out.path)
+        result.figures(out.path)
+    else:
+        result.write(None)
+        result.figures(None)
+    print(dumps_json(result.to_json()) if args.json else result.report())
+    status, why = result.status()
+    if status:
+        print(f"rhex: {why}", file=sys.stderr)
+    assert status in EXIT_CODES, status
+    return status
+
+
+class _Progress:
+    """A progress bar on stderr, shown only on a terminal (stdout stays clean for --json); made on first use."""
+
+    def __init__(self, experiment: Experiment):
+        self.unit, self.desc, self.bar = experiment.progress, experiment.name, None
+
+    def __enter__(self) -> "_Progress":
+        return self
+
+    def __call__(self, done: float, total: float) -> None:
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=self.desc, unit=self.unit, file=sys.stderr, disable=None, leave=False,
+                            bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} {unit} [{elapsed}<{remaining}]")
+        self.bar.update(done - self.bar.n)
+
+    def __exit__(self, *exc: object) -> None:
+        if self.bar is not None:
+            self.bar.close()
+

@@ -1,0 +1,204 @@
+"""One pronking run (§4.5-4.6): stand, pronk with the Table 7 gait, optionally stop back to standing.
+
+The summary is of the steady gait: the start-up, from the gait's start until the hops settle
+(:class:`rhex.experiments.gait.StartUp`: SETTLE_HOPS clean hops in a row, at most SETTLE_S), is
+reported on its own with its toe stubs, falls and missed touchdowns, and ``failure`` names a failure of
+the steady gait only. Besides speed, power, specific resistance (§4.8) and stance and flight times
+(Table 6), the summary holds the touchdown detection's performance against true contact (§4.5,
+:mod:`rhex.experiments.touchdown_eval`) and each stance's energy balance
+(:mod:`rhex.experiments.stance_energy`). Files: the log (``timeseries.csv``), ``run.json`` (what ran and
+the summary) and the figures of Fig. 40, 41, 42/45 and 46.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from rhex.control.pronk import STATES, PronkController, PronkGait, ServoGains
+from rhex.control.touchdown import TouchdownSettings
+from rhex.errors import InputError
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.gait import SETTLE_HOPS, StartUp, gait_summary
+from rhex.experiments.stance_energy import stance_energy
+from rhex.experiments.touchdown_eval import touchdown_performance
+from rhex.model import MODEL_KINDS
+from rhex.params import RobotParams
+from rhex.settings import Namer, Settings, setting
+from rhex.simulation import RunLog, Simulation
+from rhex.simulation.record import write_run
+from rhex.tables import format_table
+
+SETTLE_S = 2.5   # s: the longest start-up (gait.StartUp; chosen: a dozen hops; they settle 1.2-2.0 s after the start)
+MEASURE_S = 1.0  # s of pronking at least to measure (chosen: about five hops)
+
+
+@dataclass(frozen=True)
+class PronkSettings(Settings):
+    """A pronking run: model, how long, when the gait starts and stops, and the controller's settings."""
+
+    model: str = setting("sagittal", "", "sagittal-plane (§4.9) or full 3D model", choices=MODEL_KINDS)
+    duration: float = setting(10.0, "s", "simulated time", high=3600.0)
+    start: float = setting(0.2, "s", "start pronking at this time", low=0.0, low_open=False)
+    stop: float | None = setting(None, "s", "stop pronking at this time and stand", optional=True)
+    gait: PronkGait = setting(doc="override a Table 7 gait value (SI inside; degrees and deg/s here), e.g. "
+                                  "--gait front.touchdown_angle=20", default_factory=PronkGait)
+    gains: ServoGains = setting(doc="the servo gains per phase (§4.5)", default_factory=ServoGains, cli=False)
+    touchdown: TouchdownSettings = setting(doc="the current-based touchdown detector (§4.5, Fig. 36)",
+                                           default_factory=TouchdownSettings, cli=False)
+
+    def check(self, name: Namer) -> None:
+        if self.stop is not None and not self.start < self.stop <= self.duration:
+            raise InputError(f"{name.of('stop')} = {name.show('stop', self.stop)} is out of range; allowed: after "
+                             f"{name.of('start')} = {name.show('start', self.start)}, up to {name.of('duration')}")
+        end, what = (self.duration, "duration") if self.stop is None else (self.stop, "stop")
+        if end < self.start + SETTLE_S + MEASURE_S:
+            raise InputError(f"{name.of(what)} = {name.show(what, end)} is too short: the gait needs at least "
+                             f"{self.start + SETTLE_S + MEASURE_S:.4g} s ({name.of('start')}, then {SETTLE_S:g} s of "
+                             f"start-up and {MEASURE_S:g} s to measure)")
+
+    def controller(self, params: RobotParams) -> PronkController:
+        return PronkController(params, self.gait.front, self.gait.back, gains=self.gains, touchdown=self.touchdown,
+                               start_time=self.start, stop_time=self.stop)
+
+
+def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, seed: int = 0,
+          progress: Progress | None = None) -> PronkRun:
+    """Pronk for ``settings.duration`` s and summarise the steady gait (module docstring)."""
+    sim = Simulation(params, settings.model, seed=seed)
+    log = sim.run(settings.controller(params), settings.duration,
+                  progress=None if progress is None else lambda t: progress(t, settings.duration))
+    startup = StartUp.of(log, settings.start, cap=SETTLE_S, end=settings.stop)
+    summary = gait_summary(log, end=settings.stop, startup=startup)
+    summary["touchdown_detection"] = touchdown_performance(log, start=startup.end)
+    summary["stance_energy"] = stance_energy(log, start=startup.end)
+    return PronkRun(log, summary, settings, params, seed)
+
+
+@dataclass
+class PronkRun(Result):
+    """A pronking run: its log and the summary of its steady gait (``summary``: the JSON)."""
+
+    log: RunLog
+    summary: dict
+    settings: PronkSettings
+    params: RobotParams
+    seed: int
+    folder: Path | None = None     # where write() put the files
+
+    title = "rhex pronk"
+
+    def to_json(self) -> dict:
+        return self.summary
+
+    def write(self, out: Path | None) -> list[Path]:
+        """``timeseries.csv`` and ``run.json``: what ran (parameters, settings, seed, versions) and the summary."""
+        extra = {k: v for k, v in (self.provenance or {}).items() if k in ("experiment", "settings", "legs")}
+        write_run(out, self.log, self.params, seed=self.seed, summary=self.summary,
+                  **(extra or {"experiment": EXPERIMENT.name, "settings": self.settings.to_dict()}))
+        self.folder = out
+        return [out / "timeseries.csv", out / "run.json"]
+
+    def figures(self, out: Path | None) -> list[Path]:
+        from rhex.plotting import gait as figures
+
+        paths = [out / name for name in ("leg1_trajectory.png", "electrical.png", "vertical_orbit.png",
+                                         "horizontal_motion.png")]
+        figures.leg_trajectory(self.log, paths[0], leg=1, state_names=STATES)
+        figures.electrical(self.log, paths[1])
+        figures.vertical_orbit(self.log, paths[2], start=self.summary["startup"]["end_s"])
+        figures.horizontal_motion(self.log, paths[3])
+        return paths
+
+    def rows(self) -> list[dict]:
+        s = self.summary
+        hopped = s["hops"] > 0
+        rows = [
+            {"quantity": "mean speed", "value": s["speed_mps"], "unit": "m/s"},
+            {"quantity": "mean electrical power", "value": s["power_w"], "unit": "W"},
+            {"quantity": "specific resistance", "value": s["specific_resistance"], "unit": "1"},
+            {"quantity": "stance time", "value": s["stance_time_ms"]["mean"] if hopped else NO_HOPS_CELL, "unit": "ms"},
+            {"quantity": "flight time", "value": s["flight_time_ms"]["mean"] if hopped else NO_HOPS_CELL, "unit": "ms"},
+            {"quantity": "hops", "value": s["hops"], "unit": ""},
+            {"quantity": "pitch min / max", "value": f"{s['pitch_deg']['min']:.1f} / {s['pitch_deg']['max']:.1f}", "unit": "deg"},
+        ]
+        td = s["touchdown_detection"]
+        rows += [
+            {"quantity": "touchdown detection latency, median / 95 %", "unit": "ms",
+             "value": _pair(td["latency_ms"]["median"], td["latency_ms"]["p95"]) if hopped else NO_HOPS_CELL},
+            {"quantity": "missed / false touchdowns", "unit": "per 100 hops",
+             "value": _pair(td["missed_per_100_hops"], td["false_per_100_hops"]) if hopped else NO_HOPS_CELL},
+        ]
+        se = s["stance_energy"]
+        if se["stances"]:
+            rows.append({"quantity": "per stance: hip work / damping / other losses", "unit": "J",
+                         "value": f"{se['hip_work_j']['mean']:.2f} / {se['damping_loss_j']['mean']:.2f} / "
+                                  f"{se['other_losses_j']['mean']:.2f}"})
+            rows.append({"quantity": "vertical speed at touchdown / liftoff", "unit": "m/s",
+                         "value": f"{se['touchdown_vertical_speed_mps']['mean']:.2f} / "
+                                  f"{se['liftoff_vertical_speed_mps']['mean']:.2f}"})
+        if "roll_deg" in s:
+            rows += [
+                {"quantity": "roll min / max", "value": f"{s['roll_deg']['min']:.1f} / {s['roll_deg']['max']:.1f}", "unit": "deg"},
+                {"quantity": "yaw drift", "value": s["yaw_drift_deg_per_s"], "unit": "deg/s"},
+                {"quantity": "sideways drift", "value": s["lateral_drift_m"], "unit": "m"},
+            ]
+        return rows
+
+    def report(self) -> str:
+        s = self.summary
+        lines = [format_table(self.rows(), ["quantity", "value", "unit"],
+                              title=f"rhex pronk: {self.settings.model} model, {s['window_s']:.1f} s after start-up"),
+                 _startup_line(s["startup"])]
+        stubs = s["toe_stubs"]
+        lines.append(f"failure: {s['failure'] or 'none'} ({stubs} toe stub{'' if stubs == 1 else 's'} after the start-up)")
+        if s["hops"] == 0 and s["failure"] != s["note"]:
+            lines.append(s["note"])
+        lines.append(f"wrote {self.folder}/timeseries.csv, run.json and 4 figures")
+        return "\n".join(lines)
+
+    def status(self) -> tuple[int, str | None]:
+        if not self.log.complete:
+            return 1, f"{self.log.failure}; the partial log in {self.folder} is marked incomplete"
+        if self.summary["failure"]:
+            return 3, f"the steady gait failed: {self.summary['failure']}"
+        return 0, None
+
+
+NO_HOPS_CELL = "no hops"   # a table cell where there is nothing to average
+
+
+def _pair(a: float | None, b: float | None) -> str:
+    """``"a / b"`` to 0.1, ``-`` for a value that is None (nothing to average)."""
+    return " / ".join("-" if v is None else f"{v:.1f}" for v in (a, b))
+
+
+def _startup_line(startup: dict) -> str:
+    """One line: how long the start-up lasted, how it ended, and its events."""
+    how = "the hops settled" if startup["settled"] else f"cut at {SETTLE_S:g} s: the hops did not settle"
+    counts = [f"{startup[key]} {name}{'' if startup[key] == 1 else 's'}"
+              for key, name in (("toe_stubs", "toe stub"), ("falls", "fall"), ("missed_touchdowns", "missed touchdown"))]
+    first: dict[str, float] = {}
+    for e in startup["events"]:
+        first.setdefault(e["event"], e["time_s"])
+    when = ", ".join(f"first {event} at t = {t:.3f} s" for event, t in first.items())
+    return (f"start-up: {startup['duration_s']:.2f} s to t = {startup['end_s']:.3f} s ({how}): "
+            f"{', '.join(counts)}{'; ' + when if when else ''}")
+
+
+EXPERIMENT = register(Experiment(
+    name="pronk", help="pronk with the Table 7 gait; print speed, power, specific resistance and stance time",
+    description="Start standing, pronk (open-loop controller of §4.5, Table 7 gait) and optionally stop back to\n"
+                "standing; write timeseries.csv, run.json and the figures of Fig. 40, 41, 42/45 and 46.\n\n"
+                f"The summary is of the steady gait. The start-up, from --start until the hops settle ({SETTLE_HOPS}\n"
+                f"clean hops in a row: spring-mass stances, no toe stub, no fall; at most {SETTLE_S:g} s), is\n"
+                "reported on its own with its toe stubs, falls and missed touchdowns; the failure line names\n"
+                "a failure of the steady gait only.",
+    epilog="exit status:\n"
+           "  0    the steady gait did not fail\n"
+           "  1    the simulation stopped early (diverged; its partial log is kept), or the run could\n"
+           "       not be measured\n"
+           "  2    bad input (nothing is written)\n"
+           "  3    the steady gait failed: a fall or toe stub after the start-up, or no hops at all\n"
+           "  130  interrupted (Ctrl-C)",
+    settings=PronkSettings, run=pronk, legs="four-bar", out="runs/pronk", progress="s", partial_log=True))

@@ -1,0 +1,101 @@
+"""One run of a controller on the sagittal (§4.9) or 3D model: its log, record, figures of merit and figures.
+
+The stand controller holds every hip at one angle through the PD servo (§4.4); the run's log is
+written as ``timeseries.csv``, its record (parameters, seed, versions, git revision, summary) as
+``run.json``, and its body motion, leg angles and electrical power as figures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from rhex.control import HoldPosture
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.summary import run_summary
+from rhex.model import MODEL_KINDS
+from rhex.params import RobotParams
+from rhex.settings import Settings, setting
+from rhex.simulation import RunLog, Simulation
+from rhex.simulation.record import write_run
+
+CONTROLLERS = {"stand": "hold every hip at --leg-angle (PD servo)"}
+
+
+@dataclass(frozen=True)
+class SimulateSettings(Settings):
+    """What runs, on which model, for how long."""
+
+    model: str = setting("sagittal", "", "sagittal-plane (§4.9) or full 3D model", choices=MODEL_KINDS)
+    controller: str = setting("stand", "", "; ".join(f"{k}: {v}" for k, v in CONTROLLERS.items()),
+                              choices=tuple(sorted(CONTROLLERS)))
+    duration: float = setting(5.0, "s", "simulated time", high=3600.0, metavar="S")
+    leg_angle: float = setting(0.0, "rad", "stand: hip angle to hold, from straight down", edge="deg",
+                               low=-math.radians(60), low_open=False, high=math.radians(60))
+
+
+@dataclass
+class SimulateResult(Result):
+    """The run's log and its figures of merit (:func:`rhex.experiments.summary.run_summary`)."""
+
+    log: RunLog
+    params: RobotParams
+    settings: SimulateSettings
+    seed: int
+    summary: dict
+
+    columns = ("quantity", "value")
+
+    @property
+    def title(self) -> str:
+        return f"rhex simulate: {self.settings.model} model, {self.settings.controller} controller"
+
+    def to_json(self) -> dict:
+        return self.summary
+
+    def rows(self) -> list[dict]:
+        return [{"quantity": k, "value": v} for k, v in self.summary.items()]
+
+    def write(self, out: Path | None) -> list[Path]:
+        """``timeseries.csv`` and ``run.json`` (what ran, whether it completed, the summary)."""
+        if out is None:
+            return []
+        s = self.settings
+        write_run(out, self.log, self.params, seed=self.seed, summary=self.summary, experiment=EXPERIMENT.name,
+                  settings=s.to_dict(), controller=s.controller, duration_s=s.duration,
+                  leg_angle_deg=math.degrees(s.leg_angle))
+        return [out / "timeseries.csv", out / "run.json"]
+
+    def figures(self, out: Path | None) -> list[Path]:
+        if out is None:
+            return []
+        from rhex.plotting import gait
+
+        paths = [out / "body_motion.png", out / "leg_angles.png", out / "electrical.png"]
+        for draw, path in zip((gait.body_motion, gait.leg_angles, gait.electrical), paths):
+            draw(self.log, path)
+        return paths
+
+    def status(self) -> tuple[int, str | None]:
+        if self.log.complete:
+            return 0, None
+        return 1, f"{self.log.failure}; the partial log (timeseries.csv, run.json) is marked incomplete"
+
+
+def simulate(params: RobotParams, settings: SimulateSettings = SimulateSettings(), *, seed: int = 0,
+             progress: Progress | None = None) -> SimulateResult:
+    """Run the controller for ``settings.duration`` s; a run that stops early (diverged) keeps its partial log."""
+    sim = Simulation(params, settings.model, seed=seed)
+    controller = HoldPosture(settings.leg_angle)
+    log = sim.run(controller, settings.duration,
+                  progress=None if progress is None else (lambda t: progress(t, settings.duration)))
+    return SimulateResult(log, params, settings, seed, run_summary(log))
+
+
+EXPERIMENT = register(Experiment(
+    name="simulate", help="run a controller and write timeseries.csv, run.json and figures",
+    description="Run a controller on the RHex model at 1 kHz and write timeseries.csv, run.json (parameters, seed, "
+                "versions, git revision, summary) and PNG figures to --out.",
+    settings=SimulateSettings, run=simulate, out="runs/simulate", progress="s", partial_log=True,
+    epilog="exit status 1: the simulation stopped early (diverged); its partial log is kept, marked incomplete"))

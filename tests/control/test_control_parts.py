@@ -1,0 +1,145 @@
+"""The controllers' shared parts: leg masks, servo groups, touchdown sensing, schedule, rest first."""
+
+import numpy as np
+import pytest
+
+from rhex.control import HoldPosture, RestThenMove, Schedule
+from rhex.control.interface import Controller, Sensors
+from rhex.control.legs import (ALL_LEGS, BACK_TWO, FRONT_FOUR, FRONT_PAIR, LEFT_SIDE, MIDDLE_PAIR, REAR_PAIR,
+                               RIGHT_SIDE, SIDE_SIGN, TRIPOD_A, TRIPOD_B, legs, per_leg)
+from rhex.control.pd import PDServo
+from rhex.control.servo import ServoBank, ServoGroup
+from rhex.control.touchdown import TOUCHDOWN, TouchdownDetector, TouchdownSensing, TouchdownSettings
+from rhex.params import RobotParams
+
+P = RobotParams()
+
+
+def numbers(mask):
+    return (np.flatnonzero(mask) + 1).tolist()
+
+
+def test_leg_groups_are_the_thesis_legs_and_read_only():
+    assert numbers(FRONT_FOUR) == [1, 2, 4, 5] and numbers(BACK_TWO) == [3, 6]             # §4.6, Table 7
+    assert numbers(FRONT_PAIR) == [1, 4] and numbers(MIDDLE_PAIR) == [2, 5] and numbers(REAR_PAIR) == [3, 6]
+    assert numbers(TRIPOD_A) == [1, 3, 5] and numbers(TRIPOD_B) == [2, 4, 6]                 # §1.3
+    assert numbers(LEFT_SIDE) == [1, 2, 3] and numbers(RIGHT_SIDE) == [4, 5, 6]
+    assert SIDE_SIGN.tolist() == [1, 1, 1, -1, -1, -1]
+    for a, b in ((FRONT_FOUR, BACK_TWO), (TRIPOD_A, TRIPOD_B), (LEFT_SIDE, RIGHT_SIDE)):
+        assert not (a & b).any() and np.array_equal(a | b, ALL_LEGS)
+    with pytest.raises(ValueError):
+        FRONT_FOUR[0] = False
+    assert numbers(legs(6, 1)) == [1, 6]
+    assert per_leg().shape == (6,) and per_leg(4, np.nan).shape == (4, 6)
+
+
+def test_the_old_names_are_the_shared_masks():
+    from rhex.control import pitch_control, pronk, tripod
+    assert pronk.FRONT is FRONT_FOUR
+    assert pitch_control.FRONT is FRONT_PAIR and pitch_control.REAR is REAR_PAIR and tripod.TRIPOD_A is TRIPOD_A
+
+
+def test_servo_groups_own_their_set_points_and_the_bank_gathers_them_into_one_pd():
+    front = ServoGroup(FRONT_FOUR, {"stance": (4.0, 0.04), "flight": (4, 0)})
+    back = ServoGroup(BACK_TWO, {"stance": (2.0, 0.02)})
+    bank = ServoBank([front, back], back_emf=0.5)
+    front.set("flight", np.linspace(-0.3, 0.2, 6), 1.0)
+    back.set("stance", 0.1)
+    assert front.kp.dtype == float and np.all(front.kp == 4.0) and np.all(front.kd == 0.0)
+    sensors = Sensors(leg_angle=np.full(6, 0.05), leg_speed=np.full(6, 0.5), bus_voltage=24.0)
+    duty = bank.duty(sensors)
+    target = np.where(FRONT_FOUR, np.linspace(-0.3, 0.2, 6), 0.1)
+    speed = np.where(FRONT_FOUR, 1.0, 0.0)
+    kp, kd = np.where(FRONT_FOUR, 4.0, 2.0), np.where(FRONT_FOUR, 0.0, 0.02)
+    assert np.array_equal(bank.target, target) and np.array_equal(bank.speed, speed)
+    expected = PDServo(kp, kd, back_emf=0.5)(sensors.leg_angle, sensors.leg_speed, target, speed, 24.0)
+    assert np.array_equal(duty, expected)
+
+
+def test_servo_bank_takes_a_robot_axis():
+    group = ServoGroup(ALL_LEGS, {"walk": (4.0, 0.06)}, robots=3)
+    bank = ServoBank([group], back_emf=0.5, robots=3)
+    angles = np.arange(18.0).reshape(3, 6) / 100
+    group.set("walk", angles, 2.0)
+    sensors = Sensors(leg_angle=np.zeros((3, 6)), leg_speed=np.zeros((3, 6)),
+                      bus_voltage=np.array([[24.0], [22.0], [0.5]]))
+    duty = bank.duty(sensors)
+    assert duty.shape == (3, 6)
+    for r, v in enumerate((24.0, 22.0, 0.5)):          # each robot as if alone
+        one = ServoBank([ServoGroup(ALL_LEGS, {"walk": (4.0, 0.06)})], back_emf=0.5)
+        one.groups[0].set("walk", angles[r], 2.0)
+        assert np.array_equal(duty[r], one.duty(Sensors(bus_voltage=v)))
+
+
+def test_touchdown_detectors_take_a_robot_axis_and_liftoff_blanks_every_robot():
+    rng = np.random.default_rng(1)
+    stream = np.abs(rng.normal(0.5, 1.5, (300, 3, 6)))
+    batch = TouchdownDetector(TouchdownSettings(), 1e-3, robots=3)
+    singles = [TouchdownDetector(TouchdownSettings(), 1e-3) for _ in range(3)]
+    for k, current in enumerate(stream):
+        if k % 100 == 0:
+            batch.liftoff(FRONT_FOUR)
+            for d in singles:
+                d.liftoff(FRONT_FOUR)
+        fired = batch.update(current)
+        for r, d in enumerate(singles):
+            assert np.array_equal(fired[r], d.update(current[r]))
+    assert np.array_equal(batch.state, np.array([d.state for d in singles]))
+    with pytest.raises(ValueError, match="shape"):
+        batch.update(np.zeros(6))
+
+
+def test_touchdown_sensing_estimates_the_current_and_keeps_the_first_touchdown():
+    sensing = TouchdownSensing(P, TouchdownSettings())
+    sensors = Sensors(bus_voltage=24.0)
+    first = None
+    for k in range(10):
+        sensors.time = k * 1e-3
+        sensors.duty = np.where(FRONT_PAIR, 0.5, 0.0)          # ~8 A at stall (Eq. 10) on legs 1, 4
+        fired = sensing.update(sensors)
+        if fired.any() and first is None:
+            first = sensors.time
+    assert first == pytest.approx(1e-3)                          # two samples above the threshold
+    assert np.array_equal(np.isnan(sensing.first), ~FRONT_PAIR) and np.all(sensing.first[FRONT_PAIR] == first)
+    assert np.all(sensing.detector.state[FRONT_PAIR] == TOUCHDOWN)
+    sensing.liftoff(FRONT_PAIR)
+    assert not np.any(sensing.detector.state[FRONT_PAIR] == TOUCHDOWN)
+
+
+def test_schedule():
+    s = Schedule(start_time=0.5, stop_time=2.0)
+    assert [s.started(t) for t in (0.4, 0.5)] == [False, True]
+    assert [s.stopping(t) for t in (1.9, 2.0)] == [False, True]
+    assert [s.moving(t) for t in (0.4, 1.0, 2.5)] == [False, True, False]
+    assert not Schedule(0.2).stopping(1e9)
+
+
+class Clock(Controller):
+    name = "clock"
+    state_names = ("a", "b")
+
+    def __init__(self):
+        super().__init__()
+        self.resets, self.times = [], []
+
+    def reset(self, sensors):
+        self.resets.append(sensors.time)
+
+    def step(self, sensors):
+        self.times.append(sensors.time)
+        self.leg_state[:] = 1
+        return np.full(6, 0.25)
+
+
+def test_rest_then_move_holds_straight_then_runs_the_controller_on_its_own_clock():
+    inner = Clock()
+    ctl = RestThenMove(inner, 0.003)
+    sensors = Sensors(leg_angle=np.full(6, 0.1), bus_voltage=24.0)
+    duties = []
+    for k in range(6):
+        sensors.time = k * 1e-3
+        duties.append(ctl.step(sensors))
+    assert np.array_equal(duties[0], HoldPosture().step(sensors)) and np.all(duties[3] == 0.25)
+    assert inner.resets == [0.0] and inner.times == pytest.approx([0.0, 1e-3, 2e-3])
+    assert ctl.name == "clock" and ctl.state_names == ("a", "b") and np.all(ctl.leg_state == 1)
+    assert sensors.time == 5e-3                                   # the runner's readings are not changed

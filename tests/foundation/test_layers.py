@@ -1,0 +1,64 @@
+"""The layers import one way: each package may import only the layers below it.
+
+    cli -> experiments -> plotting, simulation -> control, estimation, sensing, actuation, model -> params
+
+Controllers never import MuJoCo or the simulation (RHexLib's split: a controller talks to the hardware
+abstraction, :mod:`rhex.control.interface`); estimators are estimators only; matplotlib is imported in one
+place; and no module outside ``simulation/`` reads the log's arrays by position.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[2] / "src" / "rhex"
+
+# package -> what it must not import (prefixes of module names)
+FORBIDDEN = {
+    "control": ("mujoco", "rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "rhex.model.build",
+                "matplotlib"),
+    "estimation": ("mujoco", "rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
+    "sensing": ("rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
+    "actuation": ("rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
+    "model": ("rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.control", "rhex.plotting", "matplotlib"),
+    "hardware": ("mujoco", "rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
+    "simulation": ("rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
+    "plotting": ("rhex.cli",),
+    "experiments": ("rhex.cli", "matplotlib"),
+}
+
+
+def _imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_a_layer_imports_only_the_layers_below(package):
+    crossings = [f"{path.relative_to(SRC)} imports {name}"
+                 for path in sorted((SRC / package).rglob("*.py"))
+                 for name in sorted(_imports(path))
+                 if any(name == bad or name.startswith(bad + ".") for bad in FORBIDDEN[package])]
+    assert not crossings, "\n".join(crossings)
+
+
+def test_matplotlib_is_imported_in_one_place():
+    importers = sorted(str(p.relative_to(SRC)) for p in SRC.rglob("*.py")
+                       if any(n.split(".")[0] == "matplotlib" for n in _imports(p)))
+    assert importers == ["plotting/__init__.py"]
+
+
+def test_no_module_outside_the_simulation_reads_the_log_by_position():
+    pattern = re.compile(r"\blog\.(qpos|qvel|scalars|motor|imu|energy)\[")
+    readers = [f"{p.relative_to(SRC)}:{i}" for p in sorted(SRC.rglob("*.py")) if p.parent.name != "simulation"
+               for i, line in enumerate(p.read_text().splitlines(), 1) if pattern.search(line)]
+    assert not readers, readers
