@@ -111,7 +111,7 @@ class Settings:
             head, _, rest = key.partition(".")
             f = fields.get(head)
             if f is None:
-                raise InputError(f"{where}unknown setting {prefix}{key!r}; {type(self).__name__} has: {', '.join(fields)}")
+                raise InputError(f"{where}unknown setting {prefix + key!r}; {type(self).__name__} has: {', '.join(fields)}")
             if _is_group(f, values[head]):
                 if rest:
                     nested.setdefault(head, {})[rest] = value
@@ -127,7 +127,12 @@ class Settings:
             values[head] = values[head].with_changes(sub, where=where, cli=cli,
                                                      prefix=group_prefix(fields[head], prefix, cli))
         new = dataclasses.replace(self, **values)
-        new.validate(cli=cli, prefix=prefix)
+        try:
+            new.validate(cli=cli, prefix=prefix)
+        except InputError as exc:
+            if where and not str(exc).startswith(where):
+                raise InputError(f"{where}{exc}") from None
+            raise
         return new
 
     @classmethod
@@ -260,10 +265,12 @@ def coerce(key: str, f: dataclasses.Field, value: Any, kind: str | None = None) 
     return float(value)
 
 
-def parse_text(key: str, f: dataclasses.Field, text: str, *, cli: bool = True, kind: str | None = None) -> Any:
-    """A value typed on the command line: a number (in the field's edge unit), a string, or ``none``."""
+def parse_text(key: str, f: dataclasses.Field, text: str, *, cli: bool = True, kind: str | None = None,
+               none: bool = True) -> Any:
+    """A value typed on the command line: a number (in the field's edge unit), a string, or ``none`` (for an
+    optional field; ``none=False``: not for an element of a list)."""
     kind = kind or kind_of(f)
-    if f.metadata.get("optional") and text.strip().lower() == "none":
+    if none and f.metadata.get("optional") and text.strip().lower() == "none":
         return None
     if kind == "str":
         return text
@@ -320,7 +327,10 @@ def allowed(f: dataclasses.Field, *, cli: bool = False) -> str:
     """What a field allows, in words: ``number > 0 and <= 1 m``, ``one of a, b``."""
     m = f.metadata
     if m["choices"] is not None:
-        return "one of " + ", ".join(m["choices"])
+        return "one of " + ", ".join(m["choices"]) + (", or none" if m.get("optional") else "")
+    if kind_of(f) in ("str", "Path", "bool"):
+        what = {"str": "text", "Path": "a file name", "bool": "true or false"}[kind_of(f)]
+        return what + (", or none" if m.get("optional") else "")
     e = edge_of(f, cli)
     conv = e.from_si if e else (lambda v: v)
     unit = e.unit if e else _shown_unit(f)

@@ -65,8 +65,9 @@ def run_fall(params: RobotParams, settings: FallSettings, *, seed: int = 0, prog
 
 @pytest.fixture(scope="module")
 def toy() -> Experiment:
-    return register(Experiment(name="toy-fall", help="time a point mass's fall", description="A toy experiment.",
-                               settings=FallSettings, run=run_fall, out="runs/toy-fall", progress="drop"))
+    yield register(Experiment(name="toy-fall", help="time a point mass's fall", description="A toy experiment.",
+                              settings=FallSettings, run=run_fall, out="runs/toy-fall", progress="drop"))
+    contract._REGISTRY.pop("toy-fall")        # the other tests see the built-in commands only
 
 
 def test_a_registered_experiment_is_a_command_with_options_from_its_settings(toy, tmp_path, capsys):
@@ -108,6 +109,10 @@ def test_settings_from_a_file_and_in_code_are_checked_the_same(toy, tmp_path):
     assert [row["key"] for row in FallSettings.describe()] == ["height", "drops", "wind"]
 
 
+# settings numbers that are counts or ratios, not quantities with a unit
+UNITLESS = {"drops", "runs", "trials", "long_trials", "samples", "split", "duty", "gain_scale", "unit_seed"}
+
+
 @pytest.mark.parametrize("name", contract.names())
 def test_every_experiment_declares_its_settings_with_units_ranges_and_sources(name):
     """Every field carries a doc (with its source) and a unit entry; the defaults pass their own checks; the
@@ -124,7 +129,11 @@ def test_every_experiment_declares_its_settings_with_units_ranges_and_sources(na
             if isinstance(value, Settings):
                 yield from fields(value)
 
-    for f, _ in fields(defaults):
-        assert f.metadata.get("doc") and "unit" in f.metadata, f"{name}: field {f.name} has no setting() metadata"
+    for f, value in fields(defaults):
+        m = f.metadata
+        assert m.get("doc"), f"{name}: field {f.name} has no setting() doc"
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and m["choices"] is None:
+            assert m["low"] is not None or m["high"] is not None, f"{name}: number {f.name} has no allowed range"
+            assert m["unit"] or f.name in UNITLESS, f"{name}: number {f.name} has no unit"
     defaults.validate()
     assert experiment.settings.from_dict(json.loads(json.dumps(defaults.to_dict()))) == defaults

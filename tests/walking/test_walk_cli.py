@@ -17,8 +17,8 @@ def test_walk_writes_the_run_and_prints_the_figures_of_merit(run, tmp_path):
     assert summary["cycles"] == 1 and summary["speed_mps"] > 0.2 and summary["power_w"] > 0
     assert len(summary["duty_factor"]["measured"]) == 6 and summary["specific_resistance"] > 0
     record = json.loads((out / "run.json").read_text())
-    assert record["complete"] and record["seed"] == 3 and record["model"] == "3d" and record["controller"] == "tripod"
-    assert record["gait"]["period_s"] == 0.53 and record["gait"]["offset_deg"] == 0.0
+    assert record["complete"] and record["seed"] == 3 and record["model"] == "3d" and record["experiment"] == "walk"
+    assert record["settings"]["period"] == 0.53 and record["settings"]["offset"] == 0.0
     assert record["experiment"] == "walk" and record["settings"]["offset"] == 0.0
     assert record["settings"]["gains"] == {"kp": 4.0, "kd": 0.06}
     assert len((out / "timeseries.csv").read_text().splitlines()) == 2301

@@ -36,23 +36,18 @@ def register_all(subparsers: argparse._SubParsersAction) -> None:
         parent = subparsers
         if sub:
             if group not in groups:
-                holder = subparsers.add_parser(group, help=GROUP_HELP.get(group, ""), description=GROUP_HELP.get(group))
+                about = contract.GROUPS.get(group, "")
+                holder = subparsers.add_parser(group, help=about, description=about or None)
                 groups[group] = holder.add_subparsers(dest=f"{group}_command", metavar="COMMAND", required=True)
             parent = groups[group]
         add_command(parent, experiment, sub or name)
 
 
-GROUP_HELP = {
-    "drive": "the SA60 drive's design calculations (§2.4): PWM ripple, LC filter, heat sink",
-    "gyro": "gyros: calibrate on the rotary stage (§3.6), integrate a log (§3.4), the Table 4 presets",
-    "current": "motor-current model validation: Eq. 10 against a simulated Hall sensor (§2.3)",
-    "params": "the robot's parameters: values, units, allowed ranges and sources",
-}
-
-
 def add_command(subparsers: argparse._SubParsersAction, experiment: Experiment, name: str) -> argparse.ArgumentParser:
+    laid_out = "\n" in experiment.description or bool(experiment.epilog)      # keep its line breaks
     parser = subparsers.add_parser(name, help=experiment.help, description=experiment.description,
-                                   epilog=experiment.epilog or None, formatter_class=argparse.RawDescriptionHelpFormatter)
+                                   epilog=experiment.epilog or None,
+                                   formatter_class=argparse.RawDescriptionHelpFormatter if laid_out else argparse.HelpFormatter)
     defaults = experiment.settings()
     for f in dataclasses.fields(defaults):
         if f.metadata.get("cli", True):
@@ -104,12 +99,43 @@ def _add_field(parser: argparse.ArgumentParser, f: dataclasses.Field, default: A
         help_text += f"; {m['sep']!r}-separated"
     if m.get("repeat"):
         help_text += "; repeat the option for more than one"
-    parser.add_argument(flag, dest=_dest(f), default=shown, nargs=m.get("nargs"),
+    parser.add_argument(flag, dest=_dest(f), default=_Default.mark(shown), nargs=m.get("nargs"),
                         choices=None if m.get("sep") else m["choices"],
                         action="append" if m.get("repeat") else "store",
-                        type=str if m.get("sep") else _parser_type(f, element),
+                        type=None if m.get("sep") else _parser_type(f, element),
                         metavar=m.get("metavar") or (None if m["choices"] else _metavar(element, unit)),
                         required=m.get("required", False), help=help_text)
+
+
+class _Default:
+    """An option's default, marked so that a value given on the command line, even one equal to the
+    default, is told apart from it (and applies over ``--settings FILE``); argparse keeps a non-string
+    default, and a string one through ``type=None``, as the object given."""
+
+    class Float(float):
+        pass
+
+    class Int(int):
+        pass
+
+    class Str(str):
+        pass
+
+    class List(list):
+        pass
+
+    @classmethod
+    def mark(cls, value: Any) -> Any:
+        for kind, marked in ((bool, None), (int, cls.Int), (float, cls.Float), (str, cls.Str), (list, cls.List)):
+            if isinstance(value, kind):
+                return value if marked is None else marked(value)
+        return value
+
+    @classmethod
+    def given(cls, value: Any, default: Any) -> bool:
+        if isinstance(value, (cls.Float, cls.Int, cls.Str, cls.List)):
+            return False
+        return value != default if isinstance(value, bool) or value is None else True
 
 
 def _dest(f: dataclasses.Field) -> str:
@@ -138,7 +164,7 @@ def _from_cli(f: dataclasses.Field, given: Any) -> Any:
             items = [t.strip() for t in given.split(f.metadata["sep"])]
             if not all(items):
                 raise InputError(f"{option(f)} {given!r}: give {f.metadata['sep']!r}-separated values, none empty")
-            return tuple(parse_text(option(f), f, t, kind=element_kind(f)) for t in items)
+            return tuple(parse_text(option(f), f, t, kind=element_kind(f), none=False) for t in items)
         return tuple(edge.to_si(v) if edge else v for v in given)
     return edge.to_si(given) if edge else given
 
@@ -165,12 +191,16 @@ def _metavar(kind: str, unit: str) -> str:
 
 
 def _parser_type(f: dataclasses.Field, kind: str):
+    optional = f.metadata.get("optional")
     if kind == "Path":
-        return output_path if f.metadata.get("output") else Path
+        path = output_path if f.metadata.get("output") else Path
+        return (lambda text: None if text.strip().lower() == "none" else path(text)) if optional else path
     if kind == "str":
-        return str
+        return None                        # argparse keeps the text (and a marked default) as it is
 
-    def number(text: str) -> float | int:
+    def number(text: str) -> float | int | None:
+        if optional and text.strip().lower() == "none":
+            return None
         try:
             return int(text) if kind == "int" else float(text)
         except ValueError:
@@ -194,7 +224,7 @@ def settings_from_args(experiment: Experiment, args: argparse.Namespace) -> Sett
                 key, sep, text = item.partition("=")
                 changes.update(_group_change(f, default, key.strip(), sep, text.strip()))
             continue
-        if given != _to_cli(f, default):   # given on the command line: to SI; else keep the exact default
+        if _Default.given(given, _to_cli(f, default)):     # given on the command line: to SI
             changes[f.name] = _from_cli(f, given)
     return base.with_changes(changes, cli=True) if changes else _validated(base)
 
@@ -235,8 +265,8 @@ def run_command(experiment: Experiment, args: argparse.Namespace) -> int:
             check_output_file(option(f), value)
     if out is not None:
         out.start()
-    record = {"experiment": experiment.name, "settings": settings.to_dict(),
-              **({"legs": legs} if experiment.legs is not None else {})}
+    record = {"command": [str(a) for a in getattr(args, "command_line", sys.argv)], "experiment": experiment.name,
+              "settings": settings.to_dict(), **({"legs": legs} if experiment.legs is not None else {})}
     with _Progress(experiment) as progress:
         try:
             result = experiment.run(params, settings, seed=seed, progress=progress)
@@ -244,7 +274,7 @@ def run_command(experiment: Experiment, args: argparse.Namespace) -> int:
             if out is not None and experiment.partial_log:
                 from rhex.simulation.record import write_run
 
-                write_run(out.path, exc.log, params, seed=seed, summary=None, **record)
+                write_run(out.path, exc.log, run_record(params, seed=seed, **record), summary=None)
                 exc.add_note(f"the partial log in {out.path} is marked incomplete")
             raise
     if out is not None:

@@ -45,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
+        args.command_line = ["rhex", *(sys.argv[1:] if argv is None else argv)]   # what run.json records
         return int(args.func(args) or 0)
     except (InputError, _UsageError) as exc:
         print(f"rhex: error: {exc}", file=sys.stderr)

@@ -139,6 +139,14 @@ MODULES = {
     "pitch-pronk": "rhex.experiments.pitch_pronking",
 }
 
+# what each group of two-word commands is about (its help line)
+GROUPS = {
+    "params": "the robot's parameters: values, units, allowed ranges and sources",
+    "drive": "the SA60 drive's design calculations (§2.4): PWM ripple, LC filter, heat sink",
+    "gyro": "gyros: calibrate on the rotary stage (§3.6), integrate a log (§3.4), the Table 4 presets",
+    "current": "motor-current model validation: Eq. 10 against a simulated Hall sensor (§2.3)",
+}
+
 _REGISTRY: dict[str, Experiment] = {}
 
 

@@ -106,16 +106,19 @@ class FilterSettings(BridgeSettings):
 TEST_WORDS = ("LABEL", "T_SINK_C", "T_CASE_C", "T_AMB_C", "HEAT_W")
 
 
+ABSOLUTE_ZERO_C = -273.15   # °C: the lowest a temperature can be
+
+
 @dataclass(frozen=True)
 class HeatsinkSettings(Settings):
     """The design case of Eq. 13 (defaults: §2.4's) and the sink tests to reduce (default: Table 3's)."""
 
     heat_w: float = setting(heatsink.DESIGN_HEAT_W, "W", "heat to remove (§2.4)", metavar="W")
     junction_max_c: float = setting(heatsink.JUNCTION_MAX_C, "°C", "junction limit, above the ambient (Eq. 13)",
-                                    low=None, metavar="C")
-    case_max_c: float = setting(heatsink.CASE_MAX_C, "°C", "case limit, above the ambient (§2.4)", low=None,
+                                    low=ABSOLUTE_ZERO_C, metavar="C")
+    case_max_c: float = setting(heatsink.CASE_MAX_C, "°C", "case limit, above the ambient (§2.4)", low=ABSOLUTE_ZERO_C,
                                 metavar="C")
-    ambient_c: float = setting(heatsink.DESIGN_AMBIENT_C, "°C", "design ambient (Eq. 13)", low=None, metavar="C")
+    ambient_c: float = setting(heatsink.DESIGN_AMBIENT_C, "°C", "design ambient (Eq. 13)", low=ABSOLUTE_ZERO_C, metavar="C")
     r_jc_c_per_w: float = setting(heatsink.SA60_R_JC, "°C/W", "junction-to-case resistance (SA60 datasheet)",
                                   low_open=False, metavar="C/W")
     r_cs_c_per_w: float = setting(heatsink.MEASURED_R_CS, "°C/W", "case-to-sink resistance (measured, §2.4)",

@@ -158,7 +158,7 @@ class IntegrateSettings(Settings):
                                        optional=True, metavar="FILE")
     initial_rpy: tuple[float, float, float] = setting(
         (0.0, 0.0, 0.0), "rad", "attitude at the first sample, roll, pitch and yaw (z-y'-x'' Euler angles)",
-        low=None, edge="deg", nargs=3, flag="--initial-rpy-deg", dest="initial_rpy_deg",
+        low=-2 * math.pi, low_open=False, high=2 * math.pi, edge="deg", nargs=3, flag="--initial-rpy-deg", dest="initial_rpy_deg",
         metavar=("ROLL", "PITCH", "YAW"))
     method: str = setting("quaternion", "", "quaternion (Eq. 17-19, the thesis's choice) or direction cosines "
                           "(Eq. 14-16)", choices=tuple(METHODS))

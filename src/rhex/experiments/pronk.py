@@ -26,6 +26,7 @@ from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import RunLog, Simulation
+from rhex.simulation.provenance import run_record
 from rhex.simulation.record import write_run
 from rhex.tables import format_table
 
@@ -93,9 +94,8 @@ class PronkRun(Result):
 
     def write(self, out: Path | None) -> list[Path]:
         """``timeseries.csv`` and ``run.json``: what ran (parameters, settings, seed, versions) and the summary."""
-        extra = {k: v for k, v in (self.provenance or {}).items() if k in ("experiment", "settings", "legs")}
-        write_run(out, self.log, self.params, seed=self.seed, summary=self.summary,
-                  **(extra or {"experiment": EXPERIMENT.name, "settings": self.settings.to_dict()}))
+        write_run(out, self.log, self.provenance or run_record(self.params, seed=self.seed, experiment=EXPERIMENT.name,
+                                                               settings=self.settings.to_dict()), summary=self.summary)
         self.folder = out
         return [out / "timeseries.csv", out / "run.json"]
 

@@ -18,6 +18,7 @@ from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
 from rhex.settings import Settings, setting
 from rhex.simulation import RunLog, Simulation
+from rhex.simulation.provenance import run_record
 from rhex.simulation.record import write_run
 
 CONTROLLERS = {"stand": "hold every hip at --leg-angle (PD servo)"}
@@ -61,10 +62,8 @@ class SimulateResult(Result):
         """``timeseries.csv`` and ``run.json`` (what ran, whether it completed, the summary)."""
         if out is None:
             return []
-        s = self.settings
-        write_run(out, self.log, self.params, seed=self.seed, summary=self.summary, experiment=EXPERIMENT.name,
-                  settings=s.to_dict(), controller=s.controller, duration_s=s.duration,
-                  leg_angle_deg=math.degrees(s.leg_angle))
+        write_run(out, self.log, self.provenance or run_record(self.params, seed=self.seed, experiment=EXPERIMENT.name,
+                                                               settings=self.settings.to_dict()), summary=self.summary)
         return [out / "timeseries.csv", out / "run.json"]
 
     def figures(self, out: Path | None) -> list[Path]:

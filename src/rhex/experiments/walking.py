@@ -49,6 +49,7 @@ from rhex.experiments.gait import describe_failure, failure, merge_gaps, specifi
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import RunLog, Simulation
+from rhex.simulation.provenance import run_record
 from rhex.simulation.record import write_run
 from rhex.tables import format_table
 
@@ -131,10 +132,8 @@ class WalkRun(Result):
         return self.summary
 
     def write(self, out: Path | None) -> list[Path]:
-        s = self.settings
-        write_run(out, self.log, self.params, seed=self.seed, summary=self.summary, experiment=WALK.name,
-                  settings=s.to_dict(), controller=TripodWalk.name, gait=gait_record(s.gait), start_s=s.start,
-                  stop_s=s.stop)
+        write_run(out, self.log, self.provenance or run_record(self.params, seed=self.seed, experiment=WALK.name,
+                                                               settings=self.settings.to_dict()), summary=self.summary)
         self.folder = out
         return [out / "timeseries.csv", out / "run.json"]
 
