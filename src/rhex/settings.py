@@ -282,7 +282,7 @@ def parse_text(key: str, f: dataclasses.Field, text: str, *, cli: bool = True, k
         number = int(text) if kind == "int" else float(text)
     except ValueError:
         raise InputError(f"{key} must be a {'whole number' if kind == 'int' else 'number'} "
-                         f"({allowed(f, cli=cli)}), got {text!r}") from None
+                         f"({allowed(f, cli=cli, none=none)}), got {text!r}") from None
     e = edge_of(f, cli)
     return e.to_si(number) if e else number
 
@@ -323,7 +323,7 @@ def _shown_unit(f: dataclasses.Field) -> str:
     return "" if f.metadata["unit"] == "1" else f.metadata["unit"]
 
 
-def allowed(f: dataclasses.Field, *, cli: bool = False) -> str:
+def allowed(f: dataclasses.Field, *, cli: bool = False, none: bool = True) -> str:
     """What a field allows, in words: ``number > 0 and <= 1 m``, ``one of a, b``."""
     m = f.metadata
     if m["choices"] is not None:
@@ -336,7 +336,8 @@ def allowed(f: dataclasses.Field, *, cli: bool = False) -> str:
     unit = e.unit if e else _shown_unit(f)
     lo = "" if m["low"] is None else f"{'>' if m['low_open'] else '>='} {conv(m['low']):.6g}"
     hi = "" if m["high"] is None else f"{'<' if m['high_open'] else '<='} {conv(m['high']):.6g}"
-    rng = " and ".join(s for s in (lo, hi) if s) or "any finite value"
+    rng = " and ".join(s for s in (lo, hi) if s)
     kind = element_kind(f) if kind_of(f).startswith("tuple") else kind_of(f)
-    text = f"{'whole number' if kind == 'int' else 'number'} {rng} {unit}".strip()
-    return text + (", or none" if m.get("optional") else "")
+    number = "whole number" if kind == "int" else "number"
+    text = f"{number} {rng} {unit}".strip() if rng else f"any finite {number}" + (f" ({unit})" if unit else "")
+    return text + (", or none" if m.get("optional") and none else "")

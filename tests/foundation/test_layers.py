@@ -1,10 +1,12 @@
 """The layers import one way: each package may import only the layers below it.
 
-    cli -> experiments -> plotting, simulation -> control, estimation, sensing, actuation, model -> params
+    cli -> experiments -> plotting -> simulation -> control, estimation, sensing, actuation, model -> params
 
 Controllers never import MuJoCo or the simulation (RHexLib's split: a controller talks to the hardware
-abstraction, :mod:`rhex.control.interface`); estimators are estimators only; matplotlib is imported in one
-place; and no module outside ``simulation/`` reads the log's arrays by position.
+abstraction, :mod:`rhex.control.interface`); the figures never import the experiments, which pass them what
+they draw (imports under ``if TYPE_CHECKING:``, for annotations only, do not count); estimators are estimators
+only; matplotlib is imported in one place; and no module outside ``simulation/`` reads the log's arrays by
+position.
 """
 
 from __future__ import annotations
@@ -27,18 +29,34 @@ FORBIDDEN = {
     "model": ("rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.control", "rhex.plotting", "matplotlib"),
     "hardware": ("mujoco", "rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
     "simulation": ("rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
-    "plotting": ("rhex.cli",),
+    "plotting": ("rhex.cli", "rhex.experiments"),
     "experiments": ("rhex.cli", "matplotlib"),
 }
 
 
+def _type_checking(node: ast.AST) -> bool:
+    """Whether ``node`` is ``if TYPE_CHECKING:`` or ``if typing.TYPE_CHECKING:``."""
+    test = getattr(node, "test", None)
+    return isinstance(node, ast.If) and (
+        (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING")
+        or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+            and isinstance(test.value, ast.Name) and test.value.id == "typing"))
+
+
 def _imports(path: Path) -> set[str]:
+    """The absolute imports of ``path``, but not those in the body of an ``if TYPE_CHECKING:`` (annotations only)."""
     names = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    nodes = [ast.parse(path.read_text())]
+    while nodes:
+        node = nodes.pop()
         if isinstance(node, ast.Import):
             names.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             names.add(node.module)
+        if _type_checking(node):
+            nodes.extend([node.test, *node.orelse])
+        else:
+            nodes.extend(ast.iter_child_nodes(node))
     return names
 
 

@@ -49,8 +49,13 @@ def add_command(subparsers: argparse._SubParsersAction, experiment: Experiment, 
                                    epilog=experiment.epilog or None,
                                    formatter_class=argparse.RawDescriptionHelpFormatter if laid_out else argparse.HelpFormatter)
     defaults = experiment.settings()
+    shared = {"json", "settings_file", "command_line", "func"} | {name for name, used in (
+        ("params", experiment.robot), ("sets", experiment.robot), ("legs", experiment.legs is not None),
+        ("seed", experiment.seed), ("out", bool(experiment.out))) if used}
     for f in dataclasses.fields(defaults):
         if f.metadata.get("cli", True):
+            if _dest(f) in shared:
+                raise ValueError(f"experiment {experiment.name}: setting {f.name} would shadow a shared option")
             _add_field(parser, f, getattr(defaults, f.name))
     if experiment.robot:
         parser.add_argument("--params", type=Path, metavar="FILE", help="TOML file of parameter overrides ([leg] stiffness = 2000)")

@@ -525,8 +525,9 @@ class AttitudeTrials(Result):
         from rhex.plotting.attitude import plot_error_growth
 
         path = out / "error_growth.png"
-        plot_error_growth(self.curves, path, title=f"Attitude error growth, {self.settings.controller}, "
-                                                   f"{self.settings.duration_long:g} s trial (dashed: §3.7's 3°)")
+        plot_error_growth(self.curves, path, variants=VARIANTS, axis_names=AXES, spec_deg=SPEC_DEG_PER_MINUTE,
+                          envelope_s=ENVELOPE_S, title=f"Attitude error growth, {self.settings.controller}, "
+                                                     f"{self.settings.duration_long:g} s trial (dashed: §3.7's 3°)")
         return [path]
 
 

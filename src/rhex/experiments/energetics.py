@@ -139,7 +139,7 @@ class Energetics(Result):
     def figures(self, out: Path | None) -> list[Path]:
         from rhex.plotting.energetics import energetics_figure
 
-        energetics_figure(self, out / "energetics.png")
+        energetics_figure(self, out / "energetics.png", thesis_pronk_epsilon=THESIS_PRONK_EPSILON)
         return [out / "energetics.png"]
 
 

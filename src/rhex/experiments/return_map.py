@@ -235,7 +235,7 @@ class ReturnMap(Result):
     def figures(self, out: Path | None) -> list[Path]:
         from rhex.plotting.return_map import restitution_figure
 
-        restitution_figure(self, out / "restitution.png")
+        restitution_figure(self, out / "restitution.png", liftoff=LIFTOFF, outcomes=OUTCOMES)
         return [out / "restitution.png"]
 
     def report(self) -> str:

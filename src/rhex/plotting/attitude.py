@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from rhex.experiments.attitude_trials import AXES, ENVELOPE_S, SPEC_DEG_PER_MINUTE, VARIANTS
 from rhex.plotting import pyplot, save_figure
 from rhex.sensing.gyro import DEG
 
 
-def plot_error_growth(curves: dict, path: Path, *, length: str = "long", title: str = "") -> None:
-    """Each second's largest |pitch| and |yaw| error in the first trial of ``length``, one column per gyro (PNG, degrees)."""
+def plot_error_growth(curves: dict, path: Path, *, variants: Sequence[str], axis_names: Sequence[str],
+                      spec_deg: float, envelope_s: float, length: str = "long", title: str = "") -> None:
+    """Each ``envelope_s`` block's largest |pitch| and |yaw| error in the first trial of ``length``, one line per
+    estimator of ``variants``, one column per gyro, and a dashed line at ``spec_deg`` (PNG, degrees);
+    ``axis_names`` names the curves' columns."""
     plt = pyplot()
     slugs = [s for s in curves if length in curves[s]]
     fig, axes = plt.subplots(2, max(1, len(slugs)), figsize=(4.0 * max(1, len(slugs)), 6.0), sharex=True, squeeze=False)
@@ -20,11 +23,11 @@ def plot_error_growth(curves: dict, path: Path, *, length: str = "long", title: 
         data = curves[slug][length]
         for row, axis in ((0, 1), (1, 2)):
             ax = axes[row, column]
-            for variant in VARIANTS:
+            for variant in variants:
                 ax.semilogy(data["time_s"], np.maximum(data[variant][:, axis] / DEG, 1e-4), lw=0.8, label=variant)
-            ax.axhline(SPEC_DEG_PER_MINUTE, color="k", lw=0.6, ls="--")
+            ax.axhline(spec_deg, color="k", lw=0.6, ls="--")
             ax.set_ylim(1e-3, 360.0)
-            ax.set_title(f"{slug}: largest |{AXES[axis]} error| each {ENVELOPE_S:g} s", fontsize="medium")
+            ax.set_title(f"{slug}: largest |{axis_names[axis]} error| each {envelope_s:g} s", fontsize="medium")
             ax.set_xlabel("time (s)")
             ax.set_ylabel("error (deg)")
     axes[0, 0].legend(fontsize="small")

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rhex.experiments.current_validation import RunAnalysis
-from rhex.experiments.statistics import rms
 from rhex.plotting import pyplot, save_figure
 from rhex.sensing.current_sensor import HallCurrentSensor, HallSensorSpec
+
+if TYPE_CHECKING:
+    from rhex.experiments.current_validation import RunAnalysis
 
 FIGURE_WINDOW = 1.0      # s of leg 1 on the time plots (chosen: a few strides, like Fig. 8-11)
 
@@ -101,7 +103,7 @@ def _sensor_figure(path: Path, rng: np.random.Generator, spec: HallSensorSpec = 
     plt = pyplot()
     t = np.arange(1000) * 1e-3
     reading = HallCurrentSensor(spec, rng=rng).measure(np.full(t.size, spec.reference_current))
-    noise = rms(reading - spec.reference_current)
+    noise = np.sqrt(np.mean(np.square(reading - spec.reference_current)))
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(t, reading, lw=0.6, label="sensor reading")
     ax.axhline(spec.reference_current, color="k", lw=1.0, label=f"{spec.reference_current:.1f} A source")

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from rhex.experiments.energetics import THESIS_PRONK_EPSILON, Energetics
 from rhex.plotting import pyplot, save_figure
 
+if TYPE_CHECKING:
+    from rhex.experiments.energetics import Energetics
 
-def energetics_figure(result: Energetics, path: Path) -> None:
-    """Fig. 44: specific resistance against speed, walking and pronking."""
+
+def energetics_figure(result: Energetics, path: Path, *, thesis_pronk_epsilon: float) -> None:
+    """Fig. 44: specific resistance against speed, walking and pronking, with the thesis's pronking ε dashed."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))
     for gait, marker in (("walk", "o"), ("pronk", "s")):
@@ -21,7 +24,7 @@ def energetics_figure(result: Energetics, path: Path) -> None:
         if bad:
             ax.plot([r["speed_mps"] for r in bad], [r["specific_resistance"] for r in bad], marker, mfc="none",
                     label=f"{gait} (run had a failure)")
-    ax.axhline(THESIS_PRONK_EPSILON, ls="--", c="grey", label="thesis pronking, Table 6")
+    ax.axhline(thesis_pronk_epsilon, ls="--", c="grey", label="thesis pronking, Table 6")
     ax.set_xlabel("speed (m/s)")
     ax.set_ylabel("specific resistance ε = P/(m g v)")
     ax.set_yscale("log")

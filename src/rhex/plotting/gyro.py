@@ -5,10 +5,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from rhex import files
 from rhex.estimation.calibration import AxisResiduals
 from rhex.estimation.calibration_file import AXIS_NAMES
-from rhex.experiments.statistics import rms
 from rhex.plotting import pyplot
 from rhex.sensing.gyro import DEG
 
@@ -27,7 +28,7 @@ def plot_calibration_residuals(residuals: Sequence[AxisResiduals], path: Path, *
         ):
             panel = panels[row, column]
             panel.plot(rate, error[::step] / DEG, ".", markersize=1.5, color="tab:red" if row == 0 else "tab:blue")
-            error_rms = rms(error) / DEG
+            error_rms = np.sqrt(np.mean(np.square(error))) / DEG
             panel.set_title(f"{AXIS_NAMES[axis_residuals.axis]} axis, {label}: rms {error_rms:.3g} °/s", fontsize=9)
             panel.grid(True, alpha=0.3)
             if column == 0:

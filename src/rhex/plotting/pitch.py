@@ -5,11 +5,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rhex.experiments.pitch_drop import Trial
 from rhex.plotting import pyplot, save_figure
+
+if TYPE_CHECKING:
+    from rhex.experiments.pitch_drop import Trial
 
 
 def _legend(trial: Trial) -> str:

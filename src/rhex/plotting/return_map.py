@@ -2,25 +2,31 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rhex.experiments.return_map import (BODY_HITS_FLOOR, FALLS_BACK, LEAVES_MOVING_DOWN, LIFTOFF, OUTCOMES,
-                                         SKIDS_TO_A_STOP, ReturnMap)
 from rhex.plotting import pyplot, save_figure
 
-NO_LIFTOFF_MARKERS = {FALLS_BACK: "v", SKIDS_TO_A_STOP: ">", LEAVES_MOVING_DOWN: "x", BODY_HITS_FLOOR: "X"}
+if TYPE_CHECKING:
+    from rhex.experiments.return_map import ReturnMap
+
+# the marker of each outcome of rhex.experiments.return_map.OUTCOMES but liftoff (keyed by its name), in that order
+NO_LIFTOFF_MARKERS = {"falls back": "v", "skids to a stop": ">", "leaves moving down": "x", "body hits the floor": "X"}
 
 
-def restitution_figure(result: ReturnMap, path: Path) -> None:
+def restitution_figure(result: ReturnMap, path: Path, *, liftoff: str = "liftoff",
+                       outcomes: Iterable[str] = tuple(NO_LIFTOFF_MARKERS)) -> None:
     """Vertical restitution against leg damping, per forward speed and spring tilt, with the passive radial
     spring-mass rebound; a sustained pronk needs 1. A stance that does not lift off has no restitution: it is
     marked in a strip below the plot ("no liftoff"), at its damping, in its series' colour and on its series'
-    own row, with its outcome's marker (legend)."""
+    own row, with its outcome's marker (legend, in the order of ``outcomes``; ``liftoff`` names the outcome that
+    lifts off)."""
     plt = pyplot()
     rows = result.stances
-    if any(r["outcome"] != LIFTOFF for r in rows):
+    if any(r["outcome"] != liftoff for r in rows):
         fig, (ax, strip) = plt.subplots(2, 1, figsize=(6, 5), sharex=True, gridspec_kw={"height_ratios": [4, 1]})
     else:
         fig, ax = plt.subplots(figsize=(6, 4))
@@ -35,12 +41,12 @@ def restitution_figure(result: ReturnMap, path: Path) -> None:
                             [np.nan if r["restitution"] is None else r["restitution"] for r in mine],
                             "o-", label=f"pronking controller, {v:g} m/s, spring tilt {tilt:.0f} deg")
             for r in mine:
-                if r["outcome"] != LIFTOFF:
+                if r["outcome"] != liftoff:
                     strip.plot(r["damping_nspm"], series, NO_LIFTOFF_MARKERS.get(r["outcome"], "s"),
                                color=line.get_color(), ms=7, ls="none")
                     missed.add(r["outcome"])
             series += 1
-    for outcome in (o for o in OUTCOMES if o in missed):
+    for outcome in (o for o in outcomes if o in missed):
         ax.plot([], [], NO_LIFTOFF_MARKERS.get(outcome, "s"), color="k", ls="none",
                 label=f"{outcome}: no liftoff, no restitution")
     first = result.forward_speeds[0], result.compliance_angles_deg[0]

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rhex.experiments.walking import WalkSweep
 from rhex.plotting import pyplot, save_figure
+
+if TYPE_CHECKING:
+    from rhex.experiments.walking import WalkSweep
 
 
 def speed_map(result: WalkSweep, path: Path) -> None:
