@@ -75,6 +75,35 @@ class Result:
         return 0, None
 
 
+@dataclass
+class SimulationRun(Result):
+    """The result of one simulation: its log and summary (the JSON), what ran, and, once written, its folder;
+    files: ``timeseries.csv`` and ``run.json`` (:func:`rhex.simulation.record.write_run`). ``experiment``
+    names the registry entry its record cites when no driver recorded it."""
+
+    log: Any                 # rhex.simulation.RunLog
+    summary: dict[str, Any]
+    settings: Settings
+    params: Any              # rhex.params.RobotParams
+    seed: int
+    folder: Path | None = None
+
+    experiment: ClassVar[str] = ""
+
+    def to_json(self) -> dict[str, Any]:
+        return self.summary
+
+    def write(self, out: Path | None) -> list[Path]:
+        from rhex.simulation.provenance import run_record
+        from rhex.simulation.record import write_run
+
+        record = self.provenance or run_record(self.params, seed=self.seed, experiment=self.experiment,
+                                               settings=self.settings.to_dict())
+        write_run(out, self.log, record, summary=self.summary)
+        self.folder = out
+        return [out / "timeseries.csv", out / "run.json"]
+
+
 # The exit statuses every command shares (a command may document a more specific meaning of 1 and 3).
 EXIT_CODES = {
     0: "the experiment ran and measured what it measures",

@@ -18,16 +18,14 @@ from pathlib import Path
 from rhex.control.pronk import STATES, PronkController, PronkGait, ServoGains
 from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
-from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.contract import Experiment, Progress, SimulationRun, register
 from rhex.experiments.gait import SETTLE_HOPS, StartUp, gait_summary
 from rhex.experiments.stance_energy import stance_energy
 from rhex.experiments.touchdown_eval import touchdown_performance
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import RunLog, Simulation
-from rhex.simulation.provenance import run_record
-from rhex.simulation.record import write_run
+from rhex.simulation import Simulation
 from rhex.tables import format_table
 
 SETTLE_S = 2.5   # s: the longest start-up (gait.StartUp; chosen: a dozen hops; they settle 1.2-2.0 s after the start)
@@ -77,27 +75,11 @@ def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, see
 
 
 @dataclass
-class PronkRun(Result):
+class PronkRun(SimulationRun):
     """A pronking run: its log and the summary of its steady gait (``summary``: the JSON)."""
 
-    log: RunLog
-    summary: dict
     settings: PronkSettings
-    params: RobotParams
-    seed: int
-    folder: Path | None = None     # where write() put the files
-
-    title = "rhex pronk"
-
-    def to_json(self) -> dict:
-        return self.summary
-
-    def write(self, out: Path | None) -> list[Path]:
-        """``timeseries.csv`` and ``run.json``: what ran (parameters, settings, seed, versions) and the summary."""
-        write_run(out, self.log, self.provenance or run_record(self.params, seed=self.seed, experiment=EXPERIMENT.name,
-                                                               settings=self.settings.to_dict()), summary=self.summary)
-        self.folder = out
-        return [out / "timeseries.csv", out / "run.json"]
+    experiment = "pronk"
 
     def figures(self, out: Path | None) -> list[Path]:
         from rhex.plotting import gait as figures

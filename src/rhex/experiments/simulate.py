@@ -12,14 +12,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rhex.control import HoldPosture
-from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.contract import Experiment, Progress, SimulationRun, register
 from rhex.experiments.summary import run_summary
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
 from rhex.settings import Settings, setting
-from rhex.simulation import RunLog, Simulation
-from rhex.simulation.provenance import run_record
-from rhex.simulation.record import write_run
+from rhex.simulation import Simulation
 
 CONTROLLERS = {"stand": "hold every hip at --leg-angle (PD servo)"}
 
@@ -37,34 +35,19 @@ class SimulateSettings(Settings):
 
 
 @dataclass
-class SimulateResult(Result):
+class SimulateResult(SimulationRun):
     """The run's log and its figures of merit (:func:`rhex.experiments.summary.run_summary`)."""
 
-    log: RunLog
-    params: RobotParams
     settings: SimulateSettings
-    seed: int
-    summary: dict
-
+    experiment = "simulate"
     columns = ("quantity", "value")
 
     @property
     def title(self) -> str:
         return f"rhex simulate: {self.settings.model} model, {self.settings.controller} controller"
 
-    def to_json(self) -> dict:
-        return self.summary
-
     def rows(self) -> list[dict]:
         return [{"quantity": k, "value": v} for k, v in self.summary.items()]
-
-    def write(self, out: Path | None) -> list[Path]:
-        """``timeseries.csv`` and ``run.json`` (what ran, whether it completed, the summary)."""
-        if out is None:
-            return []
-        write_run(out, self.log, self.provenance or run_record(self.params, seed=self.seed, experiment=EXPERIMENT.name,
-                                                               settings=self.settings.to_dict()), summary=self.summary)
-        return [out / "timeseries.csv", out / "run.json"]
 
     def figures(self, out: Path | None) -> list[Path]:
         if out is None:
@@ -89,7 +72,7 @@ def simulate(params: RobotParams, settings: SimulateSettings = SimulateSettings(
     controller = HoldPosture(settings.leg_angle)
     log = sim.run(controller, settings.duration,
                   progress=None if progress is None else (lambda t: progress(t, settings.duration)))
-    return SimulateResult(log, params, settings, seed, run_summary(log))
+    return SimulateResult(log, run_summary(log), settings, params, seed)
 
 
 EXPERIMENT = register(Experiment(

@@ -44,13 +44,11 @@ import numpy as np
 
 from rhex.control.tripod import STATES, TRIPOD_A, TripodGait, TripodWalk, WalkGains
 from rhex.errors import InputError
-from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.contract import Experiment, Progress, Result, SimulationRun, register
 from rhex.experiments.gait import describe_failure, failure, merge_gaps, specific_resistance, value_range
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import RunLog, Simulation
-from rhex.simulation.provenance import run_record
-from rhex.simulation.record import write_run
 from rhex.tables import format_table
 
 THESIS_SPEED_MPS = 0.7            # §1.4: "maximum walking speed of approximately 0.7 m/s"
@@ -117,25 +115,12 @@ def walk(params: RobotParams, settings: WalkSettings = WalkSettings(), *, seed: 
 
 
 @dataclass
-class WalkRun(Result):
+class WalkRun(SimulationRun):
     """A walk: its log and the summary of :func:`walk_summary` (the JSON); files: ``timeseries.csv``,
     ``run.json`` (what ran and the summary) and five figures of the legs and the body."""
 
-    log: RunLog
-    summary: dict
     settings: WalkSettings
-    params: RobotParams
-    seed: int
-    folder: Path | None = None     # where write() put the files
-
-    def to_json(self) -> dict:
-        return self.summary
-
-    def write(self, out: Path | None) -> list[Path]:
-        write_run(out, self.log, self.provenance or run_record(self.params, seed=self.seed, experiment=WALK.name,
-                                                               settings=self.settings.to_dict()), summary=self.summary)
-        self.folder = out
-        return [out / "timeseries.csv", out / "run.json"]
+    experiment = "walk"
 
     def figures(self, out: Path | None) -> list[Path]:
         from rhex.plotting import gait as figures
