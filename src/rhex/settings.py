@@ -57,7 +57,8 @@ def setting(default: Any = dataclasses.MISSING, unit: str = "", doc: str = "", *
     ``dest``: the name argparse keeps the option under, if not the field's; ``cli=False``: settable from code
     and TOML only; ``required``: the command line must give it;
     ``output``: a file the run writes). A tuple field is given as ``nargs`` values after its option, as one
-    ``sep``-separated value, or one value per repeated option (``repeat``); the range applies to each
+    ``sep``-separated value, or one value per repeated option (``repeat``; with ``nargs`` too, a repetition's
+    words are one text element, shell-quoted, which the experiment parses); the range applies to each
     element. A field whose default is a :class:`Settings` (``default_factory``) is a nested group, set on
     the command line as ``--flag KEY=VALUE``."""
     if edge is not None and edge not in EDGES:
@@ -248,7 +249,7 @@ def coerce(key: str, f: dataclasses.Field, value: Any, kind: str | None = None) 
             raise InputError(f"{key} must be a file name, got {value!r}")
         return Path(value)
     if kind.startswith("tuple"):
-        count = f.metadata.get("nargs")
+        count = None if f.metadata.get("repeat") else f.metadata.get("nargs")     # repeat: nargs per element
         if not isinstance(value, (list, tuple)) or (isinstance(count, int) and len(value) != count):
             raise InputError(f"{key} must be a list of {count or 'one or more'} values, got {value!r}")
         return tuple(coerce(key, f, v, element_kind(f)) for v in value)

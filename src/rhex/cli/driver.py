@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import shlex
 import sys
 from pathlib import Path
 from typing import Any
@@ -165,6 +166,8 @@ def _from_cli(f: dataclasses.Field, given: Any) -> Any:
         return None
     edge = EDGES.get(f.metadata.get("edge") or "")
     if kind_of(f).startswith("tuple"):
+        if f.metadata.get("repeat") and f.metadata.get("nargs"):     # each repetition's words: one text value
+            return tuple(shlex.join(words) for words in given)
         if f.metadata.get("sep"):
             items = [t.strip() for t in given.split(f.metadata["sep"])]
             if not all(items):

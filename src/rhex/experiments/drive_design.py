@@ -15,7 +15,6 @@ as CSV (``--csv PATH``).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import shlex
 from dataclasses import dataclass
@@ -123,26 +122,14 @@ class HeatsinkSettings(Settings):
                                   low_open=False, metavar="C/W")
     r_cs_c_per_w: float = setting(heatsink.MEASURED_R_CS, "°C/W", "case-to-sink resistance (measured, §2.4)",
                                   low_open=False, metavar="C/W")
-    # Each test is one string of its five words (shlex-quoted, so a label may hold spaces): the driver has no
-    # repeated five-value option yet, so with_changes takes the option's word lists as given.
+    # Each test is one text of its five words, shell-quoted so that a label may hold spaces (a repeated
+    # five-word option; in a settings file, a list of such texts).
     test: tuple[str, ...] | None = setting(None, "", "a sink test to reduce: its label, sink, case and ambient "
                                            "temperatures in °C and heat in W (default: the two rows of Table 3)",
                                            optional=True, repeat=True, nargs=5, metavar=TEST_WORDS)
     reading_resolution_c: float = setting(1.0, "°C", "resolution of the temperature readings (Table 3 reads whole "
                                           "degrees)", low_open=False, metavar="C")
     csv: Path | None = _csv_file("write the test-reduction table as CSV to this file")
-
-    def with_changes(self, changes: dict[str, Any], *, where: str = "", cli: bool = False) -> HeatsinkSettings:
-        """As :meth:`Settings.with_changes`; ``test`` as a list of tests, each its five words or one string."""
-        changes = dict(changes)
-        tests = changes.pop("test", self.test)
-        if tests is not None:
-            if not isinstance(tests, (list, tuple)) or not all(isinstance(t, (str, list, tuple)) for t in tests):
-                raise InputError(f"{where}test must be a list of tests, each {' '.join(TEST_WORDS)}; got {tests!r}")
-            tests = tuple(t if isinstance(t, str) else shlex.join(map(str, t)) for t in tests)
-        new = dataclasses.replace(super().with_changes(changes, where=where, cli=cli), test=tests)
-        new.validate(cli=cli)
-        return new
 
     def check(self, name: Namer) -> None:
         for option in ("junction_max_c", "case_max_c"):
