@@ -33,12 +33,6 @@ def test_leg_groups_are_the_thesis_legs_and_read_only():
     assert per_leg().shape == (6,) and per_leg(4, np.nan).shape == (4, 6)
 
 
-def test_the_old_names_are_the_shared_masks():
-    from rhex.control import pitch_control, pronk, tripod
-    assert pronk.FRONT is FRONT_FOUR
-    assert pitch_control.FRONT is FRONT_PAIR and pitch_control.REAR is REAR_PAIR and tripod.TRIPOD_A is TRIPOD_A
-
-
 def test_servo_groups_own_their_set_points_and_the_bank_gathers_them_into_one_pd():
     front = ServoGroup(FRONT_FOUR, {"stance": (4.0, 0.04), "flight": (4, 0)})
     back = ServoGroup(BACK_TWO, {"stance": (2.0, 0.02)})

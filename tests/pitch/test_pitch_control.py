@@ -10,7 +10,8 @@ import pytest
 from scipy.optimize import brentq
 
 from rhex.control.interface import Sensors
-from rhex.control.pitch_control import (FRONT, REAR, SINGULAR_ANGLE, MotorDuty, StanceGeometry, check_moment,
+from rhex.control.legs import FRONT_PAIR, REAR_PAIR
+from rhex.control.pitch_control import (SINGULAR_ANGLE, MotorDuty, StanceGeometry, check_moment,
                                         hip_torques, pitch_jacobian, pitch_torques, reachable_planes,
                                         reaction_factor, touchdown_plane_angles)
 from rhex.errors import InputError
@@ -85,7 +86,7 @@ def test_singular_posture():
     inside = pitch_torques(50.0, -0.9 * SINGULAR_ANGLE, 0.5 * SINGULAR_ANGLE, G)
     assert inside == (0.0, 0.0)
     tau = hip_torques(50.0, np.full(6, -10 * DEG), G)
-    assert np.all(tau[~(FRONT | REAR)] == 0.0) and np.all(tau[FRONT] < 0) and np.all(tau[REAR] > 0)
+    assert np.all(tau[~(FRONT_PAIR | REAR_PAIR)] == 0.0) and np.all(tau[FRONT_PAIR] < 0) and np.all(tau[REAR_PAIR] > 0)
 
 
 def test_a_moment_that_saturates_every_motor_is_refused():
@@ -161,8 +162,8 @@ def test_drop_controllers_time_touchdowns_with_the_shared_sensing():
         sensors = Sensors(bus_voltage=24.0, leg_angle=np.full(6, -0.2))
         for k in range(5):
             sensors.time = k * 1e-3
-            sensors.duty = np.where(FRONT, 0.5, 0.0)
+            sensors.duty = np.where(FRONT_PAIR, 0.5, 0.0)
             ctl.step(sensors)
         assert ctl.touchdown_time is ctl.touchdown.first
-        np.testing.assert_array_equal(ctl.touchdown_time[FRONT], 1e-3)
-        assert np.isnan(ctl.touchdown_time[~FRONT]).all()
+        np.testing.assert_array_equal(ctl.touchdown_time[FRONT_PAIR], 1e-3)
+        assert np.isnan(ctl.touchdown_time[~FRONT_PAIR]).all()

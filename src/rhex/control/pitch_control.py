@@ -87,7 +87,6 @@ from rhex.estimation.motor_current import MotorCurrentEstimator
 from rhex.model.slip import stance_time
 from rhex.params import RobotParams
 
-FRONT, REAR = FRONT_PAIR, REAR_PAIR      # legs 1, 4 and 3, 6 (§4.6); the middle pair 2, 5 carries no pitch torque
 
 THESIS_REACTION_FACTOR = 0.247   # Eq. 32
 THESIS_EQ32_INERTIA = 0.1        # kg*m^2, Eq. 32's I0 (Table 9 has 0.171)
@@ -141,7 +140,7 @@ def hip_torques(moment: float, leg_angle: np.ndarray, geometry: StanceGeometry,
                 singular_angle: float = SINGULAR_ANGLE) -> np.ndarray:
     """The six motors' pitch torques (N*m) from their encoder angles (rad): Eq. 32 front and rear, middle zero."""
     tau = np.zeros(N_LEGS)
-    tau[FRONT], tau[REAR] = pitch_torques(moment, leg_angle[FRONT], leg_angle[REAR], geometry, singular_angle)
+    tau[FRONT_PAIR], tau[REAR_PAIR] = pitch_torques(moment, leg_angle[FRONT_PAIR], leg_angle[REAR_PAIR], geometry, singular_angle)
     return tau
 
 

@@ -57,7 +57,6 @@ from rhex.errors import InputError
 from rhex.params import RobotParams
 from rhex.settings import Settings, setting
 
-FRONT = FRONT_FOUR                  # legs 1, 2, 4, 5 (the back group is legs 3, 6)
 STATES = ("stand", "crouch", "stance_1", "stance_2", "flight", "land")
 PHASES = {"stand": "stand", "crouch": "crouch", "stance_1": "stance", "stance_2": "stance", "flight": "flight",
           "land": "land"}           # each state's phase, for feedback that acts in a phase (§5.5)

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from rhex.control import Controller, HoldPosture
-from rhex.control.pronk import FRONT, TABLE7_BACK, TABLE7_FRONT, PronkController
+from rhex.control.legs import FRONT_FOUR
+from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, PronkController
 from rhex.errors import ExperimentFailed, InputError
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import crossing_time
@@ -99,7 +100,7 @@ def release_height(params: RobotParams, hip_angles: np.ndarray | float, height: 
 
 def pronk_touchdown_angles(robot) -> tuple[float, ...]:
     """Each model leg's hip angle at the Table 7 touchdown angles (rad; toes ahead are negative)."""
-    motor_angles = np.where(FRONT, -TABLE7_FRONT.touchdown_angle, -TABLE7_BACK.touchdown_angle)
+    motor_angles = np.where(FRONT_FOUR, -TABLE7_FRONT.touchdown_angle, -TABLE7_BACK.touchdown_angle)
     return tuple(float(motor_angles[list(robot.motor_to_joint).index(j)]) for j in range(robot.n_legs))
 
 

@@ -44,7 +44,8 @@ from pathlib import Path
 import numpy as np
 
 from rhex.control.interface import Controller
-from rhex.control.pitch_control import (FRONT, MAX_LEG_ANGLE, REAR, SINGULAR_ANGLE, THESIS_EQ32_INERTIA,
+from rhex.control.legs import FRONT_PAIR, REAR_PAIR
+from rhex.control.pitch_control import (MAX_LEG_ANGLE, SINGULAR_ANGLE, THESIS_EQ32_INERTIA,
                                         THESIS_REACTION_FACTOR, KinematicPitchDrop, StanceGeometry,
                                         TouchdownPlaneDrop, check_moment, reaction_factor, touchdown_plane_angles)
 from rhex.errors import ExperimentFailed, InputError
@@ -228,9 +229,9 @@ def summarise(trial: Trial) -> dict:
         row.update({"moment_nm": trial.command, "moment_thesis_sign_nm": -trial.command + 0.0,
                     "stance_window_ms": ctl.window * 1e3,
                     "window_start_ms": _ms(ctl.stance_start),
-                    "saturated_front": _share(ctl.saturated_steps[FRONT], ctl.stance_steps),
-                    "saturated_rear": _share(ctl.saturated_steps[REAR], ctl.stance_steps),
-                    "front_left_model": bool(ctl.dropped[FRONT].any()), "rear_left_model": bool(ctl.dropped[REAR].any())})
+                    "saturated_front": _share(ctl.saturated_steps[FRONT_PAIR], ctl.stance_steps),
+                    "saturated_rear": _share(ctl.saturated_steps[REAR_PAIR], ctl.stance_steps),
+                    "front_left_model": bool(ctl.dropped[FRONT_PAIR].any()), "rear_left_model": bool(ctl.dropped[REAR_PAIR].any())})
     else:
         row.update({"plane_deg": math.degrees(trial.command), "middle_angle_deg": -math.degrees(trial.hip_angles[1])})
     return row

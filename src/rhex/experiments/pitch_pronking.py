@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rhex.control.pitch_control import FRONT, REAR
+from rhex.control.legs import FRONT_PAIR, REAR_PAIR
 from rhex.control.pitch_pronk import METHODS, PitchControlledPronk, PitchGains
 from rhex.control.pronk import PronkGait
 from rhex.control.touchdown import TouchdownSettings
@@ -134,8 +134,8 @@ def diagnose(log: RunLog, controller: PitchControlledPronk, window: tuple[int, i
     hip, hip_speed = log.leg_hip_angle, log.leg_hip_speed
     toes, contact = log.toe_positions(), log.contact()
     r = rob.params.leg.toe_radius
-    positions = {"front": rob.motor_to_joint[FRONT], "middle": rob.motor_to_joint[~FRONT & ~REAR],
-                 "rear": rob.motor_to_joint[REAR]}
+    positions = {"front": rob.motor_to_joint[FRONT_PAIR], "middle": rob.motor_to_joint[~FRONT_PAIR & ~REAR_PAIR],
+                 "rear": rob.motor_to_joint[REAR_PAIR]}
     slips: dict[str, list[float]] = {}
     reversed_ = []
     for name, legs in positions.items():

@@ -20,14 +20,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from rhex.control.pronk import FRONT, STATES
+from rhex.control.legs import FRONT_FOUR
+from rhex.control.pronk import STATES
 from rhex.experiments.gait import MIN_FLIGHT, Hops, merge_gaps
 from rhex.simulation import RunLog
 
 FLIGHT, STANCE_1, LAND = STATES.index("flight"), STATES.index("stance_1"), STATES.index("land")
 MISS_WINDOW = 0.1     # s: a touchdown not detected within this is missed (chosen: longer than a stance)
 LANDING_LOAD = 0.5     # of the standing spring compression: a contact loading a leg less is a brush (chosen)
-GROUPS = {"front": np.flatnonzero(FRONT), "back": np.flatnonzero(~FRONT)}   # motors of legs 1, 2, 4, 5 and 3, 6 (§4.6)
+GROUPS = {"front": np.flatnonzero(FRONT_FOUR), "back": np.flatnonzero(~FRONT_FOUR)}   # motors of legs 1, 2, 4, 5 and 3, 6 (§4.6)
 
 
 def _outcomes(log: RunLog) -> list[tuple[int, str, int | None, float | None]]:
