@@ -1,58 +1,141 @@
-"""Speed of the simulation: raw MuJoCo stepping vs the full 1 kHz runner, per model.
+"""Speed of the simulation: raw MuJoCo stepping against the full 1 kHz runner, one robot and batches.
 
-Prints, for the sagittal and 3D models standing on the stand controller:
-the raw ``mj_step`` real-time factor (simulated s per wall s, physics only),
-the runner's real-time factor (Python controller at 1 kHz, plant, sensors,
-divergence checks and logging included), and their ratio (>= 0.5 means the
-runner's own overhead is no larger than the physics). Best of 3 repeats.
+Per model (``sagittal``, ``3d``), real-time factors (simulated robot-seconds per wall second):
 
-    python benchmarks/bench_runner.py [--duration S]
+* ``raw_rtf``: ``mj_step`` alone on the same model and scene, replaying the physics of the pronk
+  below (its recorded actuator inputs per substep, from the same start; the replay is checked to end
+  in the same state, to the bit): what the engine costs for that motion, with nothing else;
+* ``stand_rtf``: the runner with the stand controller;
+* ``pronk_rtf``: the runner with the pronking controller (Table 7), plant, sensors, checks and log;
+* ``batch_pronk_rtf``: 64 pronking robots in lockstep (seeds and start times differ), one thread;
+* ``batch_pronk_rtf_threads``: the same on 2 threads;
+
+their ratios to ``raw_rtf``, and at the top level the wall time of ``rhex --help`` and of
+``rhex slip --json`` (new processes, best of 3). Everything is measured in one run, so the ratios hold
+while this machine's load changes its absolute timings. Targets: ``pronk_rtf >= 0.5 raw_rtf``,
+``batch_pronk_rtf >= 0.8 raw_rtf``.
+
+    python3 benchmarks/bench_runner.py [--duration S] [--robots N] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
+import sys
 import time
 
 import mujoco
+import numpy as np
 
 from rhex.control import HoldPosture
+from rhex.control.pronk import PronkController
 from rhex.params import RobotParams
-from rhex.simulation import Simulation
+from rhex.simulation import InitialState, Run, Simulation, run_batch
+from rhex.simulation import runner
 
-TARGETS = {"sagittal": 40.0, "3d": 20.0}   # runner real-time factor targets on a 2-core machine
-
-
-def raw_rtf(sim: Simulation, duration: float) -> float:
-    sim.robot.set_standing(sim.data)
-    steps = int(round(duration / sim.params.sim.timestep))
-    start = time.perf_counter()
-    mujoco.mj_step(sim.model, sim.data, nstep=steps)
-    return duration / (time.perf_counter() - start)
+TARGETS = {"pronk_rtf": 0.5, "batch_pronk_rtf": 0.8}    # of raw_rtf (issue 14)
 
 
-def runner_rtf(sim: Simulation, duration: float) -> float:
-    start = time.perf_counter()
-    log = sim.run(HoldPosture(), duration)
-    elapsed = time.perf_counter() - start
+def wall(f, repeats: int = 3) -> float:
+    """Best wall time of ``repeats`` calls of ``f``, s."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        f()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def recorded_pronk(params: RobotParams, kind: str, duration: float) -> tuple[Simulation, np.ndarray, np.ndarray,
+                                                                           np.ndarray]:
+    """A pronk whose actuator inputs (ctrl and the affine bias, per substep) are recorded as MuJoCo is stepped."""
+    sim = Simulation(params, kind)
+    ctrl, bias = [], []
+    step = runner._Physics.step
+
+    def recording(physics, ids):
+        ctrl.append(physics.ctrl[0].copy())
+        bias.append(physics.bias[0, :, 2].copy())
+        step(physics, ids)
+
+    runner._Physics.step = recording
+    try:
+        log = sim.run(PronkController(params), duration)
+    finally:
+        runner._Physics.step = step
     assert log.complete
+    return sim, np.array(ctrl), np.array(bias), sim.data.qpos.copy()      # the state the run ended in
+
+
+def raw_rtf(params: RobotParams, kind: str, duration: float) -> float:
+    sim, ctrl, bias, end = recorded_pronk(params, kind, duration)
+    m, d = sim.model, mujoco.MjData(sim.model)
+
+    def replay():
+        sim.robot.set_standing(d)
+        for c, b in zip(ctrl, bias):
+            d.ctrl[:] = c
+            m.actuator_biasprm[:, 2] = b
+            mujoco.mj_step(m, d)
+
+    elapsed = wall(replay)
+    assert np.array_equal(d.qpos, end), "the replay left the pronk's motion"
     return duration / elapsed
+
+
+def pronk_runs(params: RobotParams, robots: int, duration: float) -> list[Run]:
+    rng = np.random.default_rng(0)
+    return [Run(PronkController(params, start_time=0.2 + 0.05 * rng.uniform(-1, 1)), duration,
+                InitialState(pitch=float(np.radians(1) * rng.uniform(-1, 1))), seed=i) for i in range(robots)]
+
+
+def startup(args: list[str]) -> float:
+    command = [sys.executable, "-m", "rhex", *args]
+    return wall(lambda: subprocess.run(command, check=True, capture_output=True))
+
+
+def measure(kind: str, duration: float, robots: int) -> dict:
+    params = RobotParams()
+    run_batch(params, kind, pronk_runs(params, 2, 0.05), workers=2)      # compile the kernels once
+    raw = raw_rtf(params, kind, duration)
+    sim = Simulation(params, kind)
+    out = {"raw_rtf": raw,
+           "stand_rtf": duration / wall(lambda: sim.run(HoldPosture(), duration)),
+           "pronk_rtf": duration / wall(lambda: sim.run(PronkController(params), duration))}
+    for name, workers in (("batch_pronk_rtf", 1), ("batch_pronk_rtf_threads", 2)):
+        logs = []
+        elapsed = wall(lambda: logs.append(run_batch(params, kind, pronk_runs(params, robots, duration),
+                                                     workers=workers)), repeats=1)
+        assert all(log.complete for log in logs[0])
+        out[name] = robots * duration / elapsed
+    out.update({f"{name}_ratio": out[name] / raw for name in
+                ("stand_rtf", "pronk_rtf", "batch_pronk_rtf", "batch_pronk_rtf_threads")})
+    out["targets_met"] = all(out[f"{name}_ratio"] >= target for name, target in TARGETS.items())
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--duration", type=float, default=5.0, help="simulated seconds per repeat (default 5)")
+    parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run (default 3)")
+    parser.add_argument("--robots", type=int, default=64, help="robots in a batch (default 64)")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = parser.parse_args()
-    params = RobotParams()
-    print(f"{'model':>9} {'raw mj_step RTF':>16} {'runner RTF':>11} {'ratio':>6} {'target RTF':>11}  met")
-    for kind, target in TARGETS.items():
-        sim = Simulation(params, kind)
-        sim.run(HoldPosture(), 0.05)  # compile the numba kernels once
-        raw = max(raw_rtf(sim, args.duration) for _ in range(3))
-        run = max(runner_rtf(sim, args.duration) for _ in range(3))
-        ratio = run / raw
-        met = "yes" if run >= target and ratio >= 0.5 else "no"
-        print(f"{kind:>9} {raw:16.1f} {run:11.1f} {ratio:6.2f} {target:11.0f}  {met}")
+    result = {kind: measure(kind, args.duration, args.robots) for kind in ("sagittal", "3d")}
+    result["startup_help_s"] = startup(["--help"])
+    result["startup_slip_s"] = startup(["slip", "--json"])
+    result["robots"], result["duration_s"] = args.robots, args.duration
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return
+    names = ("raw_rtf", "stand_rtf", "pronk_rtf", "batch_pronk_rtf", "batch_pronk_rtf_threads")
+    print(f"{'model':>9} " + " ".join(f"{n:>24}" for n in names))
+    for kind in ("sagittal", "3d"):
+        r = result[kind]
+        cells = [f"{r['raw_rtf']:.1f}"] + [f"{r[n]:.1f} ({r[n + '_ratio']:.2f})" for n in names[1:]]
+        print(f"{kind:>9} " + " ".join(f"{c:>24}" for c in cells))
+    print(f"rhex --help {result['startup_help_s']:.2f} s; rhex slip --json {result['startup_slip_s']:.2f} s")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,9 @@ import pytest
 
 from rhex.control.interface import Sensors
 from rhex.control.legs import BACK_TWO, FRONT_FOUR
-from rhex.control.pronk import PHASES, STATES, TABLE7_FRONT, PronkController, RoomCircuit
+from rhex.control.pd import PDServo
+from rhex.control.pronk import (ENTRY, EVENTS, EXIT, NEXT, PHASES, STATES, TABLE7_FRONT, TRANSITIONS,
+                                  PronkController, RoomCircuit)
 from rhex.params import LEG_SETS, RobotParams
 
 P = RobotParams().with_overrides(LEG_SETS["four-bar"])
@@ -23,13 +25,12 @@ def drive(ctl, t_end, period=1e-3):
     return rows
 
 
-def test_each_state_has_its_own_during_action_and_the_log_codes_are_states():
-    ctl = PronkController(P)
-    for group in ctl.groups:
-        assert group.machine.names == STATES
-        actions = [s.during for s in group.machine.states.values()]
-        assert len({a.__func__ for a in actions}) == len(actions)
-    assert set(PHASES) == set(STATES)
+def test_the_machine_is_its_transition_table_and_the_log_codes_are_states():
+    for src, event, dst in TRANSITIONS:
+        assert NEXT[STATES.index(src), EVENTS.index(event)] == STATES.index(dst)
+    assert (NEXT >= 0).sum() == len(TRANSITIONS)                      # no transition but the table's
+    assert all((NEXT[i] >= 0).any() for i in range(len(STATES)))      # every state can be left
+    assert set(PHASES) == set(STATES) and set(ENTRY) | set(EXIT) <= set(STATES)
 
 
 def test_the_sweep_splits_and_ends_by_its_own_events():
@@ -78,9 +79,8 @@ def test_the_pitch_hook_is_called_at_its_three_points_with_each_groups_phase():
                                ("adjust", tuple(np.flatnonzero(BACK_TWO)), "stance"), ("duty", tuple(range(6)))]
     assert hook.calls[1] == ("adjust", tuple(np.flatnonzero(FRONT_FOUR)), "crouch")      # the first step's phase
     np.testing.assert_allclose(ctl.target, plain.target + 0.01)
-    servos = ctl.servos
-    np.testing.assert_array_equal(duty, 0.5 * servos.pd(sensors.leg_angle, sensors.leg_speed, ctl.target,
-                                                        servos.speed, 24.0))
+    servo = PDServo(ctl.kp, ctl.kd, back_emf=P.motor.back_emf_constant)
+    np.testing.assert_array_equal(duty, 0.5 * servo(sensors.leg_angle, sensors.leg_speed, ctl.target, ctl.speed, 24.0))
     assert not np.array_equal(duty, plain_duty)
 
 

@@ -16,7 +16,7 @@ from rhex.experiments.attitude_trials import (
     TrialTruth,
     attitude_errors,
     attitude_trials,
-    room_trial_log,
+    room_trial_logs,
 )
 from rhex.params import RobotParams
 from rhex.simulation import Simulation
@@ -54,7 +54,7 @@ def test_room_trial_log_rests_then_hands_over_with_the_motion_clock_at_zero():
         made.append(Rocking())
         return made[-1]
 
-    log = room_trial_log(params, 1.5, 7, controller_factory=factory, rest_s=1.0)
+    log, = room_trial_logs(params, 1.5, [7], controller_factory=factory, rest_s=1.0)
     rocking = made[1]
     assert made[0] == (params, 1.5, 7)
     assert log.complete and log.n == 2500

@@ -4,6 +4,8 @@ import json
 
 import pytest
 
+from rhex.simulation.log_file import read_log_table
+
 
 def test_params_show_json(run):
     status, stdout, _ = run("params", "show", "--json", "--set", "leg.stiffness=2000")
@@ -21,9 +23,9 @@ def test_simulate_writes_log_record_and_figures(run, tmp_path):
     record = json.loads((out / "run.json").read_text())
     assert record["seed"] == 4 and record["complete"] and record["params"]["leg"]["stiffness"] == 1879.0
     assert {"mujoco", "numpy", "python", "rhex"} <= set(record["versions"]) and record["git_revision"]
-    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
-    assert {"time_s", "leg1_current_a", "bus_voltage_v", "power_w", "left_front_contact"} <= set(header)
-    assert len((out / "timeseries.csv").read_text().splitlines()) == 301
+    log = read_log_table(out / "timeseries.parquet")
+    assert {"time_s", "leg1_current_a", "bus_voltage_v", "power_w", "left_front_contact"} <= set(log)
+    assert len(log["time_s"]) == 30             # 300 steps, every 10th kept (--log-every's default)
     assert all((out / f).stat().st_size > 1000 for f in ("body_motion.png", "leg_angles.png", "electrical.png"))
 
 

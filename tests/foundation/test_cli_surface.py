@@ -196,17 +196,13 @@ def test_every_json_command_has_a_run():
     assert not missing, f"commands with --json but no stored run: {missing}"
 
 
-# Options every experiment command gained since the snapshot, deliberately: --settings FILE (its settings as TOML).
-ADDED_OPTIONS = {"--settings"}
-
-
 @pytest.mark.parametrize("command", sorted(_SNAP["options"]))
 def test_options(command):
     actual_all = option_surface()
     assert command in actual_all, f"command 'rhex {command}' removed"
     expected = {"/".join(o["option_strings"]) or o["dest"]: o for o in _SNAP["options"][command]}
     actual = {"/".join(o["option_strings"]) or o["dest"]: o for o in actual_all[command]}
-    assert set(expected) <= set(actual) and set(actual) - set(expected) <= ADDED_OPTIONS, \
+    assert set(expected) == set(actual), \
         _diff(f"options of 'rhex {command}'", list(expected), list(actual))
     changed = {name: {k: (expected[name][k], actual[name].get(k)) for k in expected[name]
                       if expected[name][k] != actual[name].get(k)}

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass
 
 import pytest
@@ -109,8 +110,48 @@ def test_settings_from_a_file_and_in_code_are_checked_the_same(toy, tmp_path):
     assert [row["key"] for row in FallSettings.describe()] == ["height", "drops", "wind"]
 
 
+@pytest.fixture()
+def batched_toy():
+    """A toy experiment run as batches: its command takes --workers, and run() records the workers it got."""
+    got = []
+
+    def run_batch(params, settings, *, seed=0, progress=None, workers=1):
+        got.append(workers)
+        return run_fall(params, settings, seed=seed, progress=progress)
+
+    register(Experiment(name="toy-batch", help="time point masses' falls, in batches", description="A toy batch.",
+                        settings=FallSettings, run=run_batch, batched=True))
+    yield got
+    contract._REGISTRY.pop("toy-batch")
+
+
+def test_a_batched_experiment_takes_workers_and_its_run_gets_them(batched_toy, toy, capsys):
+    cpus = len(os.sched_getaffinity(0))
+    with pytest.raises(SystemExit):
+        main(["toy-batch", "--help"])
+    shown = " ".join(capsys.readouterr().out.split())
+    assert f"--workers N threads that run the simulations' batches (default {cpus}, the CPUs" in shown
+    assert main(["toy-batch", "--workers", "3", "--json"]) == 0
+    assert main(["toy-batch", "--json"]) == 0
+    assert batched_toy == [3, cpus]
+    for bad in ("0", "-2", "two"):
+        assert main(["toy-batch", "--workers", bad]) == 2
+        assert f"argument --workers: {bad!r} is not a whole number of threads, 1 or more" in capsys.readouterr().err
+    assert main(["toy-fall", "--workers", "2"]) == 2                  # not batched: no --workers
+    assert "unrecognized arguments: --workers 2" in capsys.readouterr().err
+    assert batched_toy == [3, cpus]
+
+
+def test_a_built_in_experiment_takes_its_help_line_from_the_table():
+    assert contract.load("slip").help == contract.MODULES["slip"][1]
+    with pytest.raises(ValueError, match="is not the one in contract.MODULES"):
+        register(Experiment(name="slip", help="another line", description="", settings=FallSettings, run=run_fall))
+    assert contract.load("slip").help == contract.MODULES["slip"][1]
+
+
 # settings numbers that are counts or ratios, not quantities with a unit
-UNITLESS = {"drops", "runs", "trials", "long_trials", "samples", "split", "duty", "gain_scale", "unit_seed"}
+UNITLESS = {"drops", "runs", "trials", "long_trials", "samples", "split", "duty", "gain_scale", "unit_seed",
+            "log_every"}
 
 
 @pytest.mark.parametrize("name", contract.names())

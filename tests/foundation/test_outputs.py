@@ -10,7 +10,6 @@ import time
 from pathlib import Path
 
 import matplotlib.pyplot as plt
-import numpy as np
 import pytest
 
 import rhex
@@ -18,10 +17,9 @@ from rhex import files
 from rhex.cli import output
 from rhex.cli.output import OutputFolder
 from rhex.tables import write_csv
-from rhex.control import HoldPosture
-from rhex.params import load_params
 from rhex.plotting import save_figure
 from rhex.simulation import Simulation
+from rhex.simulation.log_file import read_log_table
 
 MANIFEST = OutputFolder.MANIFEST
 
@@ -142,11 +140,11 @@ def test_reused_folder_holds_only_the_new_runs_files(run, tmp_path):
     out = tmp_path / "pd"
     assert run("pitch-drop", "--moments=0", "--out", out)[0] == 0
     first = set(os.listdir(out))
-    assert {"timeseries_moment_+0Nm.csv", "moment_+0Nm.png", "pitch_drop.csv", MANIFEST} <= first
+    assert {"timeseries_moment_+0Nm.parquet", "moment_+0Nm.png", "pitch_drop.csv", MANIFEST} <= first
     (out / "notes.txt").write_text("mine")
     assert run("pitch-drop", "--moments=50", "--out", out)[0] == 0
     written = json.loads((out / MANIFEST).read_text())["files"]
-    assert sorted(written) == sorted(["pitch_drop.csv", "pitch_drop.json", "timeseries_moment_+50Nm.csv",
+    assert sorted(written) == sorted(["pitch_drop.csv", "pitch_drop.json", "timeseries_moment_+50Nm.parquet",
                                       "moment_+50Nm.png", "pitch_drop_all.png"])
     assert set(os.listdir(out)) == {*written, MANIFEST, "notes.txt"}
     assert (out / "notes.txt").read_text() == "mine"
@@ -215,24 +213,6 @@ def test_figure_that_fails_midway_leaves_no_file_and_no_temporary(tmp_path, monk
     assert not plt.fignum_exists(fig.number)                  # closed all the same
 
 
-def test_timeseries_that_fails_midway_leaves_no_file_and_no_temporary(tmp_path, monkeypatch):
-    log = Simulation(load_params(None, [])).run(HoldPosture(0.0), 0.01)
-    real_savetxt = np.savetxt
-
-    def half_a_table(f, table, **kwargs):
-        real_savetxt(f, table[:3], **kwargs)
-        raise OSError("no space left")
-
-    monkeypatch.setattr(np, "savetxt", half_a_table)
-    with pytest.raises(OSError, match="no space"):
-        log.write_csv(tmp_path / "timeseries.csv")
-    assert list(tmp_path.iterdir()) == []
-    monkeypatch.setattr(np, "savetxt", real_savetxt)
-    log.write_csv(tmp_path / "timeseries.csv")
-    assert len((tmp_path / "timeseries.csv").read_text().splitlines()) == 1 + log.n
-    assert os.listdir(tmp_path) == ["timeseries.csv"]
-
-
 # --- Ctrl-C ---------------------------------------------------------------------------------------------------
 
 class _CtrlCBar:
@@ -254,23 +234,26 @@ class _CtrlCBar:
         self.n += step
 
 
-def test_ctrl_c_in_a_run_keeps_the_partial_log_and_exits_130(run, tmp_path, monkeypatch):
+@pytest.mark.parametrize("log_options, name, every", [([], "timeseries.parquet", 10),
+                                                      (["--format", "csv", "--log-every", "3"], "timeseries.csv", 3)])
+def test_ctrl_c_in_a_run_keeps_the_partial_log_and_exits_130(run, tmp_path, monkeypatch, log_options, name, every):
     bar = _CtrlCBar(after=20)
     monkeypatch.setattr("rhex.cli.driver._Progress.__call__", lambda self, done, total: bar.update(done - bar.n))
     out = tmp_path / "run"
-    status, stdout, stderr = run("simulate", "--duration", 1, "--out", out)
+    status, stdout, stderr = run("simulate", "--duration", 1, *log_options, "--out", out)
     assert status == 130 and stdout == ""
     assert len(stderr.splitlines()) == 1 and stderr.startswith("rhex: interrupted at t = ")
     assert "partial log" in stderr and str(out) in stderr
     record = json.loads((out / "run.json").read_text())
     assert record["complete"] is False and record["failure"]["cause"] == "interrupted"
-    rows = len((out / "timeseries.csv").read_text().splitlines()) - 1
-    assert 0 < rows < 1000 and record["simulated_time_s"] == pytest.approx(rows * 1e-3)
-    assert sorted(json.loads((out / MANIFEST).read_text())["files"]) == ["run.json", "timeseries.csv"]
+    assert record["log"]["file"] == name and record["log"]["log_every"] == every
+    steps = round(record["simulated_time_s"] * 1000)
+    assert 0 < steps < 1000 and len(read_log_table(out / name)["time_s"]) == len(range(0, steps, every))
+    assert sorted(json.loads((out / MANIFEST).read_text())["files"]) == sorted(["run.json", name])
     monkeypatch.undo()
     assert run("simulate", "--duration", 0.05, "--out", out)[0] == 0        # and the folder can be reused
     assert sorted(json.loads((out / MANIFEST).read_text())["files"]) == sorted(
-        ["timeseries.csv", "run.json", "body_motion.png", "leg_angles.png", "electrical.png"])
+        ["timeseries.parquet", "run.json", "body_motion.png", "leg_angles.png", "electrical.png"])
 
 
 def test_ctrl_c_in_a_multi_run_experiment_exits_130_leaving_no_files(run, tmp_path, monkeypatch):
@@ -318,6 +301,6 @@ def test_real_ctrl_c_of_pronk(tmp_path):
     record = json.loads((out / "run.json").read_text())
     assert record["complete"] is False and record["failure"]["cause"] == "interrupted"
     assert 0.0 < record["simulated_time_s"] < 60.0
-    rows = (out / "timeseries.csv").read_text().splitlines()
-    assert len(rows) - 1 == round(record["simulated_time_s"] * 1000)
-    assert sorted(os.listdir(out)) == sorted([MANIFEST, "run.json", "timeseries.csv"])
+    rows = len(read_log_table(out / "timeseries.parquet")["time_s"])
+    assert rows == len(range(0, round(record["simulated_time_s"] * 1000), 10))     # every 10th step kept
+    assert sorted(os.listdir(out)) == sorted([MANIFEST, "run.json", "timeseries.parquet"])

@@ -5,6 +5,8 @@ import json
 
 import pytest
 
+from rhex.simulation.log_file import read_log_table
+
 
 def test_kinematic_json_csv_and_figures(run, tmp_path):
     out = tmp_path / "k"
@@ -21,7 +23,7 @@ def test_kinematic_json_csv_and_figures(run, tmp_path):
     assert record["run"]["params"]["body"]["pitch_inertia"] == 0.171
     for name in ("moment_-100Nm", "moment_+0Nm", "moment_+100Nm"):
         assert (out / f"{name}.png").stat().st_size > 10_000
-        assert (out / f"timeseries_{name}.csv").read_text().startswith("time_s,")
+        assert list(read_log_table(out / f"timeseries_{name}.parquet"))[0] == "time_s"
     assert (out / "pitch_drop_all.png").stat().st_size > 10_000
 
 

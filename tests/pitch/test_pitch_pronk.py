@@ -11,7 +11,7 @@ from rhex.control.interface import Sensors
 from rhex.control.pitch_pronk import BIAS_WINDOW, GyroPitch, PitchControlledPronk
 from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT
 from rhex.errors import InputError
-from rhex.experiments.pitch_pronking import PitchPronkSettings, factory, timed_trial
+from rhex.experiments.pitch_pronking import PitchPronkSettings, factory, timed_trials
 from rhex.params import LEG_SETS, RobotParams
 from rhex.sensing.gyro import GyroUnit, band_limit, gyro_preset
 from rhex.sensing.gyro_stream import ROBOT_UNIT_SEED
@@ -59,7 +59,7 @@ def test_estimate_tracks_true_pitch_over_a_5_s_pronk():
     axis tilt's effect on pitch is second order (about 1e-6 rad here) and left out. Then the undelayed
     error adds the largest pitch change over L."""
     settings = PitchPronkSettings(runs=1, timeout=1.4 + 0.05 + 5.0)
-    run = timed_trial(PARAMS, 0, settings, factory(settings, "none"))
+    run, = timed_trials(PARAMS, [0], settings, factory(settings, "none"))
     log, ctl = run.log, run.controller
     assert log.complete and log.n == round(settings.timeout / log.period)
     dt, n = log.period, log.n

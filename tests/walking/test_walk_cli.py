@@ -7,6 +7,7 @@ import pytest
 
 from rhex.experiments import contract
 from rhex.jsonable import dumps_json
+from rhex.simulation.log_file import read_log_table
 
 
 def test_walk_writes_the_run_and_prints_the_figures_of_merit(run, tmp_path):
@@ -21,7 +22,7 @@ def test_walk_writes_the_run_and_prints_the_figures_of_merit(run, tmp_path):
     assert record["settings"]["period"] == 0.53 and record["settings"]["offset"] == 0.0
     assert record["experiment"] == "walk" and record["settings"]["offset"] == 0.0
     assert record["settings"]["gains"] == {"kp": 4.0, "kd": 0.06}
-    assert len((out / "timeseries.csv").read_text().splitlines()) == 2301
+    assert len(read_log_table(out / "timeseries.parquet")["time_s"]) == 230     # 2300 steps, every 10th kept
     for name in ("leg_angles.png", "leg1_trajectory.png", "body_motion.png", "horizontal_motion.png", "electrical.png"):
         assert (out / name).stat().st_size > 1000
     status, stdout, _ = run("walk", "--duration", 2.3, "--out", out)

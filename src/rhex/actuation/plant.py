@@ -47,7 +47,8 @@ ENERGY_TERMS = ("battery", "mechanical", "copper", "winding", "constant")
 
 
 class Actuators:
-    """Motors + drives + battery, advanced one physics substep at a time.
+    """Motors + drives + battery, advanced one physics substep at a time; one robot, or ``robots`` of them
+    with the same parameters, each its own battery (every array then gains a leading robot axis).
 
     ``joint_of_motor`` says which hip joint each motor drives; motors sharing a
     joint add their torques (the sagittal model's left/right pairs). A control
@@ -56,17 +57,19 @@ class Actuators:
     rows are the period's ``duty``, mean motor ``current`` (A) and mean hip
     ``torque`` (N*m) per motor; ``bus_voltage`` (V, the last substep's, what the
     voltmeter reads next), and the period's means ``mean_bus_voltage`` (V),
-    ``battery_current`` (A) and ``power`` (W, what the battery delivers) are floats; ``energy`` holds the run's
+    ``battery_current`` (A) and ``power`` (W, what the battery delivers); ``energy`` holds the run's
     cumulative energies (J) in the order of ``ENERGY_TERMS``: what the battery
     delivered = mechanical output + copper losses + winding field energy +
-    constant load.
+    constant load. With ``robots`` these are per robot: ``outputs`` (R, 3, 6), the bus values (R,),
+    ``energy`` (R, 5); one robot's are (3, 6), floats and (5,).
     """
 
     def __init__(self, params: RobotParams, control_period: float, joint_of_motor: np.ndarray | None = None,
-                 substeps: int = 1):
+                 substeps: int = 1, *, robots: int | None = None):
         m, dr, b = params.motor, params.drive, params.battery
         self.dt = control_period
         self.substeps = substeps
+        self.robots = robots
         h = control_period / substeps
         self.joint_of_motor = np.arange(N_MOTORS) if joint_of_motor is None else np.asarray(joint_of_motor, dtype=np.int64)
         auxiliary = N_MOTORS * dr.quiescent_current + b.electronics_power / b.open_circuit_voltage
@@ -78,66 +81,96 @@ class Actuators:
 
     def reset(self) -> None:
         """Motors at rest; the bus carries only the drives' quiescent and the electronics' current."""
-        self.outputs = np.zeros((3, N_MOTORS))
-        self.duty, self.current, self.torque = self.outputs
+        r = 1 if self.robots is None else self.robots
+        self.all = np.arange(r)
+        self.batch_outputs = np.zeros((r, 3, N_MOTORS))
+        self.batch_duty = self.batch_outputs[:, 0]
         n_joints = int(self.joint_of_motor.max()) + 1
         # Each joint's torque over the substep is joint_force + joint_bias[:, 2] * omega (N*m): MuJoCo's
         # ctrl and biasprm of an affine actuator (the bias's velocity term is minus the back-EMF damping).
-        self.joint_force = np.zeros(n_joints)
-        self.joint_bias = np.zeros((n_joints, 10))
+        self.joint_force = np.zeros((r, n_joints))
+        self.joint_bias = np.zeros((r, n_joints, 10))
         self.identity = np.arange(n_joints)
         # Per motor: winding current now, I^2t filter state, the limited current over the substep (0: the drive
         # does not limit), the period's sum of substep mean currents; and, fixed by the duty for the period, the
         # loop resistance and the exponential weights of Eq. 1 over a substep (_exponential).
-        self.motor_state = np.zeros((8, N_MOTORS))
-        # The substep's bus voltage; the period's means of bus voltage, battery current and power; the substeps
-        # done this period.
-        self.bus = np.zeros(5)
-        self.energy = np.zeros(len(ENERGY_TERMS))
-        self.battery_current = float(self.constants[10])
-        self.bus_voltage = float(self.constants[5] - self.constants[4] * self.battery_current)
-        self.bus[0] = self.mean_bus_voltage = self.bus_voltage
-        self.power = self.bus_voltage * self.battery_current
+        self.motor_state = np.zeros((r, 8, N_MOTORS))
+        # Per robot: the substep's bus voltage; the period's means of bus voltage, battery current and power; the
+        # substeps done this period.
+        self.bus = np.zeros((r, 5))
+        self.batch_energy = np.zeros((r, len(ENERGY_TERMS)))
+        battery_current = float(self.constants[10])
+        self.bus[:, 0] = self.bus[:, 1] = float(self.constants[5] - self.constants[4] * battery_current)
+        self.bus[:, 2] = battery_current
+        self.bus[:, 3] = self.bus[:, 0] * battery_current
+        if self.robots is None:                      # one robot: its rows
+            self.outputs, self.energy = self.batch_outputs[0], self.batch_energy[0]
+        else:
+            self.outputs, self.energy = self.batch_outputs, self.batch_energy
+        self.duty, self.current, self.torque = (self.outputs[..., i, :] for i in range(3))
 
-    def command(self, duty: np.ndarray) -> None:
-        """Hold ``duty`` (6,), clipped to [-1, 1], over the coming control period."""
-        if duty.shape != (N_MOTORS,):
-            raise ValueError(f"expected {N_MOTORS} duty commands, got an array of shape {duty.shape}")
-        if not _command(self.constants, duty, self.duty, self.motor_state, self.bus):
-            raise ValueError(f"duty commands must be finite numbers, got {duty}")
+    def _value(self, column: int) -> np.ndarray | float:
+        values = self.bus[:, column]
+        return float(values[0]) if self.robots is None else values
+
+    bus_voltage = property(lambda self: self._value(0), doc="V, the last substep's bus voltage")
+    mean_bus_voltage = property(lambda self: self._value(1), doc="V, the period's mean bus voltage")
+    battery_current = property(lambda self: self._value(2), doc="A, the period's mean battery current")
+    power = property(lambda self: self._value(3), doc="W, the period's mean battery power")
+
+    def command(self, duty: np.ndarray, robots: np.ndarray | None = None) -> None:
+        """Hold ``duty`` (6,) or (R, 6), clipped to [-1, 1], over the coming control period (for the robots
+        numbered ``robots``; default all)."""
+        if duty.ndim == 1:
+            duty = duty.reshape(1, -1)
+        if duty.shape != self.batch_duty.shape:
+            robots = "" if self.robots is None else f" for each of {self.robots} robots"
+            raise ValueError(f"expected {N_MOTORS} duty commands{robots}, got an array of shape {duty.shape}")
+        bad = _command(self.constants, self.all if robots is None else robots, duty, self.batch_duty,
+                       self.motor_state, self.bus)
+        if bad >= 0:
+            raise ValueError(f"duty commands must be finite numbers, got {duty[bad]}")
 
     def drive(self, velocities: np.ndarray, speed_index: np.ndarray | None = None,
-              joint_force: np.ndarray | None = None, joint_bias: np.ndarray | None = None) -> None:
+              joint_force: np.ndarray | None = None, joint_bias: np.ndarray | None = None,
+              robots: np.ndarray | None = None) -> None:
         """Before a substep: the bus voltage and each joint's torque ``joint_force + joint_bias[:, 2] * omega``
-        over it, from the hip speeds ``velocities[speed_index[joint]]`` (rad/s) MuJoCo has now. ``joint_force``
-        and ``joint_bias`` default to this plant's arrays; the runner passes MuJoCo's ``ctrl`` and
-        ``actuator_biasprm``."""
-        index = self.identity if speed_index is None else speed_index
-        _drive(self.constants, self.duty, velocities, index, self.joint_of_motor, self.motor_state, self.bus,
-               self.joint_force if joint_force is None else joint_force,
-               self.joint_bias if joint_bias is None else joint_bias)
+        over it, from the hip speeds ``velocities[speed_index[joint]]`` (rad/s; per robot, (R, nv)) MuJoCo has
+        now. ``joint_force`` and ``joint_bias`` default to this plant's arrays; the runner passes MuJoCo's
+        ``ctrl`` and ``actuator_biasprm``, per robot."""
+        if joint_force is None:
+            joint_force, joint_bias = self.joint_force, self.joint_bias
+        elif joint_force.ndim == 1:
+            joint_force, joint_bias = joint_force[None], joint_bias[None]
+        _drive(self.constants, self.all if robots is None else robots, self.batch_duty, _rows(velocities),
+               self.identity if speed_index is None else speed_index, self.joint_of_motor, self.motor_state,
+               self.bus, joint_force, joint_bias)
 
-    def settle(self, velocities: np.ndarray, speed_index: np.ndarray | None = None) -> None:
+    def settle(self, velocities: np.ndarray, speed_index: np.ndarray | None = None,
+               robots: np.ndarray | None = None) -> None:
         """After a substep: the currents at the hip speeds it ended with, and the energy it moved."""
-        index = self.identity if speed_index is None else speed_index
-        _settle(self.constants, self.duty, velocities, index, self.joint_of_motor, self.motor_state, self.bus,
-                self.energy, self.outputs)
-        self.bus_voltage = float(self.bus[0])
-        self.mean_bus_voltage = float(self.bus[1])
-        self.battery_current = float(self.bus[2])
-        self.power = float(self.bus[3])
+        _settle(self.constants, self.all if robots is None else robots, self.batch_duty, _rows(velocities),
+                self.identity if speed_index is None else speed_index, self.joint_of_motor, self.motor_state,
+                self.bus, self.batch_energy, self.batch_outputs)
 
     def settle_and_drive(self, velocities: np.ndarray, speed_index: np.ndarray, joint_force: np.ndarray,
-                         joint_bias: np.ndarray) -> None:
+                         joint_bias: np.ndarray, robots: np.ndarray | None = None) -> None:
         """:meth:`settle` the substep just done and :meth:`drive` the next one, in one call (between a control
         period's substeps, the same speeds serve both)."""
-        _settle(self.constants, self.duty, velocities, speed_index, self.joint_of_motor, self.motor_state, self.bus,
-                self.energy, self.outputs)
-        _drive(self.constants, self.duty, velocities, speed_index, self.joint_of_motor, self.motor_state, self.bus,
-               joint_force, joint_bias)
+        if joint_force.ndim == 1:
+            joint_force, joint_bias = joint_force[None], joint_bias[None]
+        _settle_and_drive(self.constants, self.all if robots is None else robots, self.batch_duty,
+                          _rows(velocities), speed_index, self.joint_of_motor, self.motor_state, self.bus,
+                          self.batch_energy, self.batch_outputs, joint_force, joint_bias)
+
+    def wired(self, velocities: np.ndarray, speed_index: np.ndarray, joint_force: np.ndarray,
+              joint_bias: np.ndarray) -> "WiredPlant":
+        """This plant wired to a batch's MuJoCo arrays (all (R, ...)): the runner's per-substep calls, without
+        the checks of each call above."""
+        return WiredPlant(self, velocities, speed_index, joint_force, joint_bias)
 
     def step(self, duty: np.ndarray, velocities: np.ndarray) -> None:
-        """A whole control period at constant hip speeds ``velocities`` (6,), rad/s: the plant alone."""
+        """A whole control period at constant hip speeds ``velocities`` (6,) or (R, 6), rad/s: the plant alone."""
         self.command(duty)
         for _ in range(self.substeps):
             self.drive(velocities)
@@ -145,8 +178,37 @@ class Actuators:
 
     @property
     def winding_current(self) -> np.ndarray:
-        """(6,) winding current at the end of the last substep, A."""
-        return self.motor_state[0]
+        """(6,) or (R, 6) winding current at the end of the last substep, A."""
+        return self.motor_state[0, 0] if self.robots is None else self.motor_state[:, 0]
+
+
+class WiredPlant:
+    """A plant's control period on fixed arrays (:meth:`Actuators.wired`): :meth:`begin` (hold the duties
+    and drive the first substep), :meth:`between` substeps, :meth:`end` after the last; each for the robots
+    numbered ``robots``."""
+
+    def __init__(self, plant: Actuators, velocities: np.ndarray, speed_index: np.ndarray, joint_force: np.ndarray,
+                 joint_bias: np.ndarray):
+        self.plant = plant
+        self._state = (plant.batch_duty, velocities, speed_index, plant.joint_of_motor, plant.motor_state, plant.bus)
+        self._drive = (joint_force, joint_bias)
+        self._settle = (plant.batch_energy, plant.batch_outputs)
+
+    def begin(self, duty: np.ndarray, robots: np.ndarray) -> None:
+        bad = _command_and_drive(self.plant.constants, robots, duty, *self._state, *self._drive)
+        if bad >= 0:
+            raise ValueError(f"duty commands must be finite numbers, got {duty[bad]}")
+
+    def between(self, robots: np.ndarray) -> None:
+        _settle_and_drive(self.plant.constants, robots, *self._state, *self._settle, *self._drive)
+
+    def end(self, robots: np.ndarray) -> None:
+        _settle(self.plant.constants, robots, *self._state, *self._settle)
+
+
+def _rows(values: np.ndarray) -> np.ndarray:
+    """Per-robot rows of a one-robot (n,) or a batch's (R, n) array."""
+    return values[None] if values.ndim == 1 else values
 
 
 @njit(cache=True)
@@ -161,24 +223,59 @@ def _exponential(inductance, r, h):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _command(c, duty, held, state, bus):  # pragma: no cover - compiled
-    """Hold the duties, clipped to [-1, 1], with what they fix for the period (each loop's resistance and Eq. 1's
-    exponential weights), and clear the period's sums; False if a duty is not finite."""
+def _command(c, robots, duty, held, state, bus):  # pragma: no cover - compiled
+    """Hold each robot's duties, clipped to [-1, 1], with what they fix for the period (each loop's resistance
+    and Eq. 1's exponential weights), and clear the period's sums; the first robot with a duty not finite, or -1."""
     r_a, r_amp, inductance, h = c[2], c[3], c[6], c[11]
-    for i in range(duty.size):
-        if not np.isfinite(duty[i]):
-            return False
-        d = min(max(duty[i], -1.0), 1.0)
-        held[i] = d
-        state[3, i] = 0.0
-        state[4, i] = r_a + d * d * r_amp
-        state[5, i], state[6, i], state[7, i] = _exponential(inductance, state[4, i], h)
-    bus[1:5] = 0.0
-    return True
+    for r in robots:
+        for i in range(duty.shape[1]):
+            if not np.isfinite(duty[r, i]):
+                return r
+            d = min(max(duty[r, i], -1.0), 1.0)
+            held[r, i] = d
+            state[r, 3, i] = 0.0
+            state[r, 4, i] = r_a + d * d * r_amp
+            state[r, 5, i], state[r, 6, i], state[r, 7, i] = _exponential(inductance, state[r, 4, i], h)
+        bus[r, 1:5] = 0.0
+    return -1
 
 
 @njit(cache=True)
-def _drive(c, duty, velocities, speed_index, joint_of_motor, state, bus, joint_force, joint_bias):  # pragma: no cover
+def _command_and_drive(c, robots, duty, held, velocities, speed_index, joint_of_motor, state, bus, joint_force,
+                       joint_bias):  # pragma: no cover - compiled
+    """:func:`_command` then :func:`_drive`, in one call."""
+    bad = _command(c, robots, duty, held, state, bus)
+    if bad < 0:
+        _drive(c, robots, held, velocities, speed_index, joint_of_motor, state, bus, joint_force, joint_bias)
+    return bad
+
+
+@njit(cache=True)
+def _drive(c, robots, duty, velocities, speed_index, joint_of_motor, state, bus, joint_force,
+           joint_bias):  # pragma: no cover - compiled
+    for r in robots:
+        _drive_one(c, duty[r], velocities[r], speed_index, joint_of_motor, state[r], bus[r], joint_force[r],
+                   joint_bias[r])
+
+
+@njit(cache=True)
+def _settle(c, robots, duty, velocities, speed_index, joint_of_motor, state, bus, energy,
+            out):  # pragma: no cover - compiled
+    for r in robots:
+        _settle_one(c, duty[r], velocities[r], speed_index, joint_of_motor, state[r], bus[r], energy[r], out[r])
+
+
+@njit(cache=True)
+def _settle_and_drive(c, robots, duty, velocities, speed_index, joint_of_motor, state, bus, energy, out,
+                      joint_force, joint_bias):  # pragma: no cover - compiled
+    for r in robots:
+        _settle_one(c, duty[r], velocities[r], speed_index, joint_of_motor, state[r], bus[r], energy[r], out[r])
+        _drive_one(c, duty[r], velocities[r], speed_index, joint_of_motor, state[r], bus[r], joint_force[r],
+                   joint_bias[r])
+
+
+@njit(cache=True)
+def _drive_one(c, duty, velocities, speed_index, joint_of_motor, state, bus, joint_force, joint_bias):  # pragma: no cover
     ks, gear, r_a, r_amp, r_b, v0, inductance, i_peak, i_cont, heat_decay, i_aux, h = c
     ke = gear / ks
     n = duty.size
@@ -230,7 +327,7 @@ def _drive(c, duty, velocities, speed_index, joint_of_motor, state, bus, joint_f
 
 
 @njit(cache=True)
-def _settle(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy, out):  # pragma: no cover
+def _settle_one(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy, out):  # pragma: no cover
     ks, gear, r_a, r_amp, r_b, v0, inductance, i_peak, i_cont, heat_decay, i_aux, h = c
     ke = gear / ks
     v_bus = bus[0]

@@ -4,17 +4,23 @@ A command's options come from its settings' fields: ``--name-with-dashes`` (or t
 the value in the field's edge unit (degrees, cm; SI otherwise), its range and source in the help, and
 one ``--GROUP KEY=VALUE`` option per nested group (e.g. ``--gait front.touchdown_angle=20``). The driver
 adds the options every command shares (``--params``/``--set``/``--legs`` for a robot, ``--seed``,
-``--out``, ``--settings``, ``--json``), checks all input before anything runs, prepares the output
-folder, shows progress, writes the result's files and figures, prints its table or JSON, and returns
-the exit status (:data:`rhex.experiments.contract.EXIT_CODES`).
+``--workers`` for a batched experiment, ``--out``, ``--settings``, ``--json``), checks all input before
+anything runs, prepares the output folder, shows progress, writes the result's files and figures, prints
+its table or JSON, and returns the exit status (:data:`rhex.experiments.contract.EXIT_CODES`).
+
+The list of commands comes from the registry's table (:data:`rhex.experiments.contract.MODULES`): only the
+command given is imported and has its parser built, so ``rhex --help`` starts fast.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
+import os
 import shlex
 import sys
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -25,34 +31,82 @@ from rhex.experiments.contract import EXIT_CODES, Experiment
 from rhex.jsonable import dumps_json
 from rhex.params import LEG_SETS, load_params
 from rhex.settings import EDGES, Namer, Settings, allowed, element_kind, kind_of, option, parse_text
-from rhex.simulation.provenance import run_record
 
 
-def register_all(subparsers: argparse._SubParsersAction) -> None:
-    """A command per registered experiment; a two-word name is a command of a group (``drive pwm``)."""
-    groups: dict[str, argparse._SubParsersAction] = {}
+class Commands(argparse._SubParsersAction):
+    """argparse's sub-commands, each one's parser made on first use (when the command line names it, or the
+    parser is looked up in ``choices``), so that listing the commands with their help lines imports nothing."""
+
+    class _Parsers(Mapping):
+        """Command name -> parser, made on first access by the function given for it."""
+
+        def __init__(self) -> None:
+            self.makers: dict[str, Callable[[], argparse.ArgumentParser]] = {}
+            self._made: dict[str, argparse.ArgumentParser] = {}
+
+        def __getitem__(self, name: str) -> argparse.ArgumentParser:
+            if name not in self._made:
+                self._made[name] = self.makers[name]()
+            return self._made[name]
+
+        def __contains__(self, name: object) -> bool:
+            return name in self.makers
+
+        def __iter__(self) -> Iterator[str]:
+            return iter(self.makers)
+
+        def __len__(self) -> int:
+            return len(self.makers)
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._name_parser_map = self.choices = self._Parsers()
+
+    def add_lazy(self, name: str, help: str, make: Callable[..., argparse.ArgumentParser]) -> None:
+        """Command ``name``, listed with ``help``; ``make(new_parser)`` returns its parser, made by
+        ``new_parser(**ArgumentParser options)`` (which sets its class and ``prog``)."""
+        self._choices_actions.append(self._ChoicesPseudoAction(name, (), help))
+        new_parser = functools.partial(self._parser_class, prog=f"{self._prog_prefix} {name}")
+        self._name_parser_map.makers[name] = lambda: make(new_parser)
+
+
+def add_commands(parser: argparse.ArgumentParser) -> None:
+    """The COMMAND argument: a command per registered experiment, a two-word name a command of a group
+    (``drive pwm``); a command's module is imported, and its parser built, only when it is used."""
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, action=Commands)
+    groups: dict[str, list[str]] = {}
     for name in contract.names():
-        experiment = contract.load(name)
         group, _, sub = name.partition(" ")
-        parent = subparsers
-        if sub:
-            if group not in groups:
-                about = contract.GROUPS.get(group, "")
-                holder = subparsers.add_parser(group, help=about, description=about or None)
-                groups[group] = holder.add_subparsers(dest=f"{group}_command", metavar="COMMAND", required=True)
-            parent = groups[group]
-        add_command(parent, experiment, sub or name)
+        if not sub:
+            commands.add_lazy(name, contract.help_line(name), functools.partial(_command_parser, name))
+        elif group in groups:
+            groups[group].append(name)
+        else:                        # the group's list grows as the loop meets its other commands
+            groups[group] = [name]
+            commands.add_lazy(group, contract.GROUPS.get(group, ""), functools.partial(_group_parser, group, groups[group]))
 
 
-def add_command(subparsers: argparse._SubParsersAction, experiment: Experiment, name: str) -> argparse.ArgumentParser:
+def _group_parser(group: str, names: list[str], new_parser: Callable[..., argparse.ArgumentParser]
+                  ) -> argparse.ArgumentParser:
+    """The parser of a group of commands (``rhex drive``): its COMMAND argument, one per two-word name."""
+    about = contract.GROUPS.get(group, "")
+    parser = new_parser(description=about or None)
+    commands = parser.add_subparsers(dest=f"{group}_command", metavar="COMMAND", required=True, action=Commands)
+    for name in names:
+        commands.add_lazy(name.partition(" ")[2], contract.help_line(name), functools.partial(_command_parser, name))
+    return parser
+
+
+def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser]) -> argparse.ArgumentParser:
+    """The parser of one experiment's command: its settings' options and the shared ones."""
+    experiment = contract.load(name)
     laid_out = "\n" in experiment.description or bool(experiment.epilog)      # keep its line breaks
-    parser = subparsers.add_parser(name, help=experiment.help, description=experiment.description,
-                                   epilog=experiment.epilog or None,
-                                   formatter_class=argparse.RawDescriptionHelpFormatter if laid_out else argparse.HelpFormatter)
+    parser = new_parser(description=experiment.description, epilog=experiment.epilog or None,
+                        formatter_class=argparse.RawDescriptionHelpFormatter if laid_out else argparse.HelpFormatter)
     defaults = experiment.settings()
-    shared = {"json", "settings_file", "command_line", "func"} | {name for name, used in (
+    shared = {"json", "settings_file", "command_line", "func"} | {dest for dest, used in (
         ("params", experiment.robot), ("sets", experiment.robot), ("legs", experiment.legs is not None),
-        ("seed", experiment.seed), ("out", bool(experiment.out))) if used}
+        ("seed", experiment.seed), ("workers", experiment.batched), ("out", bool(experiment.out))) if used}
     for f in dataclasses.fields(defaults):
         if f.metadata.get("cli", True):
             if _dest(f) in shared:
@@ -68,6 +122,11 @@ def add_command(subparsers: argparse._SubParsersAction, experiment: Experiment, 
                                      f"(default {experiment.legs}); --params and --set apply on top")
     if experiment.seed:
         parser.add_argument("--seed", type=int, default=0, help="random seed for sensor noise and trial variations (default 0)")
+    if experiment.batched:
+        cpus = len(os.sched_getaffinity(0))
+        parser.add_argument("--workers", type=_workers, default=cpus, metavar="N",
+                            help=f"threads that run the simulations' batches (default {cpus}, the CPUs this process "
+                                 f"may use)")
     if experiment.out:
         parser.add_argument("--out", type=output_path, default=Path(experiment.out), metavar="DIR",
                             help=f"output folder for logs, tables and figures (default {experiment.out}); a new or empty "
@@ -78,6 +137,17 @@ def add_command(subparsers: argparse._SubParsersAction, experiment: Experiment, 
     parser.add_argument("--json", action="store_true", help="print the result as JSON instead of a table")
     parser.set_defaults(func=lambda args: run_command(experiment, args))
     return parser
+
+
+def _workers(text: str) -> int:
+    """argparse ``type`` of ``--workers``: a whole number, 1 or more."""
+    try:
+        workers = int(text)
+    except ValueError:
+        workers = 0
+    if workers < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of threads, 1 or more")
+    return workers
 
 
 def _add_field(parser: argparse.ArgumentParser, f: dataclasses.Field, default: Any) -> None:
@@ -275,17 +345,21 @@ def run_command(experiment: Experiment, args: argparse.Namespace) -> int:
         out.start()
     record = {"command": [str(a) for a in getattr(args, "command_line", sys.argv)], "experiment": experiment.name,
               "settings": settings.to_dict(), **({"legs": legs} if experiment.legs is not None else {})}
+    batch = {"workers": args.workers} if experiment.batched else {}
     with _Progress(experiment) as progress:
         try:
-            result = experiment.run(params, settings, seed=seed, progress=progress)
+            result = experiment.run(params, settings, seed=seed, progress=progress, **batch)
         except RunInterrupted as exc:
             if out is not None and experiment.partial_log:
+                from rhex.simulation.provenance import run_record
                 from rhex.simulation.record import write_run
 
                 write_run(out.path, exc.log, run_record(params, seed=seed, **record), summary=None)
                 exc.add_note(f"the partial log in {out.path} is marked incomplete")
             raise
     if out is not None:
+        from rhex.simulation.provenance import run_record     # here: rhex.simulation imports MuJoCo
+
         result.provenance = run_record(params, seed=seed, **record) if params is not None else None
         result.write(out.path)
         result.figures(out.path)

@@ -36,8 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Simulate, control and estimate the RHex hexapod (thesis: Towards pronking with a hexapod robot).",
     )
     parser.add_argument("--version", action="version", version=f"rhex {__version__}")
-    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    driver.register_all(subparsers)
+    driver.add_commands(parser)
     return parser
 
 

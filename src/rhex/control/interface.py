@@ -14,6 +14,7 @@ when walking forwards (toe moving backwards under the hip).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,14 +24,22 @@ N_LEGS = 6
 
 @dataclass
 class Sensors:
-    """One control period's readings. The runner reuses this object: copy what you keep."""
+    """One control period's readings. The runner reuses this object: copy what you keep.
+
+    For one robot the per-leg arrays are (6,) and the bus voltage a float; for a batch of R robots
+    (a controller with ``robots = R``) they are (R, 6), the bus voltage (R,) and the gyro (R, 3)."""
 
     time: float = 0.0                                                           # s
     leg_angle: np.ndarray = field(default_factory=lambda: np.zeros(N_LEGS))     # rad, encoder
     leg_speed: np.ndarray = field(default_factory=lambda: np.zeros(N_LEGS))     # rad/s, encoder difference
-    bus_voltage: float = 0.0                                                    # V, measured
+    bus_voltage: float | np.ndarray = 0.0                                       # V, measured
     duty: np.ndarray = field(default_factory=lambda: np.zeros(N_LEGS))          # last duty commands
     gyro: np.ndarray | None = None                                              # rad/s body rates, if a gyro is fitted
+
+    def row(self, i: int) -> "Sensors":
+        """Robot ``i``'s readings of a batch's, as one robot's (views of its rows)."""
+        return Sensors(self.time, self.leg_angle[i], self.leg_speed[i], float(self.bus_voltage[i]), self.duty[i],
+                       None if self.gyro is None else self.gyro[i])
 
 
 class Controller:
@@ -38,18 +47,58 @@ class Controller:
 
     ``leg_state`` holds an integer state per leg for logging (e.g. the
     pronking state machine's state, for the shading of Fig. 40); its names are
-    in ``state_names``.
+    in ``state_names``. ``robots`` is None for a controller of one robot, or R for one that drives R
+    robots at once (its readings and duties then have a leading robot axis, :class:`Sensors`).
     """
 
     name = "controller"
     state_names: tuple[str, ...] = ("run",)
 
-    def __init__(self) -> None:
-        self.leg_state = np.zeros(N_LEGS, dtype=np.int64)
+    def __init__(self, robots: int | None = None) -> None:
+        self.robots = robots
+        self.leg_state = np.zeros((N_LEGS,) if robots is None else (robots, N_LEGS), dtype=np.int64)
+
+    @classmethod
+    def stack(cls, controllers: "Sequence[Controller]") -> "Controller":
+        """One controller driving the robots of ``controllers`` (one robot each), in their order. This one
+        runs them side by side (:class:`PerRobot`); a vectorised controller returns itself over all robots."""
+        return PerRobot(controllers)
 
     def reset(self, sensors: Sensors) -> None:
         """Called once before the first step with the first readings."""
 
+    def finish(self, robots: np.ndarray) -> None:
+        """The runs of the robots numbered ``robots`` (of this controller's) ended: they are not driven again."""
+
     def step(self, sensors: Sensors) -> np.ndarray:
         """Return the duty commands (6,) for the coming control period."""
         raise NotImplementedError
+
+
+class PerRobot(Controller):
+    """Controllers of one robot each, driving a batch side by side: each gets its robot's readings
+    (:meth:`Sensors.row`) and fills its robot's duties."""
+
+    def __init__(self, controllers: Sequence[Controller]):
+        super().__init__(len(controllers))
+        self.controllers = list(controllers)
+        if any(c.robots is not None for c in self.controllers):
+            raise ValueError("PerRobot runs controllers of one robot each")
+        first = self.controllers[0]
+        self.name, self.state_names = first.name, first.state_names
+        self.duty = np.zeros((len(self.controllers), N_LEGS))
+        self.driving = list(enumerate(self.controllers))
+
+    def reset(self, sensors: Sensors) -> None:
+        for i, c in self.driving:
+            c.reset(sensors.row(i))
+
+    def finish(self, robots: np.ndarray) -> None:
+        ended = set(robots.tolist())
+        self.driving = [(i, c) for i, c in self.driving if i not in ended]
+
+    def step(self, sensors: Sensors) -> np.ndarray:
+        for i, c in self.driving:
+            self.duty[i] = c.step(sensors.row(i))
+            self.leg_state[i] = c.leg_state
+        return self.duty

@@ -41,18 +41,21 @@ its vertical speed and the sweep holds ~0.8 m/s (:mod:`rhex.experiments.return_m
 
 from __future__ import annotations
 
+import copy
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 
 from rhex.control.interface import N_LEGS, Controller, Sensors
-from rhex.control.legs import BACK_TWO, FRONT_FOUR, SIDE_SIGN
+from rhex.control.legs import BACK_TWO, FRONT_FOUR, SIDE_SIGN, per_leg
 from rhex.control.schedule import Schedule
-from rhex.control.servo import ServoBank, ServoGroup
-from rhex.control.state_machine import State, StateMachine
-from rhex.control.touchdown import TouchdownSensing, TouchdownSettings
+from rhex.control.servo import ServoGroup
+from rhex.control.state_machine import transition_table
+from rhex.control.touchdown import ARMED, BLANKED, TouchdownSettings, advance_detectors
 from rhex.errors import InputError
 from rhex.params import RobotParams
 from rhex.settings import Settings, setting
@@ -123,11 +126,38 @@ class PronkHook(Protocol):
         """Last, on the servo's duty; ``stance``: the legs whose group is in stance."""
 
 
+# Fig. 39's machine, run by each leg group: (from, event, to), and each state's entry and exit actions.
+TRANSITIONS = (
+    ("stand", "start", "crouch"),
+    ("crouch", "ready", "stance_1"),
+    ("stance_1", "split", "stance_2"),
+    ("stance_2", "swept", "flight"),
+    ("flight", "touchdown", "stance_1"),
+    ("flight", "stop", "land"),
+    ("land", "settled", "stand"),
+)
+EVENTS = ("start", "ready", "split", "swept", "touchdown", "stop", "settled")
+ENTRY = {"crouch": "clock", "stance_1": "clock", "land": "clock"}     # clock: the state's time starts
+EXIT = {"stance_2": "lift"}              # lift: blank the group's touchdown detectors for the retraction
+NEXT = transition_table(STATES, EVENTS, TRANSITIONS)
+CLOCKS = np.array([ENTRY.get(s) == "clock" for s in STATES])
+LIFTS = np.array([EXIT.get(s) == "lift" for s in STATES])
+GAINS = ("stance", "flight", "hold")     # the servo's gains per phase, in ServoGains's order
+GROUPS = (FRONT_FOUR, BACK_TWO)
+GROUP_LEGS = np.array(GROUPS)
+# Per robot, the arrays the machine runs on: every one has the robot axis first (stacked along it).
+ROW_ARRAYS = ("state", "t0", "gait", "gains", "start", "stop", "sweep_scale", "target", "speed", "kp", "kd",
+              "leg_state", "detector", "timer", "count", "fired", "first", "current", "duty")
+
+
 class PronkController(Controller):
     """Stand, pronk on command, stop back to standing. Sees only the robot computer's readings.
 
-    Assembled from the shared parts: a :class:`Schedule`, one :class:`TouchdownSensing`, a
-    :class:`ServoGroup` per leg group gathered by a :class:`ServoBank`, and an optional ``pitch`` hook."""
+    Each period: touchdown sensing (Eq. 10's current estimate into the detectors of
+    :mod:`rhex.control.touchdown`), each group's machine (``TRANSITIONS``; it sets its legs' servo
+    set-point), the PD servo towards the set-points; the optional ``pitch`` hook at its three points. The
+    machine is compiled and runs over a robot axis: :meth:`stack` makes one controller of many (their
+    gaits, gains and schedules may differ), which is how a batch pronks. One robot's arrays read (6,)."""
 
     name = "pronk"
     state_names = STATES
@@ -142,22 +172,80 @@ class PronkController(Controller):
         front.validate(prefix="front.")
         back.validate(prefix="back.")
         gains.validate(prefix="gains.")
-        self.gains = gains
+        touchdown.validate(prefix="touchdown.")
+        self.gains, self.touchdown_settings = gains, touchdown
         self.period = 1.0 / params.sim.control_rate
         self.schedule = Schedule(start_time, stop_time)
-        self.touchdown = TouchdownSensing(params, touchdown)
-        self.touched = np.zeros(N_LEGS, dtype=bool)
+        m, dr = params.motor, params.drive
+        # (K_s, N, R_a, R_amp): Eq. 10's estimate (rhex.estimation.motor_current); back-EMF volts per hip rad/s
+        self.estimator = np.array([m.speed_constant, m.gear_ratio, m.resistance, dr.amplifier_resistance])
+        self.back_emf = params.motor.back_emf_constant
         self.pitch = pitch
         self.time = 0.0
+        t = touchdown
+        self.detector_settings = (t.blanking_time, t.low_current, t.settle_time, t.high_current, t.samples)
+        self.driving = np.arange(1)             # the robots still run (all, until the runner finishes some)
+        self._constants = (self.estimator, *self.detector_settings, self.period, self.back_emf, NEXT, CLOCKS, LIFTS,
+                           GROUP_LEGS)
+        gait = [[g.touchdown_angle, g.speed_1, g.speed_2, g.split, g.sweep_time] for g in (front, back)]
+        self.rows = {
+            "state": np.full((1, len(GROUPS)), STATES.index("flight" if airborne else "stand")),
+            "t0": np.zeros((1, len(GROUPS))),
+            "gait": np.array([gait]),
+            "gains": np.array([[getattr(gains, f"{phase}_{k}") for phase in GAINS for k in ("kp", "kd")]
+                               + [gains.crouch_time, gains.land_time]]),
+            "start": np.array([start_time]), "stop": np.array([math.inf if stop_time is None else stop_time]),
+            "sweep_scale": per_leg(1, 1.0), "target": per_leg(1), "speed": per_leg(1), "kp": per_leg(1),
+            "kd": per_leg(1), "leg_state": per_leg(1, 0, np.int64), "detector": per_leg(1, ARMED, np.int64),
+            "timer": per_leg(1), "count": per_leg(1, 0, np.int64), "fired": per_leg(1, False, bool),
+            "first": per_leg(1, np.nan), "current": per_leg(1), "duty": per_leg(1)}
         self._steer(0.0)
-        initial = "flight" if airborne else "stand"
-        self.groups = [LegGroup(self, FRONT_FOUR, front, initial), LegGroup(self, BACK_TWO, back, initial)]
-        self.servos = ServoBank([g.servo for g in self.groups], back_emf=params.motor.back_emf_constant)
-        self.target, self.kp, self.kd = self.servos.target, self.servos.kp, self.servos.kd   # per leg, gathered
+        self.group_servos = [ServoGroup(legs, {}) for legs in GROUPS]      # what a pitch hook adjusts
+
+    def _view(name: str, doc: str):       # noqa: N805 - a property maker, used in the class body
+        return property(lambda self: self._rows[name][0] if self.robots is None else self._rows[name], doc=doc)
+
+    target = _view("target", "per leg: the servo's target angle, rad")
+    speed = _view("speed", "per leg: the servo's target speed, rad/s")
+    kp = _view("kp", "per leg: the servo's gain, duty/rad")
+    kd = _view("kd", "per leg: the servo's damping gain, duty*s/rad")
+    leg_state = _view("leg_state", "per leg: its group's state, an index of STATES (what the log records)")
+    duty = _view("duty", "per leg: the duty commanded this period")
+    touched = _view("fired", "per leg: a touchdown detected this period")
+    first_touchdown = _view("first", "per leg: its first detected touchdown, s (NaN until then)")
+    del _view
+
+    @leg_state.setter
+    def leg_state(self, value: np.ndarray) -> None:   # the base class's initial zeros: the machine owns them
+        pass
 
     @property
     def start_time(self) -> float:
         return self.schedule.start_time
+
+    @classmethod
+    def stack(cls, controllers: Sequence[Controller]) -> Controller:
+        """One pronking controller over the robots of ``controllers`` (plain pronks of one robot each, with
+        the same plant constants and touchdown thresholds), whose rows the originals then view; anything else
+        runs side by side."""
+        first = controllers[0]
+        alike = all(type(c) is PronkController and c.pitch is None and c.robots is None and c.turn == 0.0
+                    and c.period == first.period and np.array_equal(c.estimator, first.estimator)
+                    and c.back_emf == first.back_emf and c.detector_settings == first.detector_settings
+                    for c in controllers)
+        if cls is not PronkController or not alike:
+            return super().stack(controllers)
+        stacked = copy.copy(first)
+        stacked.robots = len(controllers)
+        stacked.rows = {name: np.concatenate([c.rows[name] for c in controllers]) for name in ROW_ARRAYS}
+        stacked.schedule = None            # per robot: the rows' start and stop
+        stacked.driving = np.arange(len(controllers))
+        for i, c in enumerate(controllers):
+            c.rows = {name: rows[i:i + 1] for name, rows in stacked.rows.items()}
+        return stacked
+
+    def finish(self, robots: np.ndarray) -> None:
+        self.driving = np.setdiff1d(self.driving, robots)
 
     def set_turn(self, turn: float) -> None:
         """Steer (3D model): the left legs' stance sweep is scaled by 1 + turn, the right legs' by
@@ -168,116 +256,180 @@ class PronkController(Controller):
 
     def _steer(self, turn: float) -> None:
         self.turn = turn
-        self.sweep_scale = 1.0 + turn * SIDE_SIGN       # per motor: the stance sweep's scale
+        self.rows["sweep_scale"][:] = 1.0 + turn * SIDE_SIGN       # per motor: the stance sweep's scale
 
     def step(self, sensors: Sensors) -> np.ndarray:
-        """Touchdown sensing on the estimated currents, each group's machine (which sets its servo), the
-        PD servo towards the groups' set-points; the pitch hook, if any, at its three points."""
-        self.time = sensors.time
-        pitch = self.pitch
-        if pitch is not None:
-            pitch.sense(sensors, self.schedule)
-        self.touched = self.touchdown.update(sensors)
-        for group in self.groups:
-            group.machine.step()
-            if pitch is not None:
-                pitch.adjust(group.servo, group.phase)
-            np.copyto(self.leg_state, group.machine.index, where=group.legs)
-        duty = self.servos.duty(sensors)
-        if pitch is None:
-            return duty
-        stance = np.zeros(N_LEGS, dtype=bool)
-        for group in self.groups:
-            stance |= group.legs & (group.phase == "stance")
-        return pitch.duty(duty, sensors, stance)
-
-
-class LegGroup:
-    """One leg group's machine (Fig. 39), servoing the group's legs through its own :class:`ServoGroup`."""
-
-    def __init__(self, ctl: PronkController, legs: np.ndarray, gait: GaitParams, initial: str):
-        self.ctl, self.legs, self.gait = ctl, legs, gait
-        g = ctl.gains
-        self.servo = ServoGroup(legs, {phase: (getattr(g, f"{phase}_kp"), getattr(g, f"{phase}_kd"))
-                                       for phase in ("stance", "flight", "hold")})
-        self.t0 = 0.0
-        states = [                                  # in the order of STATES (the log's codes)
-            State("stand", self.hold_straight),
-            State("crouch", self.crouching, entry=self.clock),
-            State("stance_1", self.first_sweep, entry=self.clock),
-            State("stance_2", self.second_sweep, exit=self.lift),
-            State("flight", self.flying),
-            State("land", self.landing, entry=self.clock),
-        ]
-        transitions = [
-            ("stand", "start", "crouch"),
-            ("crouch", "ready", "stance_1"),
-            ("stance_1", "split", "stance_2"),
-            ("stance_2", "swept", "flight"),
-            ("flight", "touchdown", "stance_1"),
-            ("flight", "stop", "land"),
-            ("land", "settled", "stand"),
-        ]
-        self.machine = StateMachine(states, transitions, initial)
+        """Touchdown sensing on the estimated currents, each group's machine (which sets its legs' servo),
+        the PD servo towards the set-points; the pitch hook, if any, at its three points. Readings of one
+        robot ((6,) arrays) or of this controller's robots ((R, 6))."""
+        self.time = t = sensors.time
+        one = sensors.leg_angle.ndim == 1
+        if one:
+            angle, speed, duty = sensors.leg_angle[None], sensors.leg_speed[None], sensors.duty[None]
+            bus = np.array([sensors.bus_voltage])
+        else:
+            angle, speed, duty, bus = sensors.leg_angle, sensors.leg_speed, sensors.duty, sensors.bus_voltage
+        if self.pitch is not None:
+            return self._hooked_step(sensors, t, duty, bus, angle, speed)
+        out = _period(self.driving, t, duty, bus, angle, speed, *self._constants, *self._arrays)
+        if out >= 0:
+            self._no_transition(out)
+        return self._arrays[-1][0] if one else self._arrays[-1]
 
     @property
-    def phase(self) -> str:
-        """The group's phase (``PHASES``): stance for either sweep."""
-        return PHASES[self.machine.state.name]
+    def rows(self) -> dict[str, np.ndarray]:
+        """Per robot (first axis), the arrays the machine runs on (``ROW_ARRAYS``)."""
+        return self._rows
 
-    def clock(self) -> None:
-        self.t0 = self.ctl.time
+    @rows.setter
+    def rows(self, rows: dict[str, np.ndarray]) -> None:
+        self._rows = rows
+        self._arrays = tuple(rows[name] for name in ROW_ARRAYS)
 
-    def lift(self) -> None:
-        """Liftoff, at the end of the sweep: blank the group's detectors for the retraction (a run that
-        starts airborne has no retraction, and its detectors stay armed)."""
-        self.ctl.touchdown.liftoff(self.legs)
+    def _hooked_step(self, sensors: Sensors, t: float, duty: np.ndarray, bus: np.ndarray, angle: np.ndarray,
+                     speed: np.ndarray) -> np.ndarray:
+        """:meth:`step` with the pitch hook (one robot): sense, the machines, each group's adjust, the servo,
+        the hook's duty."""
+        r, pitch = self.rows, self.pitch
+        pitch.sense(sensors, self.schedule)
+        _sense(self.driving, t, duty, bus, speed, self.estimator, *self.detector_settings, self.period, r["detector"],
+               r["timer"], r["count"], r["fired"], r["first"], r["current"])
+        out = _machines(self.driving, t, NEXT, CLOCKS, LIFTS, GROUP_LEGS, r["state"], r["t0"], r["gait"], r["gains"], r["start"],
+                        r["stop"], r["sweep_scale"], r["fired"], r["detector"], r["timer"], r["count"], r["target"],
+                        r["speed"], r["kp"], r["kd"], r["leg_state"])
+        if out >= 0:
+            self._no_transition(out)
+        target = r["target"][0]
+        for servo, g in zip(self.group_servos, range(len(GROUPS))):
+            servo.target[:] = target
+            pitch.adjust(servo, PHASES[STATES[r["state"][0, g]]])
+            np.copyto(target, servo.target, where=servo.legs)
+        _servo(self.driving, angle, speed, bus, r["target"], r["speed"], r["kp"], r["kd"], self.back_emf, r["duty"])
+        stance = np.zeros(N_LEGS, dtype=bool)
+        for g, legs in enumerate(GROUPS):
+            stance |= legs & (PHASES[STATES[r["state"][0, g]]] == "stance")
+        return pitch.duty(r["duty"][0], sensors.row(0) if sensors.leg_angle.ndim == 2 else sensors, stance)
 
-    def servo_to(self, angle: float, speed: float, phase: str, swept: float = 0.0) -> None:
-        """Servo the group's legs to ``angle`` + ``swept`` (rad) at ``speed`` (rad/s) with the gains of
-        ``phase`` (stance, flight or hold); the stance sweep and its speed are scaled per side by the turn."""
-        side = self.ctl.sweep_scale
-        self.servo.set(phase, angle + swept * side, speed * side)
+    def _no_transition(self, code: int) -> None:
+        state, event = divmod(code, len(EVENTS))
+        known = sorted(e for (src, e, _) in TRANSITIONS if src == STATES[state])
+        raise RuntimeError(f"state {STATES[state]} raised {EVENTS[event]!r}, which has no transition; "
+                           f"its events: {', '.join(known) or 'none'}")
 
-    def hold_straight(self) -> str | None:
-        self.servo_to(0.0, 0.0, "hold")
-        return "start" if self.ctl.schedule.moving(self.ctl.time) else None
 
-    def crouching(self) -> str | None:
-        s = min((self.ctl.time - self.t0) / self.ctl.gains.crouch_time, 1.0)
-        self.servo_to(-self.gait.touchdown_angle * s, 0.0, "stance")
-        return "ready" if s >= 1.0 else None
+STAND, CROUCH, STANCE_1, STANCE_2, FLIGHT, LAND = range(len(STATES))
+START, READY, SPLIT, SWEPT, TOUCHDOWN_EVENT, STOP, SETTLED = range(len(EVENTS))
+STANCE_GAINS, FLIGHT_GAINS, HOLD_GAINS = range(len(GAINS))
+NONE = -1
 
-    def first_sweep(self) -> str | None:
-        """Phase I at theta_dot_1 (Fig. 38); at the split, this period already at phase II's set-point."""
-        g = self.gait
-        tau = self.ctl.time - self.t0
-        if tau < g.split * g.sweep_time:
-            self.servo_to(-g.touchdown_angle, g.speed_1, "stance", swept=g.speed_1 * tau)
-            return None
-        self._second_speed(tau)
-        return "split"
 
-    def second_sweep(self) -> str | None:
-        """Phase II at theta_dot_2, to the end of the sweep time."""
-        tau = self.ctl.time - self.t0
-        self._second_speed(tau)
-        return "swept" if tau >= self.gait.sweep_time else None
+@njit(cache=True)
+def _during(state, time, t0, gait, gains, stopping, moving, touched):  # pragma: no cover - compiled
+    """The state's action, one period: (event or NONE, set-point angle rad, speed rad/s, gains, swept angle rad)
+    for the group's legs, from its Table 7 ``gait`` (theta_td, theta_dot_1, theta_dot_2, alpha, t_swp)."""
+    td, speed_1, speed_2, split, sweep_time = gait[0], gait[1], gait[2], gait[3], gait[4]
+    if state == STAND:                                   # hold straight until the start
+        return (START if moving else NONE), 0.0, 0.0, HOLD_GAINS, 0.0
+    if state == CROUCH:                                  # lower the legs to the touchdown angle
+        s = min((time - t0) / gains[6], 1.0)
+        return (READY if s >= 1.0 else NONE), -td * s, 0.0, STANCE_GAINS, 0.0
+    tau = time - t0
+    t1 = split * sweep_time
+    if state == STANCE_1 and tau < t1:                   # phase I at theta_dot_1 (Fig. 38)
+        return NONE, -td, speed_1, STANCE_GAINS, speed_1 * tau
+    if state == STANCE_1 or state == STANCE_2:           # phase II at theta_dot_2 (at the split already)
+        event = SPLIT if state == STANCE_1 else (SWEPT if tau >= sweep_time else NONE)
+        return event, -td, speed_2, STANCE_GAINS, speed_1 * t1 + speed_2 * (tau - t1)
+    if state == FLIGHT:                                  # hold the touchdown angle until a touchdown
+        event = NONE if not touched else (STOP if stopping else TOUCHDOWN_EVENT)
+        return event, -td, 0.0, FLIGHT_GAINS, 0.0
+    return (SETTLED if tau >= gains[7] else NONE), 0.0, 0.0, HOLD_GAINS, 0.0      # LAND: straight legs a while
 
-    def _second_speed(self, tau: float) -> None:
-        g = self.gait
-        t1 = g.split * g.sweep_time
-        self.servo_to(-g.touchdown_angle, g.speed_2, "stance", swept=g.speed_1 * t1 + g.speed_2 * (tau - t1))
 
-    def flying(self) -> str | None:
-        self.servo_to(-self.gait.touchdown_angle, 0.0, "flight")
-        if (self.ctl.touched & self.legs).any():
-            return "stop" if self.ctl.schedule.stopping(self.ctl.time) else "touchdown"
-        return None
+@njit(cache=True)
+def _machines(robots, time, next_state, clocks, lifts, group_legs, state, t0, gait, gains, start, stop, sweep_scale, fired,
+              detector, timer, count, target, speed, kp, kd, leg_state):  # pragma: no cover - compiled
+    """Every robot's groups' machines one period: the state's action sets the group's legs' set-point
+    (``angle + swept * scale``, ``speed * scale``, the phase's gains); its event takes the transition,
+    with the old state's exit and the new one's entry. Returns -1, or state * n_events + event of an event
+    with no transition."""
+    n_events = next_state.shape[1]
+    for r in robots:
+        stopping = time >= stop[r]
+        moving = time >= start[r] and not stopping
+        for g in range(state.shape[1]):
+            legs = group_legs[g]
+            touched = False
+            for i in range(legs.size):
+                touched = touched or (legs[i] and fired[r, i])
+            s = state[r, g]
+            event, angle, rate, phase, swept = _during(s, time, t0[r, g], gait[r, g], gains[r], stopping, moving,
+                                                       touched)
+            for i in range(legs.size):
+                if legs[i]:
+                    side = sweep_scale[r, i]
+                    target[r, i] = angle + swept * side
+                    speed[r, i] = rate * side
+                    kp[r, i], kd[r, i] = gains[r, 2 * phase], gains[r, 2 * phase + 1]
+            if event != NONE:
+                new = next_state[s, event]
+                if new < 0:
+                    return s * n_events + event
+                if lifts[s]:
+                    for i in range(legs.size):
+                        if legs[i]:
+                            detector[r, i], timer[r, i], count[r, i] = BLANKED, 0.0, 0
+                state[r, g] = new
+                if clocks[new]:
+                    t0[r, g] = time
+            for i in range(legs.size):
+                if legs[i]:
+                    leg_state[r, i] = state[r, g]
+    return -1
 
-    def landing(self) -> str | None:
-        self.servo_to(0.0, 0.0, "hold")
-        return "settled" if self.ctl.time - self.t0 >= self.ctl.gains.land_time else None
+
+@njit(cache=True)
+def _sense(robots, time, duty, bus, speed, estimator, blanking_time, low_current, settle_time, high_current, samples,
+           period, detector, timer, count, fired, first, current):  # pragma: no cover - compiled
+    """Eq. 10's current estimate from each robot's last duty, measured bus voltage and encoder speed
+    (rhex.estimation.motor_current), into the detectors; each leg's first touchdown."""
+    ks, gear, r_a, r_amp = estimator[0], estimator[1], estimator[2], estimator[3]
+    ke = gear / ks
+    for r in robots:
+        for i in range(duty.shape[1]):
+            d = duty[r, i]
+            current[r, i] = (d * bus[r] - speed[r, i] * ke) / (r_a + d * d * r_amp)
+        advance_detectors(current[r], period, blanking_time, low_current, settle_time, high_current, samples,
+                          detector[r], timer[r], count[r], fired[r])
+        for i in range(duty.shape[1]):
+            if fired[r, i] and np.isnan(first[r, i]):
+                first[r, i] = time
+
+
+@njit(cache=True)
+def _servo(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, duty):  # pragma: no cover - compiled
+    """The PD servo with back-EMF feed-forward (rhex.control.pd), saturated at +-1."""
+    for r in robots:
+        for i in range(angle.shape[1]):
+            d = kp[r, i] * (target[r, i] - angle[r, i]) + kd[r, i] * (target_speed[r, i] - speed[r, i])
+            if back_emf:
+                d = d + target_speed[r, i] * back_emf / max(bus[r], 1.0)
+            duty[r, i] = -1.0 if d < -1.0 else (1.0 if d > 1.0 else d)
+
+
+@njit(cache=True)
+def _period(robots, time, duty, bus, angle, speed, estimator, blanking_time, low_current, settle_time, high_current,
+            samples, period, back_emf, next_state, clocks, lifts, group_legs, state, t0, gait, gains, start, stop,
+            sweep_scale, target, target_speed, kp, kd, leg_state, detector, timer, count, fired, first,
+            current, out):  # pragma: no cover - compiled
+    """One period of every robot's pronk without a hook: sense (on the last ``duty``), the machines, the servo
+    (into ``out``)."""
+    _sense(robots, time, duty, bus, speed, estimator, blanking_time, low_current, settle_time, high_current, samples,
+           period, detector, timer, count, fired, first, current)
+    code = _machines(robots, time, next_state, clocks, lifts, group_legs, state, t0, gait, gains, start, stop, sweep_scale,
+                     fired, detector, timer, count, target, target_speed, kp, kd, leg_state)
+    _servo(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, out)
+    return code
 
 
 class RoomCircuit(PronkController):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from rhex.control.interface import Controller, Sensors
@@ -17,7 +19,19 @@ class HoldPosture(Controller):
     def __init__(self, angle: float | np.ndarray = 0.0, *, kp: float = 3.0, kd: float = 0.05):
         super().__init__()
         self.target = np.broadcast_to(np.asarray(angle, dtype=float), (6,)).copy()
+        self.gains = (kp, kd)
         self.servo = PDServo(kp, kd)
+
+    @classmethod
+    def stack(cls, controllers: Sequence[Controller]) -> Controller:
+        """One posture controller over the robots of ``controllers`` (of the same gains), targets per robot."""
+        gains = controllers[0].gains
+        if cls is not HoldPosture or any(type(c) is not HoldPosture or c.gains != gains for c in controllers):
+            return super().stack(controllers)
+        stacked = HoldPosture(kp=gains[0], kd=gains[1])
+        Controller.__init__(stacked, len(controllers))
+        stacked.target = np.array([c.target for c in controllers])
+        return stacked
 
     def step(self, sensors: Sensors) -> np.ndarray:
         return self.servo(sensors.leg_angle, sensors.leg_speed, self.target)

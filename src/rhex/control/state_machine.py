@@ -7,12 +7,17 @@ says where that event leads, running the old state's ``exit`` and the new
 state's ``entry``. A state that must leave on a condition raises its own named
 event from its own ``during`` (two states needing different exits get two
 actions): no action reads the current state to choose its event.
+
+A machine compiled to run over many robots (the pronk's, :mod:`rhex.control.pronk`) keeps the same
+table, as the array :func:`transition_table` makes of it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -58,3 +63,18 @@ class StateMachine:
             if self.state.entry:
                 self.state.entry()
         return self.state.name
+
+
+def transition_table(states: Sequence[str], events: Sequence[str],
+                     transitions: Sequence[tuple[str, str, str]]) -> np.ndarray:
+    """The table ``(from, event, to)`` as an array: ``table[state, event]`` is the next state's index in
+    ``states``, or -1 where that state has no transition on that event."""
+    table = np.full((len(states), len(events)), -1, dtype=np.int64)
+    for src, event, dst in transitions:
+        if src not in states or dst not in states or event not in events:
+            raise ValueError(f"transition {src} --{event}--> {dst} names an unknown state or event")
+        if table[states.index(src), events.index(event)] >= 0:
+            raise ValueError(f"two transitions from {src} on {event!r}")
+        table[states.index(src), events.index(event)] = states.index(dst)
+    table.flags.writeable = False
+    return table

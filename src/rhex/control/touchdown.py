@@ -88,7 +88,7 @@ class TouchdownDetector:
         if current.shape != self.state.shape:
             raise ValueError(f"expected currents of shape {self.state.shape}, got an array of shape {current.shape}")
         s = self.s
-        _update(current.reshape(-1), self.period, s.blanking_time, s.low_current,
+        advance_detectors(current.reshape(-1), self.period, s.blanking_time, s.low_current,
                 s.settle_time, s.high_current, s.samples, *self._flat)
         return self.fired
 
@@ -115,8 +115,9 @@ class TouchdownSensing:
 
 
 @njit(cache=True)
-def _update(current, period, blanking_time, low_current, settle_time, high_current, samples,
-            state, timer, count, fired):  # pragma: no cover - compiled
+def advance_detectors(current, period, blanking_time, low_current, settle_time, high_current, samples,
+                      state, timer, count, fired):  # pragma: no cover - compiled
+    """One period of the detectors (flat arrays, one entry per leg): the module docstring's rules."""
     for i in range(state.size):
         magnitude = abs(current[i])
         timer[i] += period

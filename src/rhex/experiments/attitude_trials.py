@@ -8,7 +8,7 @@ axes was recorded at the end of each trial" (Table 5: pitch 1.3° and yaw
 2.9° RMS over one minute; 3.1° and 3.1° over ten). The target: "a maximum of
 3 degrees drift in one minute" (§3.7, §3.3 requirement 2).
 
-Here a trial is one 3D simulation (:func:`room_trial_log`): the robot stands
+Here a trial is one 3D simulation (:func:`room_trial_logs`): the robot stands
 still for ``rest_s`` (it settles on its springs, then §3.3's one-second bias
 average), then moves under the caller's controller. The simulation knows the
 true attitude at every instant, so each estimate is compared with it
@@ -70,7 +70,7 @@ from rhex.params import LEG_SETS, RobotParams, on_leg_set
 from rhex.sensing.accelerometer import ACCELEROMETER_PRESETS, STANDARD_GRAVITY, AccelerometerUnit, accelerometer_preset
 from rhex.sensing.gyro import DEG, PRESETS, GyroSpec, GyroUnit, gyro_preset
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import RunLog, Simulation
+from rhex.simulation import BATCH, Run, RunLog, run_batch
 from rhex.tables import format_table
 
 VARIANTS = ("uncalibrated", "calibrated", "fusion")
@@ -120,16 +120,17 @@ MOTIONS: dict[str, tuple[MotionFactory, str]] = {
 }
 
 
-def room_trial_log(
-    params: RobotParams, duration_s: float, seed: int, *, controller_factory: MotionFactory, rest_s: float = REST_S
-) -> RunLog:
-    """One §3.7 trial on the 3D model: ``rest_s`` standing still, then ``duration_s`` of the factory's controller.
+def room_trial_logs(params: RobotParams, duration_s: float, seeds: Sequence[int], *, controller_factory: MotionFactory,
+                    rest_s: float = REST_S, workers: int = 1) -> list[RunLog]:
+    """§3.7 trials on the 3D model, one per seed, simulated as one batch: ``rest_s`` standing still, then
+    ``duration_s`` of the factory's controller.
 
-    ``seed`` seeds the simulation's sensor noise and is passed to the factory
-    (for a seeded route, say). The log is ``rest_s + duration_s`` long.
+    A trial's seed seeds its simulation's sensor noise and is passed to the factory
+    (for a seeded route, say). Each log is ``rest_s + duration_s`` long.
     """
-    controller = RestThenMove(controller_factory(params, duration_s, seed), rest_s)
-    return Simulation(params, "3d", seed=seed).run(controller, rest_s + duration_s)
+    runs = [Run(RestThenMove(controller_factory(params, duration_s, seed), rest_s), rest_s + duration_s, seed=seed)
+            for seed in seeds]
+    return run_batch(params, "3d", runs, workers=workers)
 
 
 @dataclass(frozen=True, eq=False)
@@ -354,7 +355,7 @@ def _source_detail(source: str, sensors: _Sensors, saturation: dict, calibration
 
 
 def attitude_trials(params: RobotParams, settings: AttitudeTrialSettings = AttitudeTrialSettings(), *, seed: int = 0,
-                    progress: Progress | None = None) -> AttitudeTrials:
+                    progress: Progress | None = None, workers: int = 1) -> AttitudeTrials:
     """Simulate the trials of ``settings.controller``'s motion once, on ``params`` moved onto
     ``settings.leg_set()`` (:func:`rhex.params.on_leg_set`), then evaluate every gyro of
     ``settings.gyros()`` on them; ``seed`` seeds the trials, power-ups, noise and calibration sweeps.
@@ -369,9 +370,11 @@ def attitude_trials(params: RobotParams, settings: AttitudeTrialSettings = Attit
     truths: dict[str, list[TrialTruth]] = {length: [] for length in LENGTHS}
     trial_rows: dict[str, list[dict]] = {length: [] for length in LENGTHS}
     for li, length in enumerate(LENGTHS):
-        for i in range(counts[length]):
-            trial_seed = seed * 100_000 + li * 10_000 + i
-            log = room_trial_log(params, durations[length], trial_seed, controller_factory=motion, rest_s=settings.rest)
+        seeds = [seed * 100_000 + li * 10_000 + i for i in range(counts[length])]
+        logs = [log for first in range(0, len(seeds), BATCH)
+                for log in room_trial_logs(params, durations[length], seeds[first:first + BATCH],
+                                           controller_factory=motion, rest_s=settings.rest, workers=workers)]
+        for i, (trial_seed, log) in enumerate(zip(seeds, logs)):
             truth = TrialTruth.from_log(log)
             truths[length].append(truth)
             pose = log.body_pose()
@@ -579,11 +582,12 @@ def _add_failure_reasons(gyro_result: dict, truths: Sequence[TrialTruth], forces
 
 
 EXPERIMENT = register(Experiment(
-    name="attitude-trials", help="§3.7's attitude trials (Table 5) for each gyro: uncalibrated, calibrated, fused",
+    name="attitude-trials",
     description="Simulate the §3.7 trials on the 3D model (a rest, then the chosen motion; ten one-minute trials and "
                 "one ten-minute trial by default) and estimate the attitude with each Table 4 gyro: raw rates, rates "
                 "through the rotary-stage calibration (§3.5-3.6), and the calibrated gyro fused with an accelerometer "
                 "(Kalman filter, §3.8). Prints the RMS over trials of the final pitch, yaw and roll errors against the "
                 "simulation's true attitude (degrees, as Table 5) and why a variant misses §3.7's 3 degrees per minute; "
                 "writes attitude_trials.json, attitude_trials.csv and error_growth.png to --out.",
-    settings=AttitudeTrialSettings, run=attitude_trials, out="runs/attitude-trials", progress="step"))
+    settings=AttitudeTrialSettings, run=attitude_trials, out="runs/attitude-trials", progress="step",
+    batched=True))

@@ -5,11 +5,14 @@ An experiment is one module that declares
 * a settings dataclass (:class:`rhex.settings.Settings`: every field with default, unit, range, source);
 * ``run(params, settings, *, seed, progress) -> Result``, where ``params`` is the robot
   (:class:`rhex.params.RobotParams`; None for an experiment without one), ``seed`` seeds everything
-  random, and ``progress(done, total)``, if given, is called as the work advances;
+  random, and ``progress(done, total)``, if given, is called as the work advances (a batched experiment's
+  ``run`` also takes ``workers``, the number of threads, with a default);
 * a :class:`Result` subclass: ``to_json()`` (what ``--json`` prints and the JSON file holds), ``rows()``
   (its table), ``report()`` (the text a terminal shows), ``write(out)`` (its data files) and
   ``figures(out)``;
-* ``EXPERIMENT = register(Experiment(...))``: its command name, help and defaults.
+* ``EXPERIMENT = register(Experiment(...))``: its command name and defaults;
+
+and :data:`MODULES` names its module and the command's one-line help (read without importing the module).
 
 The command line (:mod:`rhex.cli.driver`) turns each registered experiment into a command; code calls
 ``load(name).run(...)``, or the module's ``run`` directly.
@@ -77,9 +80,10 @@ class Result:
 
 @dataclass
 class SimulationRun(Result):
-    """The result of one simulation: its log and summary (the JSON), what ran, and, once written, its folder;
-    files: ``timeseries.csv`` and ``run.json`` (:func:`rhex.simulation.record.write_run`). ``experiment``
-    names the registry entry its record cites when no driver recorded it."""
+    """The result of one simulation: its log and summary (the JSON), what ran, and, once written, its folder and
+    log file; files: the log, ``timeseries.parquet`` or ``timeseries.csv`` as the settings' ``format`` and
+    ``log_every`` say, and ``run.json`` (:func:`rhex.simulation.record.write_run`). ``experiment`` names the
+    registry entry its record cites when no driver recorded it."""
 
     log: Any                 # rhex.simulation.RunLog
     summary: dict[str, Any]
@@ -87,6 +91,7 @@ class SimulationRun(Result):
     params: Any              # rhex.params.RobotParams
     seed: int
     folder: Path | None = None
+    log_file: Path | None = None
 
     experiment: ClassVar[str] = ""
 
@@ -99,9 +104,9 @@ class SimulationRun(Result):
 
         record = self.provenance or run_record(self.params, seed=self.seed, experiment=self.experiment,
                                                settings=self.settings.to_dict())
-        write_run(out, self.log, record, summary=self.summary)
+        self.log_file = write_run(out, self.log, record, summary=self.summary)
         self.folder = out
-        return [out / "timeseries.csv", out / "run.json"]
+        return [self.log_file, out / "run.json"]
 
 
 # The exit statuses every command shares (a command may document a more specific meaning of 1 and 3).
@@ -114,22 +119,24 @@ EXIT_CODES = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Experiment:
     """A registry entry: how to run an experiment and present it as a command.
 
-    ``name`` is the command (two words for a command of a group, "drive pwm"); ``settings`` the settings
-    class; ``run`` as in the module docstring; ``robot``: it runs a robot (the command takes --params,
-    --set and, with a ``legs`` default, --legs); ``seed``: it takes --seed; ``out``: the default output
-    folder ("" for an experiment whose outputs are the files its settings name); ``progress``: the unit
-    of its progress bar; ``epilog``: extra help text (e.g. its exit statuses); ``partial_log``: it runs one
-    simulation, whose log so far the command writes (marked incomplete) when Ctrl-C stops it."""
+    ``name`` is the command (two words for a command of a group, "drive pwm"); ``help`` its one-line help
+    (for a built-in experiment, taken from :data:`MODULES`); ``settings`` the settings class; ``run`` as in
+    the module docstring; ``robot``: it runs a robot (the command takes --params, --set and, with a ``legs``
+    default, --legs); ``seed``: it takes --seed; ``out``: the default output folder ("" for an experiment
+    whose outputs are the files its settings name); ``progress``: the unit of its progress bar; ``epilog``:
+    extra help text (e.g. its exit statuses); ``partial_log``: it runs one simulation, whose log so far the
+    command writes (marked incomplete) when Ctrl-C stops it; ``batched``: it runs its simulations as
+    batches, on ``run(..., workers=N)`` threads (the command takes --workers)."""
 
     name: str
-    help: str
     description: str
     settings: type[Settings]
     run: Callable[..., Result]
+    help: str = ""
     robot: bool = True
     legs: str | None = None
     seed: bool = True
@@ -137,35 +144,53 @@ class Experiment:
     progress: str = "run"
     epilog: str = ""
     partial_log: bool = False
+    batched: bool = False
 
     def __post_init__(self) -> None:
         if self.robot is False and self.legs is not None:
             raise ValueError(f"experiment {self.name}: a leg set needs a robot")
 
 
-# command name -> module; each module registers its experiment when imported (Playground's registry).
+# command name -> (module, the command's one-line help); each module registers its experiment when imported
+# (Playground's registry), and the command line lists the commands without importing any.
 MODULES = {
-    "params show": "rhex.experiments.params_table",
-    "simulate": "rhex.experiments.simulate",
-    "drop-test": "rhex.experiments.drop_test",
-    "drive pwm": "rhex.experiments.drive_design",
-    "drive filter": "rhex.experiments.drive_design",
-    "drive heatsink": "rhex.experiments.drive_design",
-    "slip": "rhex.experiments.slip_model",
-    "pronk": "rhex.experiments.pronk",
-    "return-map": "rhex.experiments.return_map",
-    "speed-trials": "rhex.experiments.speed_trials",
-    "surfaces": "rhex.experiments.surfaces",
-    "gyro calibrate": "rhex.experiments.gyro_tools",
-    "gyro integrate": "rhex.experiments.gyro_tools",
-    "gyro presets": "rhex.experiments.gyro_tools",
-    "current validate": "rhex.experiments.current_validation",
-    "walk": "rhex.experiments.walking",
-    "walk-sweep": "rhex.experiments.walking",
-    "energetics": "rhex.experiments.energetics",
-    "pitch-drop": "rhex.experiments.pitch_drop",
-    "attitude-trials": "rhex.experiments.attitude_trials",
-    "pitch-pronk": "rhex.experiments.pitch_pronking",
+    "params show": ("rhex.experiments.params_table",
+                    "print every parameter with its value, unit, allowed range and source"),
+    "simulate": ("rhex.experiments.simulate", "run a controller and write timeseries.csv, run.json and figures"),
+    "drop-test": ("rhex.experiments.drop_test",
+                  "drop the robot with legs held still and measure the stance time (Table 8)"),
+    "drive pwm": ("rhex.experiments.drive_design",
+                  "mean/RMS bridge voltage and bare-motor ripple vs duty, unipolar and locked anti-phase"),
+    "drive filter": ("rhex.experiments.drive_design",
+                     "motor ripple current and zero-torque power with and without LC filters (Eq. 11, 12, Table 2)"),
+    "drive heatsink": ("rhex.experiments.drive_design",
+                       "required heat-sink resistance (Eq. 13) and reduction of sink tests (Table 3)"),
+    "slip": ("rhex.experiments.slip_model",
+             "SLIP-model predictions: stance and flight time, touchdown angle, top speed (Eq. 20-23)"),
+    "pronk": ("rhex.experiments.pronk",
+              "pronk with the Table 7 gait; print speed, power, specific resistance and stance time"),
+    "return-map": ("rhex.experiments.return_map",
+                   "one pronking stance from a chosen touchdown per leg damping and spring tilt: liftoff state and "
+                   "vertical restitution"),
+    "speed-trials": ("rhex.experiments.speed_trials", "time pronking runs across two lines 2 m apart (Table 6)"),
+    "surfaces": ("rhex.experiments.surfaces", "the same pronking gait on linoleum, tile, carpet and snow (§4.7)"),
+    "gyro calibrate": ("rhex.experiments.gyro_tools",
+                       "sweep a simulated gyro on the rotary stage and fit its error polynomials (§3.6)"),
+    "gyro integrate": ("rhex.experiments.gyro_tools", "integrate a gyro log (CSV) to roll, pitch and yaw (§3.4)"),
+    "gyro presets": ("rhex.experiments.gyro_tools", "list the Table 4 gyro presets"),
+    "current validate": ("rhex.experiments.current_validation",
+                         "walk and pronk, compare Eq. 10 with a Hall sensor: RMS error, regression, Fig. 8-12"),
+    "walk": ("rhex.experiments.walking",
+             "walk the alternating tripod (3D model); print speed, power, specific resistance, duty factors"),
+    "walk-sweep": ("rhex.experiments.walking",
+                   "walk a grid of periods x stance sweeps; find the fastest statically stable walk (§1.4)"),
+    "energetics": ("rhex.experiments.energetics", "specific resistance against speed, walking and pronking (Fig. 44)"),
+    "pitch-drop": ("rhex.experiments.pitch_drop",
+                   "drop the robot level and control its pitch in stance (§5.4, Fig. 52-58)"),
+    "attitude-trials": ("rhex.experiments.attitude_trials",
+                        "§3.7's attitude trials (Table 5) for each gyro: uncalibrated, calibrated, fused"),
+    "pitch-pronk": ("rhex.experiments.pitch_pronking",
+                    "speed trials with pitch feedback in the pronk: none, kinematic, plane (§5.5)"),
 }
 
 # what each group of two-word commands is about (its help line)
@@ -181,8 +206,15 @@ _REGISTRY: dict[str, Experiment] = {}
 
 def register(experiment: Experiment) -> Experiment:
     """Add an experiment to the registry (a module calls this at import); return the entry, whose ``run``
-    checks the settings (:meth:`rhex.settings.Settings.validate`, and ``check_robot``) before it runs."""
+    checks the settings (:meth:`rhex.settings.Settings.validate`, and ``check_robot``) before it runs, and
+    whose help line is its :data:`MODULES` entry's (an experiment that gives one too must give the same)."""
     function = experiment.run
+    if experiment.name in MODULES:
+        listed = MODULES[experiment.name][1]
+        if experiment.help not in ("", listed):
+            raise ValueError(f"experiment {experiment.name}: help {experiment.help!r} is not the one in "
+                             f"contract.MODULES, {listed!r}")
+        experiment = dataclasses.replace(experiment, help=listed)
 
     @functools.wraps(function)
     def run(params: Any, settings: Settings, **kwargs: Any) -> Result:
@@ -201,6 +233,12 @@ def names() -> list[str]:
     return list(dict.fromkeys([*MODULES, *_REGISTRY]))
 
 
+def help_line(name: str) -> str:
+    """A command's one-line help: its :data:`MODULES` entry's, read without importing the module (or, for an
+    experiment registered at run time, its own)."""
+    return MODULES[name][1] if name in MODULES else load(name).help
+
+
 def rerun(path: Path, *, progress: Progress | None = None) -> Result:
     """Run again what a JSON file records (a result's file, under its "run" key, or a run.json): the same
     experiment, robot parameters, settings and seed, hence the same result."""
@@ -217,7 +255,7 @@ def rerun(path: Path, *, progress: Progress | None = None) -> Result:
 def load(name: str) -> Experiment:
     """The experiment registered as ``name`` (importing its module on first use)."""
     if name not in _REGISTRY and name in MODULES:
-        importlib.import_module(MODULES[name])
+        importlib.import_module(MODULES[name][0])
     try:
         return _REGISTRY[name]
     except KeyError:

@@ -297,7 +297,7 @@ def sensor_summary(spec: HallSensorSpec = HallSensorSpec()) -> dict:
 
 
 EXPERIMENT = register(Experiment(
-    name="current validate", help="walk and pronk, compare Eq. 10 with a Hall sensor: RMS error, regression, Fig. 8-12",
+    name="current validate",
     description="Record a tripod walk (3D model) and a pronk (sagittal model), measure every motor's current with a "
                 "simulated Honeywell CSLB1AD Hall sensor (0.32 A RMS at 5 A, Fig. 12) and compare it with Eq. 10 "
                 "computed from the logged duty, measured bus voltage and encoder speed (§2.3). Prints, per run, the "

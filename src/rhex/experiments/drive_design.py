@@ -377,19 +377,18 @@ def drive_heatsink(params: None, settings: HeatsinkSettings = HeatsinkSettings()
 _DRIVE = {"robot": False, "seed": False, "out": ""}
 
 PWM = register(Experiment(
-    name="drive pwm", help="mean/RMS bridge voltage and bare-motor ripple vs duty, unipolar and locked anti-phase",
+    name="drive pwm",
     description="Mean and RMS H-bridge output for unipolar and locked anti-phase modulation against duty, and the "
                 "resulting current ripple and dissipation in the bare motor at stall (§2.4).",
     settings=PwmSettings, run=drive_pwm, **_DRIVE))
 FILTER = register(Experiment(
-    name="drive filter", help="motor ripple current and zero-torque power with and without LC filters (Eq. 11, 12, "
-                              "Table 2)",
+    name="drive filter",
     description="Periodic steady state of bridge, LC filter and motor: ripple current, motor and supply power, next "
                 "to the thesis's measurements (§2.4, Eq. 11, Eq. 12, Table 2). Without --inductance-uh the four "
                 "Table 2 cases are computed.",
     settings=FilterSettings, run=drive_filter, **_DRIVE))
 HEATSINK = register(Experiment(
-    name="drive heatsink", help="required heat-sink resistance (Eq. 13) and reduction of sink tests (Table 3)",
+    name="drive heatsink",
     description="Required sink thermal resistance by the junction rule (Eq. 13) and the case rule, and R_cs, R_sink "
                 "from sink tests (§2.4, Table 3). Defaults: the thesis design case and Table 3.",
     settings=HeatsinkSettings, run=drive_heatsink, **_DRIVE))

@@ -26,10 +26,10 @@ from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import crossing_time
 from rhex.experiments.statistics import mean_std
 from rhex.model.robot import END_STOP_MARGIN
-from rhex.model import MODEL_KINDS, slip
+from rhex.model import MODEL_KINDS, ModelKind, model_kind, slip
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import BodyState, InitialState, RunLog, Simulation
+from rhex.simulation import BATCH, BodyState, InitialState, Run, RunLog, Simulation, run_batch
 
 TABLE8_STANCE_MS = (83, 94, 82, 84, 88, 86, 84, 83, 83, 84)  # Table 8, stance time per trial (ms)
 
@@ -98,19 +98,18 @@ def release_height(params: RobotParams, hip_angles: np.ndarray | float, height: 
     return height + lowest + (params.body.length / 2) * abs(math.sin(pitch))
 
 
-def pronk_touchdown_angles(robot) -> tuple[float, ...]:
+def pronk_touchdown_angles(kind: ModelKind) -> tuple[float, ...]:
     """Each model leg's hip angle at the Table 7 touchdown angles (rad; toes ahead are negative)."""
     motor_angles = np.where(FRONT_FOUR, -TABLE7_FRONT.touchdown_angle, -TABLE7_BACK.touchdown_angle)
-    return tuple(float(motor_angles[list(robot.motor_to_joint).index(j)]) for j in range(robot.n_legs))
+    return tuple(float(motor_angles[list(kind.motor_to_joint).index(j)]) for j in range(kind.n_legs))
 
 
-def drop_log(sim: Simulation, controller: Controller, *, height: float, leg_angle: float | tuple[float, ...],
+def drop_run(params: RobotParams, controller: Controller, *, height: float, leg_angle: float | tuple[float, ...],
              pitch: float = 0.0, forward_speed: float = 0.0, vertical_speed: float = 0.0, linger: float = 0.05,
-             max_stance: float = 0.4) -> RunLog:
-    """Release the robot with its springs unloaded, the lowest toe ``height`` m above the floor, hips at
-    ``leg_angle`` (rad, one or per model leg) and the given velocity (m/s, vertical <= 0); the run stops
+             max_stance: float = 0.4, seed: int = 0) -> Run:
+    """A drop: the robot released with its springs unloaded, the lowest toe ``height`` m above the floor, hips
+    at ``leg_angle`` (rad, one or per model leg) and the given velocity (m/s, vertical <= 0); the run stops
     ``linger`` s after the toes last left the floor, or ``max_stance`` s after the fall."""
-    p = sim.params
     state = {"landed": False, "left": None}
 
     def stop(body: BodyState, t: float) -> bool:
@@ -122,35 +121,49 @@ def drop_log(sim: Simulation, controller: Controller, *, height: float, leg_angl
             state["left"] = t
         return state["left"] is not None and t > state["left"] + linger
 
-    g, down = p.sim.gravity, -vertical_speed
+    g, down = params.sim.gravity, -vertical_speed
     fall_time = (math.sqrt(down ** 2 + 2 * g * height) - down) / g
-    log = sim.run(controller, fall_time + max_stance, stop=stop,
-                  initial=InitialState(hip_angles=leg_angle, height=release_height(p, leg_angle, height, pitch),
-                                       pitch=pitch, forward_speed=forward_speed, vertical_speed=vertical_speed))
+    return Run(controller, fall_time + max_stance, stop=stop, seed=seed,
+               initial=InitialState(hip_angles=leg_angle, height=release_height(params, leg_angle, height, pitch),
+                                    pitch=pitch, forward_speed=forward_speed, vertical_speed=vertical_speed))
+
+
+def drop_log(sim: Simulation, controller: Controller, **drop) -> RunLog:
+    """One drop (:func:`drop_run`'s keywords) on ``sim``; a divergence raises."""
+    run = drop_run(sim.params, controller, seed=sim.seed, **drop)
+    return landed(sim.run(run.controller, run.duration, initial=run.initial, stop=run.stop))
+
+
+def landed(log: RunLog) -> RunLog:
+    """A drop's log, which must be complete."""
     if not log.complete:
         raise log.failure
     return log
 
 
+def timed_drop(log: RunLog, height: float, pitch: float) -> Drop:
+    """A drop's stance, timed from the toes' contact."""
+    touchdown, liftoff = crossing_times(log.time, log.toe_clearance())
+    return Drop(height, pitch, touchdown, liftoff)
+
+
 def run_drop(sim: Simulation, controller: Controller, *, height: float, pitch: float,
              leg_angle: float | tuple[float, ...]) -> tuple[Drop, RunLog]:
-    """One drop from rest (see :func:`drop_log`), timed from the toes' contact."""
+    """One drop from rest (see :func:`drop_run`), timed from the toes' contact."""
     log = drop_log(sim, controller, height=height, leg_angle=leg_angle, pitch=pitch)
-    touchdown, liftoff = crossing_times(log.time, log.toe_clearance())
-    return Drop(height, pitch, touchdown, liftoff), log
+    return timed_drop(log, height, pitch), log
 
 
 def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, seed: int = 0,
-              progress: Progress | None = None) -> DropResult:
+              progress: Progress | None = None, workers: int = 1) -> DropResult:
     """Run the drops and compare their stance time with Eq. 20, the damped model (radial legs) and Table 8.
 
     ``settings.controller``: "hold" keeps the hips at ``settings.leg_angle``; "pronk" drops the robot with
     the pronking controller in flight, legs at the Table 7 touchdown angles, so the stance is its
     detected touchdown and two-speed protraction (§4.5)."""
     rng = np.random.default_rng(seed)
-    sim = Simulation(params, settings.model, seed=seed)
     if settings.controller == "pronk":
-        leg_angle = pronk_touchdown_angles(sim.robot)
+        leg_angle = pronk_touchdown_angles(model_kind(settings.model))
 
         def factory() -> Controller:
             return PronkController(params, airborne=True)
@@ -159,14 +172,18 @@ def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, s
 
         def factory() -> Controller:
             return HoldPosture(leg_angle)
-    drops = []
-    for i in range(settings.drops):
+    starts = []
+    for _ in range(settings.drops):
         height = settings.height + rng.uniform(-1, 1) * settings.height_spread
-        pitch = rng.uniform(-1, 1) * settings.pitch_spread
-        drop, _ = run_drop(sim, factory(), height=height, pitch=pitch, leg_angle=leg_angle)
-        drops.append(drop)
+        starts.append((height, rng.uniform(-1, 1) * settings.pitch_spread))
+    drops = []
+    for first in range(0, settings.drops, BATCH):
+        batch = starts[first:first + BATCH]
+        runs = [drop_run(params, factory(), height=h, pitch=p, leg_angle=leg_angle, seed=seed) for h, p in batch]
+        logs = run_batch(params, settings.model, runs, workers=workers)
+        drops.extend(timed_drop(landed(log), h, p) for log, (h, p) in zip(logs, batch))
         if progress is not None:
-            progress(i + 1, settings.drops)
+            progress(len(drops), settings.drops)
     stance_ms = np.array([d.stance_time * 1e3 for d in drops])
     k_total = params.total_stiffness
     radial = params.leg.compliance_angle == 0.0        # the damped spring-mass describes a radial leg only
@@ -220,7 +237,8 @@ class DropResult(Result):
 TABLE8 = {**mean_std(TABLE8_STANCE_MS), "min": min(TABLE8_STANCE_MS), "max": max(TABLE8_STANCE_MS)}
 
 EXPERIMENT = register(Experiment(
-    name="drop-test", help="drop the robot with legs held still and measure the stance time (Table 8)",
+    name="drop-test",
     description="Drop the robot flat from --height with its hips held at --leg-angle and measure the stance time "
                 "from the toes' contact (Table 8). Compares with Eq. 20 and the damped spring-mass model.",
-    settings=DropSettings, run=drop_test, legs="four-bar", out="runs/drop-test", progress="drop"))
+    settings=DropSettings, run=drop_test, legs="four-bar", out="runs/drop-test", progress="drop",
+    batched=True))

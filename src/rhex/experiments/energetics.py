@@ -28,10 +28,11 @@ from rhex.control.tripod import WalkGains
 from rhex.errors import InputError
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import gait_summary
-from rhex.experiments.walking import WalkSettings, walk
+from rhex.experiments.walking import WalkSettings
+from rhex.experiments.walking import walks as walk_runs
 from rhex.params import RobotParams, on_leg_set
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import Simulation
+from rhex.simulation import Run, run_batch
 
 WALK_PERIODS = (0.35, 0.45, 0.6, 0.8)            # s, duty 0.5, sweep 45 deg, offset 0
 PRONK_ANGLE_SHIFTS = (-4.0, -2.0, 0.0, 2.0, 4.0)  # deg added to Table 7's touchdown angles
@@ -62,7 +63,7 @@ class EnergeticsSettings(Settings):
 
 
 def energetics(params: RobotParams, settings: EnergeticsSettings = EnergeticsSettings(), *, seed: int = 0,
-               progress: Progress | None = None) -> Energetics:
+               progress: Progress | None = None, workers: int = 1) -> Energetics:
     """Walking (on ``params`` moved onto the radial legs) and pronking (on ``params``) points: speed, power, ε,
     each measured from ``settings.settle`` to the end of its run (§4.8)."""
     walking = on_leg_set(params, "radial")
@@ -70,22 +71,20 @@ def energetics(params: RobotParams, settings: EnergeticsSettings = EnergeticsSet
     walks = [(f"period {T:g} s, duty 0.5, sweep 45 deg", WalkSettings(T, 0.5, math.radians(45), 0.0, **timing))
              for T in WALK_PERIODS] + [("RHexLib (0.53 s, duty 0.6226, sweep 40 deg)", WalkSettings(**timing))]
     total = len(walks) + len(PRONK_ANGLE_SHIFTS)
-    rows = []
-    for label, walk_settings in walks:
-        rows.append(_row("walk", label, walk(walking, walk_settings, seed=seed).summary))
-        if progress:
-            progress(len(rows), total)
+    rows = [_row("walk", label, summary) for (label, _), (_, summary) in
+            zip(walks, walk_runs(walking, [s for _, s in walks], seed=seed, workers=workers))]
+    if progress:
+        progress(len(rows), total)
     front, back = settings.gait.front, settings.gait.back
-    for shift in PRONK_ANGLE_SHIFTS:
-        controller = PronkController(
-            params, replace(front, touchdown_angle=front.touchdown_angle + math.radians(shift)),
-            replace(back, touchdown_angle=back.touchdown_angle + math.radians(shift)), gains=settings.gains,
-            touchdown=settings.touchdown)
-        log = Simulation(params, "3d", seed=seed).run(controller, settings.duration)
+    runs = [Run(PronkController(params, replace(front, touchdown_angle=front.touchdown_angle + math.radians(shift)),
+                                replace(back, touchdown_angle=back.touchdown_angle + math.radians(shift)),
+                                gains=settings.gains, touchdown=settings.touchdown), settings.duration, seed=seed)
+            for shift in PRONK_ANGLE_SHIFTS]
+    for shift, log in zip(PRONK_ANGLE_SHIFTS, run_batch(params, "3d", runs, workers=workers)):
         label = "Table 7" if shift == 0 else f"Table 7, touchdown angles {shift:+g} deg"
         rows.append(_row("pronk", label, gait_summary(log, start=settings.settle)))
-        if progress:
-            progress(len(rows), total)
+    if progress:
+        progress(len(rows), total)
     return Energetics(rows, params.ground.surface, settings, seed,
                       {"damping_nspm": params.leg.damping, "compliance_angle_deg": math.degrees(params.leg.compliance_angle)})
 
@@ -144,9 +143,10 @@ class Energetics(Result):
 
 
 EXPERIMENT = register(Experiment(
-    name="energetics", help="specific resistance against speed, walking and pronking (Fig. 44)",
+    name="energetics",
     description="Walk (tripod, several periods) and pronk (Table 7 and touchdown-angle variants) in the 3D model on "
                 "the ground.surface floor (default linoleum); table, CSV, JSON and a PNG of specific resistance "
                 "against speed (§4.8, Fig. 44). The pronking points use --legs (default four-bar, RHex's pronking "
                 "legs, ch. 6), the walking points the radial legs; --params and --set apply to both.",
-    settings=EnergeticsSettings, run=energetics, legs="four-bar", out="runs/energetics", progress="gait"))
+    settings=EnergeticsSettings, run=energetics, legs="four-bar", out="runs/energetics", progress="gait",
+    batched=True))

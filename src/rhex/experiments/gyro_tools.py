@@ -267,20 +267,20 @@ class Presets(Result):
 
 EXPERIMENTS = (
     register(Experiment(
-        name="gyro calibrate", help="sweep a simulated gyro on the rotary stage and fit its error polynomials (§3.6)",
+        name="gyro calibrate",
         description="Sweep a simulated unit about each axis on the rotary stage from about -FS to +FS, then run §3.6's "
                     "pipeline (time shift, rapid changes removed, 50 Hz Butterworth, degree-5 fit). Writes the "
                     "calibration JSON (rad/s) and prints the rate error before and after (°/s), as Fig. 34.",
         settings=CalibrateSettings, run=calibrate, robot=False)),
     register(Experiment(
-        name="gyro integrate", help="integrate a gyro log (CSV) to roll, pitch and yaw (§3.4)",
+        name="gyro integrate",
         description="Integrate a gyro log by quaternions (Eq. 17-19) or direction cosines (Eq. 14-16), after the gyro "
                     "interface (§3.5) if a calibration file is given. The log needs time_s and rate_x/y/z columns with "
                     "a unit suffix, _dps (°/s) or _radps (rad/s). Writes time_s, roll/pitch/yaw in degrees (z-y'-x'' "
                     "Euler angles) and the quaternion [x, y, z, w] (scalar last) at each log time.",
         settings=IntegrateSettings, run=integrate, robot=False, seed=False)),
     register(Experiment(
-        name="gyro presets", help="list the Table 4 gyro presets",
+        name="gyro presets",
         description="The gyro presets and their error-model parameters (table in degrees; JSON in SI units).",
         settings=PresetSettings, run=presets, robot=False, seed=False)),
 )

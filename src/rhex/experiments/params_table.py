@@ -46,7 +46,7 @@ class ParamsTable(Result):
 
 
 EXPERIMENT = register(Experiment(
-    name="params show", help="print every parameter with its value, unit, allowed range and source",
+    name="params show",
     description="Print every parameter (after the --legs set and any --params/--set overrides) with unit, allowed "
                 "range and source.",
     settings=ShowSettings, run=params_table, legs="radial", seed=False))

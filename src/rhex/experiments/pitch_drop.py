@@ -37,7 +37,7 @@ stronger, the reverse of §5.5. Plane, middle legs at 15 deg
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,7 +54,8 @@ from rhex.experiments.drop_test import release_height
 from rhex.experiments.gait import crossing_time
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import BodyState, InitialState, RunLog, Simulation
+from rhex.simulation import BodyState, InitialState, Run, RunLog, StopCondition, run_batch
+from rhex.simulation.log_file import file_name, format_setting, log_every_setting, write_log
 from rhex.tables import format_table
 
 METHODS = ("kinematic", "plane")
@@ -93,6 +94,8 @@ class PitchDropSettings(Settings):
                             "test's)", edge="cm", low=0.01, low_open=False, high=1.0)
     timeout: float = setting(0.6, "s", "after release: a robot that has not flown by then is caught anyway (chosen)",
                              high=10.0, cli=False)
+    format: str = format_setting()
+    log_every: int = log_every_setting()
 
     def check(self, name: Namer) -> None:
         for method, fields in METHOD_SETTINGS.items():
@@ -149,25 +152,40 @@ class Trial:
     caught: str               # "apex" (the wrangle caught the first flight) or "timeout" (it never flew)
 
 
-def drop(params: RobotParams, command: float, settings: PitchDropSettings = PitchDropSettings(), *,
-         seed: int = 0) -> Trial:
-    """One drop: ``command`` N*m at the touchdown angle (kinematic), or plane ``command`` rad with the middle
-    leg at the middle angle (plane); ``seed``: the bus-voltage noise."""
+def drops(params: RobotParams, commands: Sequence[float], settings: PitchDropSettings = PitchDropSettings(), *,
+          seed: int = 0, workers: int = 1) -> list[Trial]:
+    """One drop per command (one batch): ``command`` N*m at the touchdown angle (kinematic), or plane ``command``
+    rad with the middle leg at the middle angle (plane); ``seed``: the bus-voltage noise."""
     method, angle = settings.method, settings.angle
-    if method == "kinematic":
-        check_moment(command, angle, params)
-        hips = np.full(3, -angle)
-        controller: Controller = KinematicPitchDrop(params, command, hips[[0, 1, 2, 0, 1, 2]])
-    elif method == "plane":
-        hips = touchdown_plane_angles(angle, command, params)
-        controller = TouchdownPlaneDrop(params, hips[[0, 1, 2, 0, 1, 2]])
-    else:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    sim = Simulation(params, "sagittal", seed=seed)
-    rig = {"landed": False, "bounce": False, "caught": "timeout"}
+    runs, setups = [], []
+    for command in commands:
+        if method == "kinematic":
+            check_moment(command, angle, params)
+            hips = np.full(3, -angle)
+            controller: Controller = KinematicPitchDrop(params, command, hips[[0, 1, 2, 0, 1, 2]])
+        elif method == "plane":
+            hips = touchdown_plane_angles(angle, command, params)
+            controller = TouchdownPlaneDrop(params, hips[[0, 1, 2, 0, 1, 2]])
+        else:
+            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        rig = {"landed": False, "bounce": False, "caught": "timeout"}
+        fall = math.sqrt(2 * settings.height / params.sim.gravity)
+        runs.append(Run(controller, fall + settings.timeout, stop=_wrangle(rig), seed=seed,
+                        initial=InitialState(hip_angles=tuple(hips),
+                                             height=release_height(params, hips, settings.height))))
+        setups.append((command, hips, rig))
+    trials = []
+    for (command, hips, rig), run, log in zip(setups, runs, run_batch(params, "sagittal", runs, workers=workers)):
+        if not log.complete:
+            raise log.failure
+        touchdown, liftoff = _events(log, flew=rig["caught"] == "apex")
+        trials.append(Trial(method, command, hips, log, run.controller, touchdown, liftoff, str(rig["caught"])))
+    return trials
 
+
+def _wrangle(rig: dict) -> StopCondition:
+    """Catch the robot at the apex of its first bounce (true contact: the rig's view, not the robot's)."""
     def wrangle(body: BodyState, t: float) -> bool:
-        """Catch the robot at the apex of its first bounce (true contact: the rig's view, not the robot's)."""
         touching = bool(np.any(body.toe_clearance <= 0.0))
         if touching:
             rig["landed"], rig["bounce"] = True, False
@@ -177,14 +195,7 @@ def drop(params: RobotParams, command: float, settings: PitchDropSettings = Pitc
             rig["caught"] = "apex"
             return True
         return False
-
-    fall = math.sqrt(2 * settings.height / params.sim.gravity)
-    log = sim.run(controller, fall + settings.timeout, stop=wrangle,
-                  initial=InitialState(hip_angles=tuple(hips), height=release_height(params, hips, settings.height)))
-    if not log.complete:
-        raise log.failure
-    touchdown, liftoff = _events(log, flew=rig["caught"] == "apex")
-    return Trial(method, command, hips, log, controller, touchdown, liftoff, str(rig["caught"]))
+    return wrangle
 
 
 def _events(log: RunLog, *, flew: bool) -> tuple[float, float | None]:
@@ -250,15 +261,13 @@ def _share(steps: np.ndarray, total: int) -> float:
 
 
 def pitch_drop(params: RobotParams, settings: PitchDropSettings = PitchDropSettings(), *, seed: int = 0,
-               progress: Progress | None = None) -> PitchDropResult:
+               progress: Progress | None = None, workers: int = 1) -> PitchDropResult:
     """Every command's drop, its row, and the §5.5 comparison (each command checked against the robot first,
     :meth:`PitchDropSettings.check_robot`)."""
     commands = settings.commands
-    trials = []
-    for i, command in enumerate(commands):
-        trials.append(drop(params, command, settings, seed=seed))
-        if progress is not None:
-            progress(i + 1, len(commands))
+    trials = drops(params, commands, settings, seed=seed, workers=workers)
+    if progress is not None:
+        progress(len(commands), len(commands))
     rows = [summarise(tr) for tr in trials]
     return PitchDropResult(settings, seed, trials, rows, findings(settings.method, rows),
                            StanceGeometry.of(params).reaction)
@@ -331,13 +340,15 @@ class PitchDropResult(Result):
         return "\n".join(lines)
 
     def write(self, out: Path | None) -> list[Path]:
-        """The table and JSON, and every trial's log as ``timeseries_<label>.csv``."""
+        """The table and JSON, and every trial's log as ``timeseries_<label>.parquet`` (or ``.csv``: the settings'
+        ``format``; every ``log_every``-th row)."""
         written = super().write(out)
         if out is None:
             return written
         for trial in self.trials:
-            trial.log.write_csv(out / f"timeseries_{label(trial)}.csv")
-            written.append(out / f"timeseries_{label(trial)}.csv")
+            path = out / file_name(f"timeseries_{label(trial)}", self.settings.format)
+            write_log(path, trial.log, log_every=self.settings.log_every)
+            written.append(path)
         return written
 
     def figures(self, out: Path | None) -> list[Path]:
@@ -396,7 +407,7 @@ def label(trial: Trial) -> str:
 
 
 EXPERIMENT = register(Experiment(
-    name="pitch-drop", help="drop the robot level and control its pitch in stance (§5.4, Fig. 52-58)",
+    name="pitch-drop",
     description="The pitch-control drop tests of §5.4: release the sagittal robot level from --height, control its "
                 "pitch in stance (kinematic: a commanded pitch moment through Eq. 32; plane: the toes on a touchdown "
                 "plane, Eq. 34) and catch it at the apex of its first bounce. Per command: pitch and pitch rate at "
@@ -404,4 +415,5 @@ EXPERIMENT = register(Experiment(
                 "+y, positive nose down (the thesis's are nose up, so its +100 N*m is -100 here); planes positive = "
                 "front toes lower; angles in degrees, toes ahead of the hips positive.",
     settings=PitchDropSettings, run=pitch_drop, out="runs/pitch-drop", progress="drop",
-    epilog="exit status 1: a drop's simulation stopped early (diverged); no drop's files are written"))
+    epilog="exit status 1: a drop's simulation stopped early (diverged); no drop's files are written",
+    batched=True))

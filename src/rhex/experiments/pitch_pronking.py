@@ -36,7 +36,7 @@ every method). As in §5.5, neither method makes the open-loop pronk better.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,13 +49,13 @@ from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import intervals
-from rhex.experiments.speed_trials import TABLE6, TimedRun, TrialSettings, timed_run
+from rhex.experiments.speed_trials import TABLE6, TimedRun, TrialSettings, timed_runs
 from rhex.experiments.statistics import mean_std
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
 from rhex.sensing.gyro import gyro_preset
 from rhex.settings import Namer, setting
-from rhex.simulation import RunLog
+from rhex.simulation import BATCH, RunLog
 from rhex.tables import format_table, write_csv
 
 GYRO = "vg941-3d"
@@ -113,14 +113,16 @@ def factory(settings: PitchPronkSettings, method: str, feedback: PitchGains | No
     return lambda params, start: settings.controller(params, method, feedback, start)
 
 
-def timed_trial(params: RobotParams, index: int, settings: PitchPronkSettings, make: ControllerFactory, *,
-                seed: int = 0) -> TimedRun:
-    """:func:`rhex.experiments.speed_trials.timed_run` with the controller from ``make(params, start)``
-    and the gyro fitted, its row diagnosed over the timed 2 m (or the whole run after the start)."""
-    run = timed_run(params, index, settings, make, seed=seed, kind=settings.model, gyro=gyro_preset(GYRO))
-    window = run.window or (int(run.row["start_s"] / run.log.period), run.log.n)
-    run.row.update(diagnose(run.log, run.controller, window))
-    return run
+def timed_trials(params: RobotParams, indices: Sequence[int], settings: PitchPronkSettings, make: ControllerFactory,
+                 *, seed: int = 0, workers: int = 1) -> list[TimedRun]:
+    """:func:`rhex.experiments.speed_trials.timed_runs` with the controller from ``make(params, start)``
+    and the gyro fitted, each row diagnosed over the timed 2 m (or the whole run after the start)."""
+    runs = timed_runs(params, indices, settings, make, seed=seed, kind=settings.model, gyro=gyro_preset(GYRO),
+                      workers=workers)
+    for run in runs:
+        window = run.window or (int(run.row["start_s"] / run.log.period), run.log.n)
+        run.row.update(diagnose(run.log, run.controller, window))
+    return runs
 
 
 def diagnose(log: RunLog, controller: PitchControlledPronk, window: tuple[int, int]) -> dict:
@@ -171,20 +173,23 @@ def _slip(values: np.ndarray) -> float:
 
 
 def pitch_pronking(params: RobotParams, settings: PitchPronkSettings = PitchPronkSettings(), *, seed: int = 0,
-                   progress: Progress | None = None) -> PitchPronking:
-    """Every method's trials (the same seeded runs) and summary, and run 1's log and controller per method."""
+                   progress: Progress | None = None, workers: int = 1) -> PitchPronking:
+    """Every method's trials (the same seeded runs, as batches on ``workers`` threads) and summary, and run 1's
+    log and controller per method."""
     settings.validate()
     feedback = PitchGains.of(params).scaled(settings.gain_scale)
     trials, summaries, examples = [], [], {}
     total = settings.runs * len(settings.methods)
     for method in settings.methods:
         rows, kinds = [], []
-        for i in range(settings.runs):
-            run = timed_trial(params, i, settings, factory(settings, method, feedback), seed=seed)
-            rows.append({"method": method, **run.row})
-            kinds.append(run.failure_kind)
-            if i == 0:
-                examples[method] = (run.log, run.controller)
+        for first in range(0, settings.runs, BATCH):
+            batch = range(first, min(first + BATCH, settings.runs))
+            for i, run in zip(batch, timed_trials(params, batch, settings, factory(settings, method, feedback),
+                                                  seed=seed, workers=workers)):
+                rows.append({"method": method, **run.row})
+                kinds.append(run.failure_kind)
+                if i == 0:
+                    examples[method] = (run.log, run.controller)
             if progress is not None:
                 progress(len(trials) + len(rows), total)
         trials.extend(rows)
@@ -303,11 +308,12 @@ def findings(summaries: list[dict]) -> dict:
 
 
 EXPERIMENT = register(Experiment(
-    name="pitch-pronk", help="speed trials with pitch feedback in the pronk: none, kinematic, plane (§5.5)",
+    name="pitch-pronk",
     description="The Table 6 speed trials with the VG941-3D gyro fitted and pitch feedback on its estimate (bias "
                 "averaged over a still second before the start, §3.3): none, kinematic pitch control in stance "
                 "(Eq. 32, N = -(kp pitch + kd rate)) or touchdown-plane control in flight (Eq. 34, plane = k pitch). "
                 "Per method: successes, speed, power, specific resistance, pitch range, toe slip (skidding) and hip "
                 "reversals in stance, against §5.5. Signs: pitch and N positive nose down (the thesis's are nose "
                 "up); plane positive = front toes lower.",
-    settings=PitchPronkSettings, run=pitch_pronking, legs="four-bar", out="runs/pitch-pronk", progress="run"))
+    settings=PitchPronkSettings, run=pitch_pronking, legs="four-bar", out="runs/pitch-pronk", progress="run",
+    batched=True))

@@ -6,8 +6,9 @@ reported on its own with its toe stubs, falls and missed touchdowns, and ``failu
 the steady gait only. Besides speed, power, specific resistance (§4.8) and stance and flight times
 (Table 6), the summary holds the touchdown detection's performance against true contact (§4.5,
 :mod:`rhex.experiments.touchdown_eval`) and each stance's energy balance
-(:mod:`rhex.experiments.stance_energy`). Files: the log (``timeseries.csv``), ``run.json`` (what ran and
-the summary) and the figures of Fig. 40, 41, 42/45 and 46.
+(:mod:`rhex.experiments.stance_energy`). Files: the log (``timeseries.parquet``, or ``timeseries.csv`` with
+``format="csv"``; every ``log_every``-th row), ``run.json`` (what ran, the log file and the summary) and the
+figures of Fig. 40, 41, 42/45 and 46.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import Simulation
+from rhex.simulation.log_file import format_setting, log_every_setting
 from rhex.tables import format_table
 
 SETTLE_S = 2.5   # s: the longest start-up (gait.StartUp; chosen: a dozen hops; they settle 1.2-2.0 s after the start)
@@ -45,6 +47,8 @@ class PronkSettings(Settings):
     gains: ServoGains = setting(doc="the servo gains per phase (§4.5)", default_factory=ServoGains, cli=False)
     touchdown: TouchdownSettings = setting(doc="the current-based touchdown detector (§4.5, Fig. 36)",
                                            default_factory=TouchdownSettings, cli=False)
+    format: str = format_setting()
+    log_every: int = log_every_setting()
 
     def check(self, name: Namer) -> None:
         if self.stop is not None and not self.start < self.stop <= self.duration:
@@ -136,7 +140,7 @@ class PronkRun(SimulationRun):
         lines.append(f"failure: {s['failure'] or 'none'} ({stubs} toe stub{'' if stubs == 1 else 's'} after the start-up)")
         if s["hops"] == 0 and s["failure"] != s["note"]:
             lines.append(s["note"])
-        lines.append(f"wrote {self.folder}/timeseries.csv, run.json and 4 figures")
+        lines.append(f"wrote {self.log_file}, run.json and 4 figures")
         return "\n".join(lines)
 
     def status(self) -> tuple[int, str | None]:
@@ -169,9 +173,10 @@ def _startup_line(startup: dict) -> str:
 
 
 EXPERIMENT = register(Experiment(
-    name="pronk", help="pronk with the Table 7 gait; print speed, power, specific resistance and stance time",
+    name="pronk",
     description="Start standing, pronk (open-loop controller of §4.5, Table 7 gait) and optionally stop back to\n"
-                "standing; write timeseries.csv, run.json and the figures of Fig. 40, 41, 42/45 and 46.\n\n"
+                "standing; write the log (timeseries.parquet, or timeseries.csv with --format csv), run.json\n"
+                "and the figures of Fig. 40, 41, 42/45 and 46.\n\n"
                 f"The summary is of the steady gait. The start-up, from --start until the hops settle ({SETTLE_HOPS}\n"
                 f"clean hops in a row: spring-mass stances, no toe stub, no fall; at most {SETTLE_S:g} s), is\n"
                 "reported on its own with its toe stubs, falls and missed touchdowns; the failure line names\n"

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,12 +36,12 @@ import numpy as np
 from rhex.control.pronk import PronkController
 from rhex.errors import ExperimentFailed
 from rhex.experiments.contract import Experiment, Progress, Result, register
-from rhex.experiments.drop_test import drop_log, pronk_touchdown_angles
+from rhex.experiments.drop_test import drop_run, landed, pronk_touchdown_angles
 from rhex.experiments.gait import MIN_FLIGHT, merge_gaps
-from rhex.model import MODEL_KINDS, slip
+from rhex.model import MODEL_KINDS, model_kind, slip
 from rhex.params import TABLE9_LEG_DAMPING, LegParams, RobotParams
 from rhex.settings import Settings, setting
-from rhex.simulation import Simulation
+from rhex.simulation import RunLog, run_batch
 
 RELEASE_CLEARANCE = 0.002   # m: toes this far above the floor at release (chosen: lands within 2 ms)
 MAX_STANCE = 0.5            # s: a stance this long is no hop (the robot has stalled or is shuffling); the run ends
@@ -97,19 +98,23 @@ def stance_outcome(vx: np.ndarray, vz: np.ndarray, body_clearance: np.ndarray, s
     return (SKIDS_TO_A_STOP if vx[a] > STOPPED_SPEED >= vx[n - 1] else FALLS_BACK), n
 
 
-def one_stance(params: RobotParams, *, forward_speed: float, vertical_speed: float, kind: str = "sagittal",
-               seed: int = 0) -> dict:
-    """Land level at (``forward_speed``, ``vertical_speed``) m/s under the pronking controller; return
-    the measured touchdown state, the stance's ``outcome`` (:data:`OUTCOMES`), the liftoff state (SI; None
-    unless the outcome is ``liftoff``) and the stance time (s, touchdown to the toes leaving; None unless
-    they left: ``liftoff`` or ``leaves moving down``)."""
+def stances(params: RobotParams, forward_speeds: Sequence[float], *, vertical_speed: float, kind: str = "sagittal",
+             seed: int = 0, workers: int = 1) -> list[dict]:
+    """Land level at each of ``forward_speeds`` with ``vertical_speed`` m/s under the pronking controller (one
+    batch); per landing, the measured touchdown state, the stance's ``outcome`` (:data:`OUTCOMES`), the liftoff
+    state (SI; None unless the outcome is ``liftoff``) and the stance time (s, touchdown to the toes leaving;
+    None unless they left: ``liftoff`` or ``leaves moving down``)."""
     if not vertical_speed < 0:
         raise ValueError(f"vertical_speed must be negative (landing), got {vertical_speed}")
-    sim = Simulation(params, kind, seed=seed)
     release_speed = -math.sqrt(max(vertical_speed ** 2 - 2 * params.sim.gravity * RELEASE_CLEARANCE, 0.0))
-    log = drop_log(sim, PronkController(params, airborne=True), height=RELEASE_CLEARANCE,
-                   leg_angle=pronk_touchdown_angles(sim.robot), forward_speed=forward_speed,
-                   vertical_speed=release_speed, linger=MIN_FLIGHT, max_stance=MAX_STANCE)
+    runs = [drop_run(params, PronkController(params, airborne=True), height=RELEASE_CLEARANCE,
+                     leg_angle=pronk_touchdown_angles(model_kind(kind)), forward_speed=forward_speed,
+                     vertical_speed=release_speed, linger=MIN_FLIGHT, max_stance=MAX_STANCE, seed=seed)
+            for forward_speed in forward_speeds]
+    return [_stance(landed(log)) for log in run_batch(params, kind, runs, workers=workers)]
+
+
+def _stance(log: RunLog) -> dict:
     stances = merge_gaps(log.contact().any(axis=1), int(round(MIN_FLIGHT / log.period)))
     if not stances:
         raise ExperimentFailed("return map: the robot never touched the floor")
@@ -157,7 +162,7 @@ class ReturnMapSettings(Settings):
 
 
 def return_map(params: RobotParams, settings: ReturnMapSettings = ReturnMapSettings(), *, seed: int = 0,
-               progress: Progress | None = None) -> ReturnMap:
+               progress: Progress | None = None, workers: int = 1) -> ReturnMap:
     """One stance per forward speed, spring tilt and leg damping (:meth:`ReturnMapSettings.grid`). Each row
     gives the stance's ``outcome`` and compares the measured vertical restitution with the passive radial
     spring-mass rebound at the same damping and touchdown speed; a stance that does not lift off (any outcome
@@ -165,14 +170,20 @@ def return_map(params: RobotParams, settings: ReturnMapSettings = ReturnMapSetti
     floor (``leaves moving down``)."""
     speeds, tilts, dampings = settings.grid(params)
     total = len(speeds) * len(tilts) * len(dampings)
+    legs, landings = {}, {}              # per leg (tilt, damping): its parameters, and its landings at every speed
+    for tilt in tilts:
+        for c in dampings:
+            p = legs[tilt, c] = params.with_overrides({"leg.damping": float(c), "leg.compliance_angle": float(tilt)})
+            landings[tilt, c] = stances(p, [float(v) for v in speeds], vertical_speed=settings.vertical_speed,
+                                        kind=settings.model, seed=seed, workers=workers)
+            if progress is not None:
+                progress(len(landings) * len(speeds), total)
     rows = []
-    for v in speeds:
+    for i, v in enumerate(speeds):
         for tilt in tilts:
             for c in dampings:
-                p = params.with_overrides({"leg.damping": float(c), "leg.compliance_angle": float(tilt)})
+                p, s = legs[tilt, c], landings[tilt, c][i]
                 m, k = p.sprung_mass, p.total_stiffness
-                s = one_stance(p, forward_speed=float(v), vertical_speed=settings.vertical_speed, kind=settings.model,
-                               seed=seed)
                 td, lo = s["touchdown"], s["liftoff"]
                 v_td = td["vertical_speed_mps"]
                 _, v_passive = slip.rebound(m, k, 6 * c, p.sim.gravity, -v_td)
@@ -190,8 +201,6 @@ def return_map(params: RobotParams, settings: ReturnMapSettings = ReturnMapSetti
                     "restitution": None if lo is None else lo["vertical_speed_mps"] / -v_td,
                     "passive_restitution": v_passive / -v_td,
                 })
-                if progress is not None:
-                    progress(len(rows), total)
     return ReturnMap(rows, [float(v) for v in speeds], [math.degrees(t) for t in tilts], settings.vertical_speed,
                      settings.model, params.leg.stiffness)
 
@@ -247,8 +256,7 @@ class ReturnMap(Result):
 
 
 EXPERIMENT = register(Experiment(
-    name="return-map", help="one pronking stance from a chosen touchdown per leg damping and spring tilt: "
-                            "liftoff state and vertical restitution",
+    name="return-map",
     description="Land the robot level at --forward-speed and --vertical-speed with its legs at the Table 7 "
                 "touchdown angles under the pronking controller and run one stance, once per --damping value "
                 "(N*s/m per leg; default: Table 9's 16.28 read per leg, per leg pair and for the six legs "
@@ -259,4 +267,5 @@ EXPERIMENT = register(Experiment(
                 "outcome is 'liftoff' or names how the hop died instead ("
                 + "; ".join(f"'{o}'" for o in OUTCOMES if o != LIFTOFF)
                 + "); only a liftoff has liftoff speeds and a restitution.",
-    settings=ReturnMapSettings, run=return_map, legs="four-bar", out="runs/return-map", progress="stance"))
+    settings=ReturnMapSettings, run=return_map, legs="four-bar", out="runs/return-map", progress="stance",
+    batched=True))

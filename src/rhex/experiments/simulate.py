@@ -1,8 +1,9 @@
 """One run of a controller on the sagittal (§4.9) or 3D model: its log, record, figures of merit and figures.
 
 The stand controller holds every hip at one angle through the PD servo (§4.4); the run's log is
-written as ``timeseries.csv``, its record (parameters, seed, versions, git revision, summary) as
-``run.json``, and its body motion, leg angles and electrical power as figures.
+written as ``timeseries.parquet`` (or ``timeseries.csv``: the settings' ``format``; every ``log_every``-th
+row), its record (parameters, seed, versions, git revision, the log file, summary) as ``run.json``, and its
+body motion, leg angles and electrical power as figures.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
 from rhex.settings import Settings, setting
 from rhex.simulation import Simulation
+from rhex.simulation.log_file import file_name, format_setting, log_every_setting
 
 CONTROLLERS = {"stand": "hold every hip at --leg-angle (PD servo)"}
 
@@ -32,6 +34,8 @@ class SimulateSettings(Settings):
     duration: float = setting(5.0, "s", "simulated time", high=3600.0, metavar="S")
     leg_angle: float = setting(0.0, "rad", "stand: hip angle to hold, from straight down", edge="deg",
                                low=-math.radians(60), low_open=False, high=math.radians(60))
+    format: str = format_setting()
+    log_every: int = log_every_setting()
 
 
 @dataclass
@@ -62,7 +66,8 @@ class SimulateResult(SimulationRun):
     def status(self) -> tuple[int, str | None]:
         if self.log.complete:
             return 0, None
-        return 1, f"{self.log.failure}; the partial log (timeseries.csv, run.json) is marked incomplete"
+        log = file_name("timeseries", self.settings.format)
+        return 1, f"{self.log.failure}; the partial log ({log}, run.json) is marked incomplete"
 
 
 def simulate(params: RobotParams, settings: SimulateSettings = SimulateSettings(), *, seed: int = 0,
@@ -76,8 +81,9 @@ def simulate(params: RobotParams, settings: SimulateSettings = SimulateSettings(
 
 
 EXPERIMENT = register(Experiment(
-    name="simulate", help="run a controller and write timeseries.csv, run.json and figures",
-    description="Run a controller on the RHex model at 1 kHz and write timeseries.csv, run.json (parameters, seed, "
-                "versions, git revision, summary) and PNG figures to --out.",
+    name="simulate",
+    description="Run a controller on the RHex model at 1 kHz and write its log (timeseries.parquet, or "
+                "timeseries.csv with --format csv), run.json (parameters, seed, versions, git revision, the log "
+                "file, summary) and PNG figures to --out.",
     settings=SimulateSettings, run=simulate, out="runs/simulate", progress="s", partial_log=True,
     epilog="exit status 1: the simulation stopped early (diverged); its partial log is kept, marked incomplete"))

@@ -89,7 +89,7 @@ def slip_predictions(params: RobotParams, settings: SlipSettings = SlipSettings(
 
 
 EXPERIMENT = register(Experiment(
-    name="slip", help="SLIP-model predictions: stance and flight time, touchdown angle, top speed (Eq. 20-23)",
+    name="slip",
     description="Predictions of the spring-loaded inverted pendulum model of §4.1-4.2 for the robot's parameters: "
                 "stance time (Eq. 20), touchdown angle for a symmetric stance (Eq. 21), top speed for the largest "
                 "usable touchdown angle (Eq. 22) and flight time (Eq. 23).",

@@ -17,7 +17,7 @@ kept as data, for :mod:`rhex.experiments.surfaces` to group runs by.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,10 +31,11 @@ from rhex.experiments.gait import (FLIP_WHY, STRIKE_WHY, STUB_WHY, Hops, crossin
                                    specific_resistance, toe_stubs)
 from rhex.experiments.statistics import mean_std
 from rhex.model import MODEL_KINDS, slip
+from rhex.model.kinds import model_kind
 from rhex.params import RobotParams
 from rhex.sensing.gyro import GyroSpec
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import BodyState, InitialState, RunLog, Simulation
+from rhex.simulation import BATCH, BodyState, InitialState, Run, RunLog, run_batch
 from rhex.tables import format_table
 
 TABLE6 = {"speed_mps": 0.97, "power_w": 140.0, "specific_resistance": 1.85, "runs": 25, "successes": 20}  # §4.6
@@ -107,23 +108,34 @@ class TimedRun:
                            # stall), "" for a success
 
 
-def timed_run(params: RobotParams, index: int, settings: TrialSettings,
-              make_controller: Callable[[RobotParams, float], Controller], *, seed: int = 0,
-              kind: str = "sagittal", gyro: GyroSpec | None = None) -> TimedRun:
-    """Run ``index`` of the trials seeded by ``seed``, of the controller ``make_controller(params, start_time)``
-    (module docstring)."""
-    rng = np.random.default_rng([seed, index])
-    sim = Simulation(params, kind, seed=seed * 1000 + index, gyro=gyro)
-    n_legs = sim.robot.n_legs
-    start = settings.start_delay + rng.uniform(-1, 1) * settings.start_spread
-    initial = InitialState(hip_angles=tuple(rng.uniform(-1, 1, n_legs) * settings.leg_spread),
-                           pitch=float(rng.uniform(-1, 1) * settings.pitch_spread))
+def timed_runs(params: RobotParams, indices: Sequence[int], settings: TrialSettings,
+               make_controller: Callable[[RobotParams, float], Controller], *, seed: int = 0,
+               kind: str = "sagittal", gyro: GyroSpec | None = None, workers: int = 1) -> list[TimedRun]:
+    """Runs ``indices`` of the trials seeded by ``seed``, of the controller ``make_controller(params, start_time)``
+    (module docstring), simulated as one batch on ``workers`` threads."""
+    runs, starts = [], []
     finish = settings.run_up + settings.distance
+
     def past_finish(body: BodyState, t: float) -> bool:
         return body.x > finish + 0.05
 
-    controller = make_controller(params, start)
-    log = sim.run(controller, settings.timeout, initial=initial, stop=past_finish)
+    for index in indices:
+        rng = np.random.default_rng([seed, index])
+        start = settings.start_delay + rng.uniform(-1, 1) * settings.start_spread
+        initial = InitialState(hip_angles=tuple(rng.uniform(-1, 1, model_kind(kind).n_legs) * settings.leg_spread),
+                               pitch=float(rng.uniform(-1, 1) * settings.pitch_spread))
+        runs.append(Run(make_controller(params, start), settings.timeout, initial, past_finish,
+                        seed=seed * 1000 + index, gyro=gyro))
+        starts.append(start)
+    logs = run_batch(params, kind, runs, workers=workers)
+    return [_timed(params, index, settings, start, log, run.controller)
+            for index, start, log, run in zip(indices, starts, logs, runs)]
+
+
+def _timed(params: RobotParams, index: int, settings: TrialSettings, start: float, log: RunLog,
+           controller: Controller) -> TimedRun:
+    """A run's Table 6 row from its log."""
+    finish = settings.run_up + settings.distance
     x = log.body_pose()["x_m"]
     t1 = line_crossing(log.time, x, settings.run_up)
     t2 = line_crossing(log.time, x, finish)
@@ -167,16 +179,18 @@ def timed_run(params: RobotParams, index: int, settings: TrialSettings,
 
 
 def speed_trials(params: RobotParams, settings: SpeedTrialSettings = SpeedTrialSettings(), *, seed: int = 0,
-                 progress: Progress | None = None) -> SpeedTrials:
-    """All runs of the pronking controller, the statistics over the successful ones, and the SLIP model's
-    predictions beside them."""
+                 progress: Progress | None = None, workers: int = 1) -> SpeedTrials:
+    """All runs of the pronking controller (in batches of ``BATCH`` robots on ``workers`` threads), the
+    statistics over the successful ones, and the SLIP model's predictions beside them."""
     rows, kinds = [], []
-    for i in range(settings.runs):
-        run = timed_run(params, i, settings, settings.controller, seed=seed, kind=settings.model)
-        rows.append(run.row)
-        kinds.append(run.failure_kind)
+    for first in range(0, settings.runs, BATCH):
+        batch = range(first, min(first + BATCH, settings.runs))
+        for run in timed_runs(params, batch, settings, settings.controller, seed=seed, kind=settings.model,
+                              workers=workers):
+            rows.append(run.row)
+            kinds.append(run.failure_kind)
         if progress is not None:
-            progress(i + 1, settings.runs)
+            progress(batch[-1] + 1, settings.runs)
     statistics = trial_statistics(rows)
     return SpeedTrials(rows, kinds, statistics, slip_comparison(params, statistics, settings.gait.front), settings,
                        seed)
@@ -274,8 +288,9 @@ def slip_comparison(params: RobotParams, statistics: dict, front: GaitParams) ->
 
 
 EXPERIMENT = register(Experiment(
-    name="speed-trials", help="time pronking runs across two lines 2 m apart (Table 6)",
+    name="speed-trials",
     description="Pronking runs across two lines 2 m apart (§4.6, Table 6), with small seeded variations of the "
                 "initial state; per run: elapsed time, mean speed, mean electrical power, specific resistance; "
                 "statistics over the successful runs and the SLIP model's predictions beside them.",
-    settings=SpeedTrialSettings, run=speed_trials, legs="four-bar", out="runs/speed-trials", progress="run"))
+    settings=SpeedTrialSettings, run=speed_trials, legs="four-bar", out="runs/speed-trials", progress="run",
+    batched=True))

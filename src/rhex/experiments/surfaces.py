@@ -29,14 +29,16 @@ class SurfaceSettings(SpeedTrialSettings):
 
 
 def surfaces(params: RobotParams, settings: SurfaceSettings = SurfaceSettings(), *, seed: int = 0,
-             progress: Progress | None = None) -> Surfaces:
-    """The speed trials on every floor preset, each with the same seed."""
+             progress: Progress | None = None, workers: int = 1) -> Surfaces:
+    """The speed trials on every floor preset, each with the same seed (each floor's runs as batches on
+    ``workers`` threads)."""
     total = settings.runs * len(SURFACES)
     trials = {}
     for k, name in enumerate(SURFACES):
         done = k * settings.runs
         trials[name] = speed_trials(params.with_overrides({"ground.surface": name}), settings, seed=seed,
-                                    progress=None if progress is None else lambda i, _, done=done: progress(done + i, total))
+                                    progress=None if progress is None else lambda i, _, done=done: progress(done + i, total),
+                                    workers=workers)
     return Surfaces(trials, settings, seed)
 
 
@@ -77,7 +79,8 @@ class Surfaces(Result):
 
 
 EXPERIMENT = register(Experiment(
-    name="surfaces", help="the same pronking gait on linoleum, tile, carpet and snow (§4.7)",
+    name="surfaces",
     description="Speed trials of the Table 7 gait on each floor preset (§4.7): success rate, speed and ground "
                 "clearance per surface.",
-    settings=SurfaceSettings, run=surfaces, legs="four-bar", out="runs/surfaces", progress="run"))
+    settings=SurfaceSettings, run=surfaces, legs="four-bar", out="runs/surfaces", progress="run",
+    batched=True))

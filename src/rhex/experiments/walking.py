@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,7 +49,8 @@ from rhex.experiments.contract import Experiment, Progress, Result, SimulationRu
 from rhex.experiments.gait import describe_failure, failure, merge_gaps, specific_resistance, value_range
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import RunLog, Simulation
+from rhex.simulation import BATCH, Run, RunLog, run_batch
+from rhex.simulation.log_file import format_setting, log_every_setting
 from rhex.tables import format_table
 
 THESIS_SPEED_MPS = 0.7            # §1.4: "maximum walking speed of approximately 0.7 m/s"
@@ -78,6 +80,8 @@ class WalkSettings(TripodGait):
     settle: float = setting(SETTLE_S, "s", "measure from this long after the clock starts", low=0.0, low_open=False,
                             cli=False)
     gains: WalkGains = setting(doc="the hips' PD gains (chosen)", default_factory=WalkGains, cli=False)
+    format: str = format_setting()
+    log_every: int = log_every_setting()
 
     @property
     def gait(self) -> TripodGait:
@@ -107,17 +111,25 @@ class WalkSettings(TripodGait):
 def walk(params: RobotParams, settings: WalkSettings = WalkSettings(), *, seed: int = 0,
          progress: Progress | None = None) -> WalkRun:
     """One tripod walk in the 3D model (module docstring): its log and summary."""
-    controller = TripodWalk(params, settings.gait, gains=settings.gains, start_time=settings.start,
-                            stop_time=settings.stop)
-    log = Simulation(params, "3d", seed=seed).run(
-        controller, settings.duration, progress=None if progress is None else lambda t: progress(t, settings.duration))
-    return WalkRun(log, walk_summary(log, controller, settings), settings, params, seed)
+    (log, summary), = walks(params, [settings], seed=seed,
+                            progress=None if progress is None else lambda t: progress(t, settings.duration))
+    return WalkRun(log, summary, settings, params, seed)
+
+
+def walks(params: RobotParams, settings: Sequence[WalkSettings], *, seed: int = 0, workers: int = 1,
+          progress: Callable[[float], None] | None = None) -> list[tuple[RunLog, dict]]:
+    """Tripod walks in the 3D model, one per settings, simulated as one batch: each one's log and summary."""
+    runs = [Run(TripodWalk(params, s.gait, gains=s.gains, start_time=s.start, stop_time=s.stop), s.duration,
+                seed=seed) for s in settings]
+    logs = run_batch(params, "3d", runs, workers=workers, progress=progress)
+    return [(log, walk_summary(log, run.controller, s)) for log, run, s in zip(logs, runs, settings)]
 
 
 @dataclass
 class WalkRun(SimulationRun):
-    """A walk: its log and the summary of :func:`walk_summary` (the JSON); files: ``timeseries.csv``,
-    ``run.json`` (what ran and the summary) and five figures of the legs and the body."""
+    """A walk: its log and the summary of :func:`walk_summary` (the JSON); files: the log
+    (``timeseries.parquet`` or ``timeseries.csv``), ``run.json`` (what ran, the log file and the summary) and
+    five figures of the legs and the body."""
 
     settings: WalkSettings
     experiment = "walk"
@@ -162,7 +174,7 @@ class WalkRun(SimulationRun):
         title = (f"rhex walk: 3d model, {s.get('window_s', 0.0):.2f} s ({s.get('cycles', 0)} cycles) after "
                  f"{self.settings.settle:g} s of walking")
         return "\n".join([format_table(self.rows(), ["quantity", "value", "unit"], title=title),
-                          f"wrote {self.folder}/timeseries.csv, run.json and 5 figures"])
+                          f"wrote {self.log_file}, run.json and 5 figures"])
 
     def status(self) -> tuple[int, str | None]:
         if not self.log.complete:
@@ -402,13 +414,21 @@ def gait_refusal(gait: TripodGait, max_hip_speed: float) -> str | None:
 
 
 def walk_sweep(params: RobotParams, settings: WalkSweepSettings = WalkSweepSettings(), *, seed: int = 0,
-               progress: Progress | None = None) -> WalkSweep:
+               progress: Progress | None = None, workers: int = 1) -> WalkSweep:
     """Walk every (period, sweep) pair of the grid; a pair the hips cannot turn at their rated speed is listed
     as infeasible with the reason (InputError if no pair is feasible). Returns the rows and the fastest
     statically stable walk beside §1.4's prediction."""
     p = params
     gaits = settings.gaits()
     refusals = [gait_refusal(gait, p.motor.max_hip_speed) for gait in gaits]
+    feasible = [WalkSettings(gait.period, gait.duty, gait.sweep, gait.offset, duration=settings.duration,
+                             gains=settings.gains) for gait, why in zip(gaits, refusals) if why is None]
+    summaries = []
+    for first in range(0, len(feasible), BATCH):
+        summaries.extend(summary for _, summary in walks(p, feasible[first:first + BATCH], seed=seed, workers=workers))
+        if progress is not None:
+            progress(len(summaries), len(feasible))
+    summaries.reverse()
     rows = []
     for gait, why in zip(gaits, refusals):
         row = {"period_s": gait.period, "sweep_deg": round(math.degrees(gait.sweep), 9), "duty": gait.duty,
@@ -418,8 +438,7 @@ def walk_sweep(params: RobotParams, settings: WalkSweepSettings = WalkSweepSetti
             row.update({"feasible": False, "note": f"recirculation {gait.recirculation_speed:.3g} rad/s above the rated "
                                                    f"{p.motor.max_hip_speed:g} rad/s" if beyond else why})
         else:
-            summary = walk(p, WalkSettings(gait.period, gait.duty, gait.sweep, gait.offset, duration=settings.duration,
-                                           gains=settings.gains), seed=seed).summary
+            summary = summaries.pop()
             row.update({"feasible": True, "speed_mps": summary.get("speed_mps", float("nan")),
                         "kinematic_speed_mps": summary["kinematic_speed_mps"],
                         "power_w": summary.get("power_w", float("nan")),
@@ -431,8 +450,6 @@ def walk_sweep(params: RobotParams, settings: WalkSweepSettings = WalkSweepSetti
                         "statically_stable": summary.get("statically_stable", False),
                         "note": summary["failure"]})
         rows.append(row)
-        if progress is not None:
-            progress(len(rows), len(gaits))
     stable = [r for r in rows if r.get("statically_stable") and math.isfinite(r["speed_mps"])]
     best = max(stable, key=lambda r: r["speed_mps"]) if stable else None
     no_load = no_load_hip_speed(p)
@@ -505,15 +522,15 @@ class WalkSweep(Result):
 
 
 WALK = register(Experiment(
-    name="walk", help="walk the alternating tripod (3D model); print speed, power, specific resistance, duty factors",
+    name="walk",
     description="Start standing, walk the alternating tripod gait (Buehler clock, §1.3, Fig. 3; RHexLib's WalkMachine "
-                "defaults unless given) and optionally stop back to standing; write timeseries.csv, run.json and "
-                "figures of the leg angles and body motion.",
+                "defaults unless given) and optionally stop back to standing; write the log (timeseries.parquet, "
+                "or timeseries.csv with --format csv), run.json and figures of the leg angles and body motion.",
     settings=WalkSettings, run=walk, out="runs/walk", progress="s", partial_log=True))
 
 WALK_SWEEP = register(Experiment(
-    name="walk-sweep", help="walk a grid of periods x stance sweeps; find the fastest statically stable walk (§1.4)",
+    name="walk-sweep",
     description="Walk every (period, sweep) pair at one duty factor and offset; report speed, power, specific "
                 "resistance, attitude and static stability (support polygon), and the fastest statically stable walk "
                 "beside §1.4's ~0.7 m/s. Pairs the hips cannot turn at their rated speed are listed as infeasible.",
-    settings=WalkSweepSettings, run=walk_sweep, out="runs/walk-sweep", progress="walk"))
+    settings=WalkSweepSettings, run=walk_sweep, out="runs/walk-sweep", progress="walk", batched=True))

@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 
 def stance_time(mass: float, total_stiffness: float) -> float:
@@ -88,6 +87,8 @@ def rebound(mass: float, total_stiffness: float, total_damping: float, gravity: 
     unloaded = np.flatnonzero(values < 0.0)
     if not unloaded.size:          # too slow a landing to lift the weight off the springs: the body stays on them
         return math.inf, 0.0
+    from scipy.optimize import brentq          # here: scipy.optimize takes ~0.4 s to import, and only this needs it
+
     first = int(unloaded[0])
     liftoff = brentq(force, grid[first - 1], grid[first], xtol=1e-12)
     return liftoff, -state(liftoff)[1]

@@ -45,7 +45,6 @@ from typing import Any, Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import signal
 
 from rhex.errors import InputError
 
@@ -213,6 +212,8 @@ def bandwidth_filter(bandwidth_hz: float, sample_rate_hz: float
     (leading 1) and the unit steady state (``lfilter_zi``: times a constant input, the state that holds it).
     Computed once per (bandwidth, rate), read-only; the streaming gyro advances the same filter one sample
     at a time."""
+    from scipy import signal        # here, as in the other filters: scipy.signal takes ~0.7 s to import
+
     b, a = signal.butter(2, 2.0 * math.pi * bandwidth_hz, analog=True)
     num, den, _ = signal.cont2discrete((b, a), 1.0 / sample_rate_hz, method="foh")
     num, den = np.ravel(num) / den[0], np.ravel(den) / den[0]
@@ -226,6 +227,8 @@ def band_limit(values: NDArray[np.float64], bandwidth_hz: float, sample_rate_hz:
     """``values`` (N x 3, samples at ``sample_rate_hz``) through a 2nd-order Butterworth low-pass of -3 dB
     at ``bandwidth_hz``, discretised exactly for an input linear between samples (first-order hold),
     in steady state on the first sample."""
+    from scipy import signal
+
     num, den, steady = bandwidth_filter(bandwidth_hz, sample_rate_hz)
     return signal.lfilter(num, den, values, axis=0, zi=steady[:, None] * values[0])[0]
 
@@ -397,6 +400,8 @@ class GyroUnit(SensorUnit):
         rates one at a time.
         Rates before the first sample are taken equal to it (the unit ran before the log began).
         """
+        from scipy import signal
+
         spec = self.spec
         true_rate = three_axis_samples(true_body_rate_rad_s, sample_rate_hz, name="true body rates", plural=True)
         count = true_rate.shape[0]

@@ -9,46 +9,54 @@ from rhex.params import RobotParams
 
 
 class Encoders:
-    """Quadrature encoders on the motor shafts: hip angle in whole counts, speed by differencing.
+    """Quadrature encoders on the motor shafts: hip angle in whole counts, speed by differencing; one robot,
+    or ``robots`` of them (arrays (R, 6)).
 
     Resolution at the hip is ``2*pi / (counts * gear)``, 47.5 urad with the
     defaults; the 1 kHz difference quantises speed to 0.095 rad/s.
     """
 
-    def __init__(self, params: RobotParams, control_period: float):
+    def __init__(self, params: RobotParams, control_period: float, *, robots: int | None = None):
         self.counts_per_rad = params.sensors.encoder_counts * params.motor.gear_ratio / (2 * np.pi)
         self.rate = 1.0 / control_period
-        self.angle = np.zeros(6)
-        self.speed = np.zeros(6)
+        self.robots = robots
+        self.angle = np.zeros((1 if robots is None else robots, 6))
+        self.speed = np.zeros_like(self.angle)
         self.started = False
 
     def read(self, positions: np.ndarray, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Measured hip (angle rad, speed rad/s) of ``positions[index]``; the first reading has zero speed.
+        """Measured hip (angle rad, speed rad/s) of ``positions[..., index]`` (one robot's (nq,), or (R, nq));
+        the first reading has zero speed.
 
         The two arrays returned are updated in place by the next call."""
-        _quantise(positions, index, self.counts_per_rad, self.rate if self.started else 0.0, self.angle, self.speed)
+        rows = positions.reshape(1, -1) if positions.ndim == 1 else positions
+        _quantise(rows, index, self.counts_per_rad, self.rate if self.started else 0.0, self.angle, self.speed)
         self.started = True
-        return self.angle, self.speed
+        return (self.angle[0], self.speed[0]) if self.robots is None else (self.angle, self.speed)
 
 
 class BusVoltmeter:
-    """Battery terminal voltage through an ADC: seeded Gaussian noise, then quantisation.
+    """Battery terminal voltage through an ADC: seeded Gaussian noise, then quantisation; one reading per robot.
 
-    The noise of all ``samples`` readings is drawn up front, so a reading is one lookup."""
+    Each robot's generator draws the noise of all its readings up front (``samples``, per robot), so a
+    reading is one lookup."""
 
-    def __init__(self, params: RobotParams, rng: np.random.Generator, samples: int):
+    def __init__(self, params: RobotParams, rngs: list[np.random.Generator], samples: list[int]):
         self.step_v = params.sensors.voltage_resolution
-        self.noise = rng.normal(0.0, params.sensors.voltage_noise, samples).tolist() \
-            if params.sensors.voltage_noise > 0 else [0.0] * samples
+        self.noise = np.zeros((len(rngs), max(samples)))
+        if params.sensors.voltage_noise > 0:
+            for row, rng, n in zip(self.noise, rngs, samples):
+                row[:n] = rng.normal(0.0, params.sensors.voltage_noise, n)
 
-    def read(self, voltage: float, k: int) -> float:
-        """Reading number ``k`` of the true ``voltage`` (V)."""
-        return round((voltage + self.noise[k]) / self.step_v) * self.step_v
+    def read(self, voltage: np.ndarray, k: int) -> np.ndarray:
+        """Reading number ``k`` of each robot's true ``voltage`` (V), (R,)."""
+        return np.round((voltage + self.noise[:, k]) / self.step_v) * self.step_v
 
 
 @njit(cache=True)
 def _quantise(positions, index, counts_per_rad, rate, angle, speed):  # pragma: no cover - compiled
-    for i in range(index.size):
-        new = np.floor(positions[index[i]] * counts_per_rad) / counts_per_rad
-        speed[i] = (new - angle[i]) * rate
-        angle[i] = new
+    for r in range(positions.shape[0]):
+        for i in range(index.size):
+            new = np.floor(positions[r, index[i]] * counts_per_rad) / counts_per_rad
+            speed[r, i] = (new - angle[r, i]) * rate
+            angle[r, i] = new

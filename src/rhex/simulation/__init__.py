@@ -1,6 +1,32 @@
-"""The 1 kHz simulation runner, its log and the record of each run's provenance."""
+"""The 1 kHz simulation runner, its log and the record of each run's provenance.
 
-from rhex.simulation.log import RunLog
-from rhex.simulation.runner import BodyState, InitialState, Simulation
+The runner and the log import MuJoCo and numba: they are imported on first use of a name below, so
+that the light modules here (``provenance``, ``record``) can be imported without them.
+"""
 
-__all__ = ["BodyState", "InitialState", "RunLog", "Simulation"]
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from rhex.simulation.log import RunLog
+    from rhex.simulation.runner import BATCH, BodyState, InitialState, Run, Simulation, StopCondition, run_batch
+
+_LAZY = {"BATCH": "rhex.simulation.runner", "RunLog": "rhex.simulation.log", "BodyState": "rhex.simulation.runner",
+         "InitialState": "rhex.simulation.runner", "Run": "rhex.simulation.runner",
+         "Simulation": "rhex.simulation.runner", "StopCondition": "rhex.simulation.runner",
+         "run_batch": "rhex.simulation.runner"}
+__all__ = ["BATCH", "BodyState", "InitialState", "Run", "RunLog", "Simulation", "StopCondition", "run_batch"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])

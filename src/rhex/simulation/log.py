@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from rhex.actuation import ENERGY_TERMS, Actuators
+from rhex.actuation import ENERGY_TERMS
 from rhex.errors import RunStopped
 from rhex.model import RobotModel
 from rhex.sensing.onboard import Encoders
@@ -27,6 +27,8 @@ from rhex.sensing.onboard import Encoders
 
 @dataclass
 class RunLog:
+    """One robot's run, row by row (module docstring); a batch's logs are views of its :class:`BatchLog`."""
+
     robot: RobotModel
     period: float
     qpos: np.ndarray
@@ -42,28 +44,6 @@ class RunLog:
     failure: RunStopped | None = None
     _toes: np.ndarray | None = field(default=None, repr=False)
     _body_low: np.ndarray | None = field(default=None, repr=False)
-
-    @classmethod
-    def allocate(cls, robot: RobotModel, n_steps: int, period: float) -> "RunLog":
-        m = robot.model
-        return cls(robot, period, np.zeros((n_steps, m.nq)), np.zeros((n_steps, m.nv)), np.zeros((n_steps, 3, 6)),
-                   np.zeros((n_steps, 5)), np.zeros((n_steps, len(ENERGY_TERMS))),
-                   np.zeros((n_steps, 6), dtype=np.int64), np.zeros((n_steps, 6)))
-
-    def record_state(self, k: int, t: float, d: mujoco.MjData, measured_voltage: float, leg_state: np.ndarray) -> None:
-        """Row k's state at t and what the controller read and decided."""
-        self.qpos[k] = d.qpos
-        self.qvel[k] = d.qvel
-        self.scalars[k, 0] = t
-        self.scalars[k, 4] = measured_voltage
-        self.leg_state[k] = leg_state
-
-    def record_plant(self, k: int, plant: Actuators) -> None:
-        """Row k's plant outputs over its period."""
-        self.motor[k] = plant.outputs
-        self.scalars[k, 1:4] = (plant.mean_bus_voltage, plant.battery_current, plant.power)
-        self.energy[k] = plant.energy
-
 
     def finish(self, n: int, failure: RunStopped | None) -> None:
         self.n = n
@@ -287,3 +267,21 @@ class RunLog:
         table = np.column_stack([cols[c] for c in names]) if self.n else np.zeros((0, len(names)))
         with atomic_open(path, "w") as f:
             np.savetxt(f, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+
+
+class BatchLog:
+    """The logs of R robots run in lockstep: preallocated blocks with a robot axis, row k of every robot
+    written at once (by the runner's compiled steps); ``logs[i]`` is robot i's :class:`RunLog` (views of its
+    columns of the blocks)."""
+
+    def __init__(self, robot: RobotModel, n_steps: int, robots: int, period: float):
+        m = robot.model
+        self.qpos = np.zeros((n_steps, robots, m.nq))
+        self.qvel = np.zeros((n_steps, robots, m.nv))
+        self.motor = np.zeros((n_steps, robots, 3, 6))
+        self.scalars = np.zeros((n_steps, robots, 5))
+        self.energy = np.zeros((n_steps, robots, len(ENERGY_TERMS)))
+        self.leg_state = np.zeros((n_steps, robots, 6), dtype=np.int64)
+        self.imu = np.zeros((n_steps, robots, 6))
+        self.logs = [RunLog(robot, period, self.qpos[:, i], self.qvel[:, i], self.motor[:, i], self.scalars[:, i],
+                            self.energy[:, i], self.leg_state[:, i], self.imu[:, i]) for i in range(robots)]

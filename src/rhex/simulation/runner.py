@@ -1,4 +1,4 @@
-"""The fixed-rate simulation loop: sense, control, actuate, step MuJoCo, log.
+"""The fixed-rate simulation loop: sense, control, actuate, step MuJoCo, log; one robot or a batch.
 
 Each control period (1 ms at the thesis's 1 kHz, §4.4):
 
@@ -9,7 +9,14 @@ Each control period (1 ms at the thesis's 1 kHz, §4.4):
 4. MuJoCo integrates the rigid body, legs and contacts over each substep;
 5. the state at t, the plant's outputs over the period and the readings are logged.
 
-The run stops, keeping its partial log marked incomplete, when the state
+A batch runs R robots of one model in lockstep (:func:`run_batch`): every step above is one
+vectorised call over the robot axis, and MuJoCo steps the robots on its own thread pool
+(:class:`mujoco.batch.Batch`, bit-identical to one ``MjData`` per robot at any thread count). Each
+robot has its own seed, initial state, stop condition, duration and controller settings; a robot
+that finishes, stops or fails drops out of the physics. One robot (:class:`Simulation`) is the
+batch of one, stepping its own ``MjData``.
+
+A robot's run stops, keeping its partial log marked incomplete, when its state
 stops being physical: a NaN, the body centre through the floor, or mechanical
 energy rising by more than the battery has delivered (plus 1 J and 1 % slack),
 which only numerical blow-up can do, since the motors are the only source.
@@ -18,21 +25,22 @@ which only numerical blow-up can do, since the motors are the only source.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from rhex.actuation import Actuators
-from rhex.control.interface import Controller, Sensors
-from rhex.errors import InputError, Interrupted, RunInterrupted, SimulationDiverged
+from rhex.control.interface import Controller, PerRobot, Sensors
+from rhex.errors import InputError, Interrupted, RunInterrupted, RunStopped, SimulationDiverged
 from rhex.model import RobotModel, build_model
 from rhex.params import RobotParams
 from rhex.sensing.gyro import GyroSpec
 from rhex.sensing.gyro_stream import StreamingGyro
 from rhex.sensing.onboard import BusVoltmeter, Encoders
-from rhex.simulation.log import RunLog
+from rhex.simulation.log import BatchLog, RunLog
 
 
 @dataclass(frozen=True)
@@ -49,40 +57,41 @@ class InitialState:
 
 
 class BodyState:
-    """A model-independent view of the body's state in a run, for stop conditions: reads the live
-    ``MjData`` through the model kind's addresses (:class:`rhex.model.ModelKind`)."""
+    """A model-independent view of one robot's body state in a run, for stop conditions: reads its live
+    state (``qpos``, ``qvel``, ``geom_xpos``) through the model kind's addresses (:class:`rhex.model.ModelKind`)."""
 
-    def __init__(self, robot: RobotModel, data: mujoco.MjData):
-        self._kind, self._data = robot.kind, data
+    def __init__(self, robot: RobotModel, qpos: np.ndarray, qvel: np.ndarray, geom_xpos: np.ndarray):
+        self._kind, self._qpos, self._qvel, self._geom_xpos = robot.kind, qpos, qvel, geom_xpos
         self._toes, self._toe_radius = robot.toe_geoms, robot.params.leg.toe_radius
 
     @property
     def toe_clearance(self) -> np.ndarray:
         """(n_legs,) each toe's lowest point above the floor, m (<= 0: in contact)."""
-        return self._data.geom_xpos[self._toes, 2] - self._toe_radius
+        return self._geom_xpos[self._toes, 2] - self._toe_radius
 
     @property
     def x(self) -> float:
         """Body centre's forward position, m."""
-        return float(self._data.qpos[self._kind.x_qpos])
+        return float(self._qpos[self._kind.x_qpos])
 
     @property
     def z(self) -> float:
         """Body centre's height, m."""
-        return float(self._data.qpos[self._kind.z_qpos])
+        return float(self._qpos[self._kind.z_qpos])
 
     @property
     def forward_speed(self) -> float:
         """Body centre's forward speed, m/s."""
-        return float(self._data.qvel[self._kind.forward_dof])
+        return float(self._qvel[self._kind.forward_dof])
 
     @property
     def vertical_speed(self) -> float:
         """Body centre's vertical speed, m/s (positive up)."""
-        return float(self._data.qvel[self._kind.vertical_dof])
+        return float(self._qvel[self._kind.vertical_dof])
 
 
 StopCondition = Callable[[BodyState, float], bool]
+BATCH = 32     # robots an experiment simulates at once (their logs are kept until it has analysed them)
 
 # MuJoCo writes its warnings (e.g. an unstable step) to MUJOCO_LOG.TXT in the working directory; the
 # runner keeps the latest in memory instead and names it when it reports a divergence.
@@ -90,8 +99,22 @@ MUJOCO_WARNINGS: deque[str] = deque(maxlen=16)
 mujoco.set_mju_user_warning(MUJOCO_WARNINGS.append)
 
 
+@dataclass(frozen=True)
+class Run:
+    """One robot's run in a batch: its controller (of one robot), how long (s), from where, when to stop
+    (``stop(state, t)``, ``state`` a :class:`BodyState`), its seed (sensor noise) and gyro (a Table 4
+    preset: the controller then gets its readings in ``Sensors.gyro``)."""
+
+    controller: Controller
+    duration: float
+    initial: InitialState = InitialState()
+    stop: StopCondition | None = None
+    seed: int = 0
+    gyro: GyroSpec | None = None
+
+
 class Simulation:
-    """One robot in one scene, run by a controller at the control rate."""
+    """One robot in one scene, run by a controller at the control rate: the batch of one."""
 
     def __init__(self, params: RobotParams, kind: str = "sagittal", *, seed: int = 0, gyro: GyroSpec | None = None):
         """``gyro``: fit this gyro (a Table 4 preset); the controller then gets its readings in
@@ -102,8 +125,6 @@ class Simulation:
         self.robot: RobotModel = build_model(params, kind)
         self.model = self.robot.model
         self.data = mujoco.MjData(self.model)
-        self.control_period = 1.0 / params.sim.control_rate
-        self.substeps = round(self.control_period / params.sim.timestep)
 
     def run(self, controller: Controller, duration: float, *, initial: InitialState = InitialState(),
             stop: StopCondition | None = None, progress: Callable[[float], None] | None = None) -> RunLog:
@@ -114,90 +135,254 @@ class Simulation:
         and the cause in ``log.failure``. Ctrl-C raises :class:`rhex.errors.RunInterrupted` carrying
         the log so far, likewise marked incomplete.
         """
-        rob, m, d = self.robot, self.model, self.data
-        rob.set_standing(d, hip_angles=np.asarray(initial.hip_angles, dtype=float), height=initial.height,
-                         pitch=initial.pitch, velocity=(initial.forward_speed, initial.vertical_speed),
-                         pitch_rate=initial.pitch_rate)
-        rng = np.random.default_rng(self.seed)
-        plant = Actuators(self.params, self.control_period, rob.motor_to_joint, self.substeps)
-        encoders = Encoders(self.params, self.control_period)
-        n_steps = int(round(duration / self.control_period))
-        if n_steps < 1:
-            raise InputError(f"duration = {duration} s is shorter than one control period ({self.control_period} s)")
-        voltmeter = BusVoltmeter(self.params, rng, n_steps)
-        gyro = None if self.gyro is None else StreamingGyro(self.gyro, self.control_period, rng)
-        imu = rob.imu_adr
-        log = RunLog.allocate(rob, n_steps, self.control_period)
+        run = Run(controller, duration, initial, stop, self.seed, self.gyro)
+        return _Fleet(self.robot, [run], data=self.data).run(progress)[0]
 
-        hip_q = rob.motor_hip_qpos
-        hip_v = rob.hip_dof                        # each model leg's hip speed in qvel
-        z_adr = rob.height_qpos
-        sensors = Sensors()
-        state = BodyState(rob, d)
-        duty = np.zeros(6)
-        energy0 = float(d.energy[0] + d.energy[1])
-        report_every = max(1, n_steps // 100)
-        failure = None
-        MUJOCO_WARNINGS.clear()
-        done = 0
-        period, substeps = self.control_period, self.substeps
-        # MjData's arrays are fixed buffers: take their views once, outside the 1 kHz loop.
-        qpos, qvel, ctrl, sensordata, energy_now = d.qpos, d.qvel, d.ctrl, d.sensordata, d.energy
-        bias = m.actuator_biasprm
-        rate_dof, rate_axis = rob.body_rate_dofs
-        true_rate = np.zeros(3)
+
+def run_batch(params: RobotParams, kind: str, runs: Sequence[Run], *, workers: int = 1,
+              progress: Callable[[float], None] | None = None) -> list[RunLog]:
+    """Run every robot of ``runs`` (one model: ``params``, ``kind``) in lockstep and return their logs, in order:
+    to the bit those of the runs one at a time (:class:`Simulation`), for any ``workers`` (MuJoCo's threads).
+    ``progress(t)`` is called with the batch's time."""
+    if not runs:
+        return []
+    return _Fleet(build_model(params, kind), list(runs), workers=workers).run(progress)
+
+
+class _Physics:
+    """The MuJoCo state of R robots of one model, as (R, ...) arrays: one ``MjData`` (R = 1), or MuJoCo's
+    batch on ``workers`` threads. ``step(ids)`` advances the robots numbered ``ids`` (None: all) one substep;
+    ``failed`` collects the robots MuJoCo raised an error in, with its message."""
+
+    def __init__(self, model: mujoco.MjModel, starts: list[mujoco.MjData], workers: int):
+        self.model = model
+        self.batch = None
+        self.failed: list[tuple[int, str]] = []
+        if len(starts) == 1:
+            d = self.data = starts[0]
+            self.step = lambda ids: mujoco.mj_step(model, d)
+            self.qpos, self.qvel, self.ctrl = d.qpos[None], d.qvel[None], d.ctrl[None]
+            self.energy, self.sensordata, self.geom_xpos = d.energy[None], d.sensordata[None], d.geom_xpos[None]
+            self.bias = model.actuator_biasprm[None]
+            return
+        from mujoco.batch import Batch
+
+        b = self.batch = Batch(model, len(starts), nthread=max(1, min(workers, len(starts))))
+        for row, d in zip(b.state, starts):
+            mujoco.mj_getState(model, d, row, mujoco.mjtState.mjSTATE_INTEGRATION)
+        self.qpos, self.qvel, self.ctrl = b.qpos, b.qvel, b.ctrl
+        self.energy, self.sensordata, self.geom_xpos = b.bind("energy"), b.bind("sensordata"), b.bind("geom_xpos")
+        self.bias = b.expand("actuator_biasprm")
+        b.forward()          # the derived fields (energy, sensors, kinematics) at the start, as each MjData has them
+        self.step = self._step_batch
+
+    def _step_batch(self, ids: np.ndarray | None) -> None:
+        from mujoco.batch import SimulationError
+
         try:
-            for k in range(n_steps):
+            self.batch.step(ids)
+        except SimulationError as error:
+            self.failed.extend((int(i), self.batch.error(int(i))) for i in error.ids)
+
+    def warning(self, i: int) -> str | None:
+        """The latest MuJoCo warning of robot ``i``'s run, if any."""
+        if self.batch is None:
+            return MUJOCO_WARNINGS[-1].strip() if MUJOCO_WARNINGS else None
+        counts = self.batch.warning[i, :, 0]
+        raised = np.flatnonzero(counts)
+        return None if raised.size == 0 else f"warning {mujoco.mjtWarning(int(raised[-1])).name}"
+
+
+class _Fleet:
+    """R robots of one model, their plant, sensors, stacked controller and logs, stepped in lockstep."""
+
+    def __init__(self, robot: RobotModel, runs: list[Run], *, data: mujoco.MjData | None = None, workers: int = 1):
+        params = robot.params
+        self.robot, self.runs, self.params = robot, runs, params
+        self.period = 1.0 / params.sim.control_rate
+        self.substeps = round(self.period / params.sim.timestep)
+        self.n_steps = []
+        for run in runs:
+            n = int(round(run.duration / self.period))
+            if n < 1:
+                raise InputError(f"duration = {run.duration} s is shorter than one control period ({self.period} s)")
+            self.n_steps.append(n)
+        if len({run.gyro is None for run in runs}) > 1:
+            raise ValueError("a batch's robots either all carry a gyro or none does")
+        starts = []
+        for i, run in enumerate(runs):
+            d = data if data is not None else mujoco.MjData(robot.model)
+            init = run.initial
+            robot.set_standing(d, hip_angles=np.asarray(init.hip_angles, dtype=float), height=init.height,
+                               pitch=init.pitch, velocity=(init.forward_speed, init.vertical_speed),
+                               pitch_rate=init.pitch_rate)
+            starts.append(d)
+        self.physics = _Physics(robot.model, starts, workers)
+        self.energy0 = self.physics.energy[:, 0] + self.physics.energy[:, 1]
+        self.controller = _stacked([run.controller for run in runs])
+
+    def run(self, progress: Callable[[float], None] | None) -> list[RunLog]:
+        rob, params, runs, ph = self.robot, self.params, self.runs, self.physics
+        n_robots, period, substeps = len(runs), self.period, self.substeps
+        rngs = [np.random.default_rng(run.seed) for run in runs]
+        plant = Actuators(params, period, rob.motor_to_joint, substeps, robots=n_robots)
+        encoders = Encoders(params, period, robots=n_robots)
+        voltmeter = BusVoltmeter(params, rngs, self.n_steps)
+        gyros = [StreamingGyro(run.gyro, period, rng) for run, rng in zip(runs, rngs) if run.gyro is not None]
+        n_max = max(self.n_steps)
+        log = BatchLog(rob, n_max, n_robots, period)
+        controller = self.controller
+        imu = rob.imu_adr
+        hip_q, hip_v = rob.motor_hip_qpos, rob.hip_dof
+        rate_dof, rate_axis = rob.body_rate_dofs
+        qpos, qvel, ctrl, bias, sensordata = ph.qpos, ph.qvel, ph.ctrl, ph.bias, ph.sensordata
+        sensors = Sensors(leg_angle=encoders.angle, leg_speed=encoders.speed, bus_voltage=np.zeros(n_robots),
+                          duty=np.zeros((n_robots, 6)), gyro=np.zeros((n_robots, 3)) if gyros else None)
+        true_rate = np.zeros(3)
+        stops = [(i, run.stop, BodyState(rob, qpos[i], qvel[i], ph.geom_xpos[i]))
+                 for i, run in enumerate(runs) if run.stop is not None]
+        # per robot: still running, steps done, the last step; and the checks' constants (z address, energy at t = 0)
+        running = np.ones(n_robots, dtype=np.bool_)
+        done = np.zeros(n_robots, dtype=np.int64)
+        ends = np.asarray(self.n_steps, dtype=np.int64)
+        ended = np.zeros(n_robots, dtype=np.bool_)
+        unsound = np.zeros(n_robots, dtype=np.bool_)
+        failures: list[RunStopped | None] = [None] * n_robots
+        active, ids = plant.all, None              # the robots running; MuJoCo's to step (None: all)
+        read = (encoders.counts_per_rad, encoders.rate, voltmeter.noise, voltmeter.step_v)
+        report_every = max(1, n_max // 100)
+        MUJOCO_WARNINGS.clear()
+        wired = plant.wired(qvel, hip_v, ctrl, bias)
+        step, leg_state, measured = ph.step, controller.leg_state, sensors.bus_voltage
+        log_rows = (log.qpos, log.qvel, log.scalars)
+        checks = (ph.energy, self.energy0, rob.height_qpos, plant.batch_energy, plant.batch_outputs, plant.bus,
+                  leg_state, ends, done, unsound, ended, log.motor, log.scalars, log.energy, log.leg_state)
+        try:
+            for k in range(n_max):
                 t = k * period
                 sensors.time = t
-                sensors.leg_angle, sensors.leg_speed = encoders.read(qpos, hip_q)
-                sensors.bus_voltage = voltmeter.read(plant.bus_voltage, k)
-                sensors.duty = duty
-                if gyro is not None:
-                    true_rate[rate_axis] = qvel[rate_dof]      # the body's rate at t, in body axes
-                    sensors.gyro = gyro.read(true_rate)
+                _read_sensors(k, t, qpos, qvel, hip_q, *read, plant.bus, encoders.angle, encoders.speed, measured,
+                              *log_rows)
+                for i, gyro in enumerate(gyros):
+                    true_rate[rate_axis] = qvel[i, rate_dof]      # the body's rate at t, in body axes
+                    sensors.gyro[i] = gyro.read(true_rate)
                 if k == 0:
                     controller.reset(sensors)
                 duty = controller.step(sensors)
-                log.record_state(k, t, d, sensors.bus_voltage, controller.leg_state)
-                plant.command(duty)
-                plant.drive(qvel, hip_v, ctrl, bias)
-                mujoco.mj_step(m, d)
-                log.imu[k] = sensordata[imu:imu + 6]   # the first substep's forward pass computed them at t
+                wired.begin(duty, active)
+                np.copyto(sensors.duty, duty)
+                step(ids)
+                log.imu[k] = sensordata[:, imu:imu + 6]     # the first substep's forward pass computed them at t
                 for _ in range(substeps - 1):
-                    plant.settle_and_drive(qvel, hip_v, ctrl, bias)
-                    mujoco.mj_step(m, d)
-                plant.settle(qvel, hip_v)
-                log.record_plant(k, plant)
-                done = k + 1
-                delivered = plant.energy[0]
-                energy = energy_now[0] + energy_now[1]
-                if not (qpos[z_adr] > 0.0 and energy - energy0 < delivered + 1.0 + 0.01 * abs(energy0)):
-                    failure = _diagnose(d, z_adr, energy - energy0, delivered, t + period)
-                    break
-                if stop is not None and stop(state, t + period):
-                    break
+                    wired.between(active)
+                    step(ids)
+                wired.end(active)
+                n_ended = _end_period(k, active, qpos, *checks)
+                if stops or n_ended or ph.failed:
+                    n_ended += self._ends(k, active, plant, failures, stops, unsound, ended)
+                if n_ended:
+                    controller.finish(np.flatnonzero(running & ended))
+                    running &= ~ended
+                    active = np.flatnonzero(running)
+                    if active.size == 0:
+                        break
+                    ids = active.astype(np.int32)
                 if progress is not None and k % report_every == 0:
                     progress(t)
         except KeyboardInterrupt:
-            log.finish(done, Interrupted(done * period))
-            raise RunInterrupted(log) from None
-        log.finish(done, failure)
-        return log
+            for i in active:
+                failures[i] = Interrupted(done[i] * period)
+            logs = self._finish(log, done, failures)
+            if n_robots == 1:
+                raise RunInterrupted(logs[0]) from None
+            raise
+        return self._finish(log, done, failures)
+
+    def _ends(self, k: int, active: np.ndarray, plant: Actuators, failures: list, stops: list,
+              unsound: np.ndarray, ended: np.ndarray) -> int:
+        """After period k: each unsound robot's failure, MuJoCo's failures, the stop conditions; returns how
+        many robots these end (``ended`` marks them, with those at their duration)."""
+        t, count = (k + 1) * self.period, 0
+        for i in np.flatnonzero(unsound):
+            failures[i] = self._diagnose(int(i), t, float(plant.batch_energy[i, 0]))
+            unsound[i] = False
+        for i, message in self.physics.failed:
+            if not ended[i]:
+                failures[i], ended[i] = SimulationDiverged(t, f"MuJoCo: {message.strip()}"), True
+                count += 1
+        self.physics.failed.clear()
+        for i, stop, state in stops:
+            if not ended[i] and failures[i] is None and done_running(active, i) and stop(state, t):
+                ended[i] = True
+                count += 1
+        return count
+
+    def _diagnose(self, i: int, t: float, delivered: float) -> SimulationDiverged:
+        """The cause of robot ``i``'s divergence, with MuJoCo's last warning of its run if it gave one."""
+        qpos, qvel, z_adr = self.physics.qpos[i], self.physics.qvel[i], self.robot.height_qpos
+        gained = float(self.physics.energy[i, 0] + self.physics.energy[i, 1] - self.energy0[i])
+        if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
+            cause = "the state became NaN or infinite"
+        elif not qpos[z_adr] > 0.0:
+            cause = f"the body centre went through the floor (z = {qpos[z_adr]:.4f} m)"
+        else:
+            cause = f"energy blow-up: mechanical energy rose {gained:.2f} J, but the battery delivered only {delivered:.2f} J"
+        warning = self.physics.warning(i)
+        return SimulationDiverged(t, cause if warning is None else f"{cause} (MuJoCo: {warning})")
+
+    def _finish(self, batch_log: BatchLog, done: np.ndarray, failures: list) -> list[RunLog]:
+        for log, n, failure in zip(batch_log.logs, done, failures):
+            log.finish(int(n), failure)
+        return batch_log.logs
 
 
-def _diagnose(d: mujoco.MjData, z_adr: int, gained: float, delivered: float, t: float) -> SimulationDiverged:
-    """The cause of a divergence, with MuJoCo's last warning of this run if it gave one."""
-    failure = _cause(d, z_adr, gained, delivered, t)
-    if MUJOCO_WARNINGS:
-        return SimulationDiverged(t, f"{failure.cause} (MuJoCo: {MUJOCO_WARNINGS[-1].strip()})")
-    return failure
+def _stacked(controllers: list[Controller]) -> Controller:
+    """One controller over all robots: the controllers' own stack if they are of one type, else side by side."""
+    kinds = {type(c) for c in controllers}
+    return controllers[0].stack(controllers) if len(kinds) == 1 else PerRobot(controllers)
 
 
-def _cause(d: mujoco.MjData, z_adr: int, gained: float, delivered: float, t: float) -> SimulationDiverged:
-    if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-        return SimulationDiverged(t, "the state became NaN or infinite")
-    if not d.qpos[z_adr] > 0.0:
-        return SimulationDiverged(t, f"the body centre went through the floor (z = {d.qpos[z_adr]:.4f} m)")
-    return SimulationDiverged(t, f"energy blow-up: mechanical energy rose {gained:.2f} J, "
-                                 f"but the battery delivered only {delivered:.2f} J")
+def done_running(active: np.ndarray, i: int) -> bool:
+    """Robot ``i`` is among the ``active`` (sorted) robots."""
+    j = np.searchsorted(active, i)
+    return j < active.size and active[j] == i
+
+
+@njit(cache=True)
+def _read_sensors(k, t, qpos, qvel, hip_q, counts_per_rad, rate, noise, step_v, bus, angle, speed, measured,
+                  log_qpos, log_qvel, log_scalars):  # pragma: no cover - compiled
+    """Period k's readings of every robot (the encoders' counts and difference, the bus voltage's noise and ADC
+    step, rhex.sensing.onboard), and its log row's state at t."""
+    for r in range(qpos.shape[0]):
+        for i in range(hip_q.size):
+            new = np.floor(qpos[r, hip_q[i]] * counts_per_rad) / counts_per_rad
+            speed[r, i] = (new - angle[r, i]) * (rate if k > 0 else 0.0)
+            angle[r, i] = new
+        measured[r] = np.round((bus[r, 0] + noise[r, k]) / step_v) * step_v
+        log_qpos[k, r] = qpos[r]
+        log_qvel[k, r] = qvel[r]
+        log_scalars[k, r, 0] = t
+        log_scalars[k, r, 4] = measured[r]
+
+
+@njit(cache=True)
+def _end_period(k, active, qpos, energy, energy0, z_adr, delivered, outputs, bus, leg_state, ends, done, unsound,
+                ended, log_motor, log_scalars, log_energy, log_leg_state):  # pragma: no cover - compiled
+    """Period k's log row of the plant and the controller for every robot, and the active robots' checks:
+    a state no longer physical (module docstring) marks ``unsound`` and ``ended``, as does the last step.
+    Returns how many ended."""
+    for r in range(qpos.shape[0]):
+        log_motor[k, r] = outputs[r]
+        log_scalars[k, r, 1:4] = bus[r, 1:4]
+        log_energy[k, r] = delivered[r]
+        log_leg_state[k, r] = leg_state[r]
+    count = 0
+    for r in active:
+        done[r] = k + 1
+        gained = energy[r, 0] + energy[r, 1] - energy0[r]
+        if not (qpos[r, z_adr] > 0.0 and gained < delivered[r, 0] + 1.0 + 0.01 * abs(energy0[r])):
+            unsound[r] = True
+        if unsound[r] or k + 1 >= ends[r]:
+            ended[r] = True
+            count += 1
+    return count

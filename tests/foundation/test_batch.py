@@ -1,0 +1,86 @@
+"""The batch runner: robots in lockstep give, to the bit, the logs of the same runs one at a time.
+
+Each robot has its own seed (sensor noise), initial state, duration, stop condition and controller
+settings; robots that end early drop out. Vectorised controllers (the pronk, the stand) are stacked
+into one over the robot axis; the others run side by side. MuJoCo's batch is bit-identical to one
+``MjData`` per robot at any thread count, so the logs must be too.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from rhex.control import HoldPosture
+from rhex.control.interface import PerRobot
+from rhex.control.pitch_pronk import PitchControlledPronk
+from rhex.control.pronk import TABLE7_FRONT, PronkController
+from rhex.control.tripod import TripodWalk
+from rhex.params import LEG_SETS, RobotParams
+from rhex.sensing.gyro import gyro_preset
+from rhex.simulation import InitialState, Run, Simulation, run_batch
+
+P = RobotParams().with_overrides(LEG_SETS["four-bar"])
+FIELDS = ("qpos", "qvel", "motor", "scalars", "energy", "leg_state", "imu")
+
+
+def pronk(i: int) -> PronkController:
+    front = dataclasses.replace(TABLE7_FRONT, touchdown_angle=math.radians(18 + i))      # a gait per robot
+    return PronkController(P, front, start_time=0.2 + 0.02 * i)
+
+
+def runs(make, n: int, gyro=None) -> list[Run]:
+    """``n`` runs that differ in seed, start, duration, and one stopped early by its condition."""
+    return [Run(make(i), 0.8 + 0.1 * i, InitialState(pitch=0.01 * i), seed=7 + i, gyro=gyro,
+                stop=(lambda body, t: t >= 0.5) if i == 1 else None) for i in range(n)]
+
+
+def assert_same_logs(batch, singles):
+    assert [log.n for log in batch] == [log.n for log in singles]
+    for a, b in zip(batch, singles):
+        assert a.complete == b.complete
+        for name in FIELDS:
+            assert np.array_equal(getattr(a, name)[:a.n], getattr(b, name)[:b.n]), name
+
+
+@pytest.mark.parametrize("kind", ["sagittal", "3d"])
+@pytest.mark.parametrize("make", [pronk, lambda i: HoldPosture(0.02 * i)], ids=["pronk", "stand"])
+def test_a_batch_is_its_runs_one_at_a_time_to_the_bit(kind, make):
+    singles = runs(make, 3)
+    one_at_a_time = [Simulation(P, kind, seed=r.seed).run(r.controller, r.duration, initial=r.initial, stop=r.stop)
+                     for r in singles]
+    assert one_at_a_time[1].n == 500 and one_at_a_time[2].n == 1000          # stopped early; its own duration
+    for workers in (1, 2):
+        batch = runs(make, 3)
+        assert_same_logs(run_batch(P, kind, batch, workers=workers), one_at_a_time)
+        # each original controller ends as its single run's did (a stacked one's rows are views of the batch's)
+        for a, b in zip(batch, singles):
+            assert np.array_equal(a.controller.target, b.controller.target)
+
+
+def test_vectorised_controllers_are_stacked_over_the_robot_axis():
+    batch = runs(pronk, 3)
+    stacked = PronkController.stack([r.controller for r in batch])
+    assert stacked.robots == 3 and stacked.target.shape == (3, 6) and batch[0].controller.target.shape == (6,)
+    singles = runs(pronk, 3)
+    for r in singles:
+        Simulation(P, "sagittal", seed=r.seed).run(r.controller, r.duration, initial=r.initial, stop=r.stop)
+    run_batch(P, "sagittal", batch)
+    for a, b in zip(batch, singles):
+        assert np.array_equal(a.controller.first_touchdown, b.controller.first_touchdown, equal_nan=True)
+        assert np.array_equal(a.controller.leg_state, b.controller.leg_state)
+
+
+@pytest.mark.parametrize("kind, make, gyro", [
+    ("3d", lambda i: TripodWalk(P), None),
+    ("sagittal", lambda i: PitchControlledPronk(P, "kinematic", start_time=1.0 + 0.01 * i), gyro_preset("vg941-3d")),
+], ids=["tripod", "pitch-pronk"])
+def test_controllers_that_are_not_vectorised_run_side_by_side_to_the_bit(kind, make, gyro):
+    assert isinstance(make(0).stack([make(0), make(1)]), PerRobot)
+    batch = runs(make, 2, gyro)
+    one_at_a_time = [Simulation(P, kind, seed=r.seed, gyro=gyro).run(r.controller, r.duration, initial=r.initial,
+                                                                      stop=r.stop) for r in runs(make, 2, gyro)]
+    assert_same_logs(run_batch(P, kind, batch, workers=2), one_at_a_time)
+    if kind == "sagittal":                       # the ended robot's controller was not driven after its end
+        assert [len(r.controller.history) for r in batch] == [log.n for log in one_at_a_time]
