@@ -53,18 +53,24 @@ def recorded_pronk(params: RobotParams, kind: str, duration: float) -> tuple[Sim
     """A pronk whose actuator inputs (ctrl and the affine bias, per substep) are recorded as MuJoCo is stepped."""
     sim = Simulation(params, kind)
     ctrl, bias = [], []
-    step = runner._Physics.step
+    init = runner._Physics.__init__
 
-    def recording(physics, ids):
-        ctrl.append(physics.ctrl[0].copy())
-        bias.append(physics.bias[0, :, 2].copy())
-        step(physics, ids)
+    def recording(physics, *args):
+        init(physics, *args)
+        step = physics.step
 
-    runner._Physics.step = recording
+        def recorded_step(ids):
+            ctrl.append(physics.ctrl[0].copy())
+            bias.append(physics.bias[0, :, 2].copy())
+            step(ids)
+
+        physics.step = recorded_step
+
+    runner._Physics.__init__ = recording
     try:
         log = sim.run(PronkController(params), duration)
     finally:
-        runner._Physics.step = step
+        runner._Physics.__init__ = init
     assert log.complete
     return sim, np.array(ctrl), np.array(bias), sim.data.qpos.copy()      # the state the run ended in
 

@@ -19,7 +19,7 @@ from rhex.control.pronk import TABLE7_FRONT, PronkController
 from rhex.control.tripod import TripodWalk
 from rhex.params import LEG_SETS, RobotParams
 from rhex.sensing.gyro import gyro_preset
-from rhex.simulation import InitialState, Run, Simulation, run_batch
+from rhex.simulation import InitialState, Run, Simulation, run_batch, run_groups
 
 P = RobotParams().with_overrides(LEG_SETS["four-bar"])
 FIELDS = ("qpos", "qvel", "motor", "scalars", "energy", "leg_state", "imu")
@@ -84,3 +84,11 @@ def test_controllers_that_are_not_vectorised_run_side_by_side_to_the_bit(kind, m
     assert_same_logs(run_batch(P, kind, batch, workers=2), one_at_a_time)
     if kind == "sagittal":                       # the ended robot's controller was not driven after its end
         assert [len(r.controller.history) for r in batch] == [log.n for log in one_at_a_time]
+
+
+def test_batches_of_different_models_side_by_side_on_threads_are_the_batches_one_at_a_time():
+    groups = [(P, "sagittal", runs(pronk, 2)), (P, "3d", runs(pronk, 2))]
+    alone = [run_batch(params, kind, batch) for params, kind, batch in
+             [(P, "sagittal", runs(pronk, 2)), (P, "3d", runs(pronk, 2))]]
+    for threaded, sequential in zip(run_groups(groups, workers=2), alone):
+        assert_same_logs(threaded, sequential)

@@ -149,7 +149,7 @@ class Actuators:
     def settle(self, velocities: np.ndarray, speed_index: np.ndarray | None = None,
                robots: np.ndarray | None = None) -> None:
         """After a substep: the currents at the hip speeds it ended with, and the energy it moved."""
-        _settle(self.constants, self.all if robots is None else robots, self.batch_duty, _rows(velocities),
+        settle_robots(self.constants, self.all if robots is None else robots, self.batch_duty, _rows(velocities),
                 self.identity if speed_index is None else speed_index, self.joint_of_motor, self.motor_state,
                 self.bus, self.batch_energy, self.batch_outputs)
 
@@ -184,7 +184,8 @@ class Actuators:
 
 class WiredPlant:
     """A plant's control period on fixed arrays (:meth:`Actuators.wired`): :meth:`begin` (hold the duties
-    and drive the first substep), :meth:`between` substeps, :meth:`end` after the last; each for the robots
+    and drive the first substep), :meth:`between` substeps, and after the last :func:`settle_robots` on
+    ``constants`` and ``settle_args`` (compiled callers call it in their own kernel); each for the robots
     numbered ``robots``."""
 
     def __init__(self, plant: Actuators, velocities: np.ndarray, speed_index: np.ndarray, joint_force: np.ndarray,
@@ -193,17 +194,18 @@ class WiredPlant:
         self._state = (plant.batch_duty, velocities, speed_index, plant.joint_of_motor, plant.motor_state, plant.bus)
         self._drive = (joint_force, joint_bias)
         self._settle = (plant.batch_energy, plant.batch_outputs)
+        self.constants, self.settle_args = plant.constants, (*self._state, *self._settle)
 
-    def begin(self, duty: np.ndarray, robots: np.ndarray) -> None:
-        bad = _command_and_drive(self.plant.constants, robots, duty, *self._state, *self._drive)
+    def begin(self, duty: np.ndarray, robots: np.ndarray, last: np.ndarray) -> None:
+        """Hold ``duty`` (R, 6), and copy it to ``last`` (what the robot computer commanded, for its next
+        readings), then drive the first substep."""
+        bad = _command_and_drive(self.plant.constants, robots, duty, last, *self._state, *self._drive)
         if bad >= 0:
             raise ValueError(f"duty commands must be finite numbers, got {duty[bad]}")
 
     def between(self, robots: np.ndarray) -> None:
         _settle_and_drive(self.plant.constants, robots, *self._state, *self._settle, *self._drive)
 
-    def end(self, robots: np.ndarray) -> None:
-        _settle(self.plant.constants, robots, *self._state, *self._settle)
 
 
 def _rows(values: np.ndarray) -> np.ndarray:
@@ -211,7 +213,7 @@ def _rows(values: np.ndarray) -> np.ndarray:
     return values[None] if values.ndim == 1 else values
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _exponential(inductance, r, h):  # pragma: no cover - compiled
     """For Eq. 1 with constant drive over h: the weights of the start current in the substep's mean (f), in its
     mean square (f2), and at its end (e)."""
@@ -222,7 +224,7 @@ def _exponential(inductance, r, h):  # pragma: no cover - compiled
     return (tau / h) * (1.0 - e), (tau / (2.0 * h)) * (1.0 - e * e), e
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _command(c, robots, duty, held, state, bus):  # pragma: no cover - compiled
     """Hold each robot's duties, clipped to [-1, 1], with what they fix for the period (each loop's resistance
     and Eq. 1's exponential weights), and clear the period's sums; the first robot with a duty not finite, or -1."""
@@ -240,17 +242,18 @@ def _command(c, robots, duty, held, state, bus):  # pragma: no cover - compiled
     return -1
 
 
-@njit(cache=True)
-def _command_and_drive(c, robots, duty, held, velocities, speed_index, joint_of_motor, state, bus, joint_force,
+@njit(cache=True, nogil=True)
+def _command_and_drive(c, robots, duty, last, held, velocities, speed_index, joint_of_motor, state, bus, joint_force,
                        joint_bias):  # pragma: no cover - compiled
-    """:func:`_command` then :func:`_drive`, in one call."""
+    """:func:`_command` then :func:`_drive`, in one call; the duties as commanded copied to ``last``."""
+    last[:] = duty
     bad = _command(c, robots, duty, held, state, bus)
     if bad < 0:
         _drive(c, robots, held, velocities, speed_index, joint_of_motor, state, bus, joint_force, joint_bias)
     return bad
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _drive(c, robots, duty, velocities, speed_index, joint_of_motor, state, bus, joint_force,
            joint_bias):  # pragma: no cover - compiled
     for r in robots:
@@ -258,14 +261,16 @@ def _drive(c, robots, duty, velocities, speed_index, joint_of_motor, state, bus,
                    joint_bias[r])
 
 
-@njit(cache=True)
-def _settle(c, robots, duty, velocities, speed_index, joint_of_motor, state, bus, energy,
-            out):  # pragma: no cover - compiled
+@njit(cache=True, nogil=True)
+def settle_robots(c, robots, duty, velocities, speed_index, joint_of_motor, state, bus, energy,
+                  out):  # pragma: no cover - compiled
+    """After a substep, for the robots numbered ``robots``: the currents at the speeds it ended with, and the
+    energy it moved (:meth:`Actuators.settle`)."""
     for r in robots:
         _settle_one(c, duty[r], velocities[r], speed_index, joint_of_motor, state[r], bus[r], energy[r], out[r])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _settle_and_drive(c, robots, duty, velocities, speed_index, joint_of_motor, state, bus, energy, out,
                       joint_force, joint_bias):  # pragma: no cover - compiled
     for r in robots:
@@ -274,7 +279,7 @@ def _settle_and_drive(c, robots, duty, velocities, speed_index, joint_of_motor, 
                    joint_bias[r])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _drive_one(c, duty, velocities, speed_index, joint_of_motor, state, bus, joint_force, joint_bias):  # pragma: no cover
     ks, gear, r_a, r_amp, r_b, v0, inductance, i_peak, i_cont, heat_decay, i_aux, h = c
     ke = gear / ks
@@ -326,7 +331,7 @@ def _drive_one(c, duty, velocities, speed_index, joint_of_motor, state, bus, joi
             joint_bias[j, 2] -= ke * ke * (1.0 - f) / r
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _settle_one(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy, out):  # pragma: no cover
     ks, gear, r_a, r_amp, r_b, v0, inductance, i_peak, i_cont, heat_decay, i_aux, h = c
     ke = gear / ks

@@ -323,7 +323,7 @@ STANCE_GAINS, FLIGHT_GAINS, HOLD_GAINS = range(len(GAINS))
 NONE = -1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _during(state, time, t0, gait, gains, stopping, moving, touched):  # pragma: no cover - compiled
     """The state's action, one period: (event or NONE, set-point angle rad, speed rad/s, gains, swept angle rad)
     for the group's legs, from its Table 7 ``gait`` (theta_td, theta_dot_1, theta_dot_2, alpha, t_swp)."""
@@ -346,7 +346,7 @@ def _during(state, time, t0, gait, gains, stopping, moving, touched):  # pragma:
     return (SETTLED if tau >= gains[7] else NONE), 0.0, 0.0, HOLD_GAINS, 0.0      # LAND: straight legs a while
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _machines(robots, time, next_state, clocks, lifts, group_legs, state, t0, gait, gains, start, stop, sweep_scale, fired,
               detector, timer, count, target, speed, kp, kd, leg_state):  # pragma: no cover - compiled
     """Every robot's groups' machines one period: the state's action sets the group's legs' set-point
@@ -388,7 +388,7 @@ def _machines(robots, time, next_state, clocks, lifts, group_legs, state, t0, ga
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _sense(robots, time, duty, bus, speed, estimator, blanking_time, low_current, settle_time, high_current, samples,
            period, detector, timer, count, fired, first, current):  # pragma: no cover - compiled
     """Eq. 10's current estimate from each robot's last duty, measured bus voltage and encoder speed
@@ -406,7 +406,7 @@ def _sense(robots, time, duty, bus, speed, estimator, blanking_time, low_current
                 first[r, i] = time
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _servo(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, duty):  # pragma: no cover - compiled
     """The PD servo with back-EMF feed-forward (rhex.control.pd), saturated at +-1."""
     for r in robots:
@@ -417,7 +417,7 @@ def _servo(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, du
             duty[r, i] = -1.0 if d < -1.0 else (1.0 if d > 1.0 else d)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _period(robots, time, duty, bus, angle, speed, estimator, blanking_time, low_current, settle_time, high_current,
             samples, period, back_emf, next_state, clocks, lifts, group_legs, state, t0, gait, gains, start, stop,
             sweep_scale, target, target_speed, kp, kd, leg_state, detector, timer, count, fired, first,

@@ -114,7 +114,7 @@ class TouchdownSensing:
         self.detector.liftoff(legs)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def advance_detectors(current, period, blanking_time, low_current, settle_time, high_current, samples,
                       state, timer, count, fired):  # pragma: no cover - compiled
     """One period of the detectors (flat arrays, one entry per leg): the module docstring's rules."""

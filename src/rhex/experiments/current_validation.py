@@ -32,7 +32,6 @@ Command: ``rhex current validate`` (:data:`EXPERIMENT`).
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -47,7 +46,7 @@ from rhex.experiments.statistics import rms
 from rhex.params import LEG_SETS, RobotParams, on_leg_set
 from rhex.sensing.current_sensor import HallCurrentSensor, HallSensorSpec
 from rhex.settings import Settings, setting
-from rhex.simulation import RunLog, Simulation
+from rhex.simulation import Run, RunLog, run_groups
 from rhex.tables import format_table
 
 # §2.3: RMS error 0.68 A = 6.8 % FS walking, 0.87 A = 8.7 % FS pronking; regression coefficient
@@ -66,15 +65,12 @@ MAX_DURATION = 600.0     # s (chosen)
 RUNS: dict[str, tuple[str, type[Controller]]] = {"walking": ("3d", TripodWalk), "pronking": ("sagittal", PronkController)}
 
 
-def record_runs(params: dict[str, RobotParams], duration: float, seed: int,
-                progress: Callable[[float], None] | None = None) -> dict[str, RunLog]:
-    """Simulate the walking and the pronking run (``duration`` s each, each on its ``params[name]``);
-    ``progress`` gets simulated seconds so far."""
-    logs = {}
-    for i, (name, (kind, controller)) in enumerate(RUNS.items()):
-        report = None if progress is None else (lambda t, done=i * duration: progress(done + t))
-        logs[name] = Simulation(params[name], kind, seed=seed).run(controller(params[name]), duration, progress=report)
-    return logs
+def record_runs(params: dict[str, RobotParams], duration: float, seed: int, *, workers: int = 1) -> dict[str, RunLog]:
+    """Simulate the walking and the pronking run (``duration`` s each, each on its ``params[name]``), on
+    ``workers`` threads (two models: one batch each, side by side)."""
+    groups = [(params[name], kind, [Run(controller(params[name]), duration, seed=seed)])
+              for name, (kind, controller) in RUNS.items()]
+    return {name: logs[0] for name, logs in zip(RUNS, run_groups(groups, workers=workers))}
 
 
 def turned_hip_speed(log: RunLog) -> np.ndarray:
@@ -199,12 +195,14 @@ class CurrentSettings(Settings):
 
 
 def current_validation(params: RobotParams, settings: CurrentSettings = CurrentSettings(), *, seed: int = 0,
-                       progress: Progress | None = None) -> CurrentValidation:
+                       progress: Progress | None = None, workers: int = 1) -> CurrentValidation:
     """Both runs, recorded and analysed: the walk on ``params``' radial legs, the pronk on ``settings.legs``
     (:func:`rhex.params.on_leg_set`); each run's sensors draw from their own seeded stream."""
     runs = {"walking": on_leg_set(params, "radial"), "pronking": on_leg_set(params, settings.legs)}
     total = len(runs) * settings.duration
-    logs = record_runs(runs, settings.duration, seed, None if progress is None else (lambda t: progress(t, total)))
+    logs = record_runs(runs, settings.duration, seed, workers=workers)
+    if progress is not None:
+        progress(total, total)
     analyses = {name: analyse_run(name, log, runs[name], HallCurrentSensor(rng=np.random.default_rng([seed, i])))
                 for i, (name, log) in enumerate(logs.items())}
     return CurrentValidation(runs=analyses, failures=[f"{name}: {log.failure}" for name, log in logs.items()
@@ -305,4 +303,4 @@ EXPERIMENT = register(Experiment(
                 "corrected error beside the thesis's, and an error budget; writes current_validation.csv, "
                 "current_validation.json and the figures (PNG) of Fig. 8-12.",
     settings=CurrentSettings, run=current_validation, out="runs/current", progress="s",
-    epilog="exit status 1: a run stopped early (the figures cover the partial runs)"))
+    epilog="exit status 1: a run stopped early (the figures cover the partial runs)", batched=True))

@@ -53,7 +53,7 @@ class BusVoltmeter:
         return np.round((voltage + self.noise[:, k]) / self.step_v) * self.step_v
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _quantise(positions, index, counts_per_rad, rate, angle, speed):  # pragma: no cover - compiled
     for r in range(positions.shape[0]):
         for i in range(index.size):

@@ -24,6 +24,8 @@ which only numerical blow-up can do, since the motors are the only source.
 
 from __future__ import annotations
 
+import queue
+import threading
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -33,6 +35,7 @@ import numpy as np
 from numba import njit
 
 from rhex.actuation import Actuators
+from rhex.actuation.plant import settle_robots
 from rhex.control.interface import Controller, PerRobot, Sensors
 from rhex.errors import InputError, Interrupted, RunInterrupted, RunStopped, SimulationDiverged
 from rhex.model import RobotModel, build_model
@@ -149,6 +152,42 @@ def run_batch(params: RobotParams, kind: str, runs: Sequence[Run], *, workers: i
     return _Fleet(build_model(params, kind), list(runs), workers=workers).run(progress)
 
 
+def run_groups(groups: Sequence[tuple[RobotParams, str, Sequence[Run]]], *, workers: int = 1) -> list[list[RunLog]]:
+    """Batches of different models (each group: its parameters, model kind and runs, one :func:`run_batch`) on
+    up to ``workers`` threads at once, since MuJoCo and the compiled steps release the GIL; each group's logs, to
+    the bit those of the groups one at a time. The threads are daemons: Ctrl-C stops the command at once."""
+    if workers <= 1 or len(groups) <= 1:
+        return [run_batch(params, kind, runs, workers=workers) for params, kind, runs in groups]
+    results: list = [None] * len(groups)
+    todo = queue.SimpleQueue()
+    for i in range(len(groups)):
+        todo.put(i)
+    threads_each = max(1, workers // len(groups))
+
+    def work() -> None:
+        while True:
+            try:
+                i = todo.get_nowait()
+            except queue.Empty:
+                return
+            params, kind, runs = groups[i]
+            try:
+                results[i] = run_batch(params, kind, runs, workers=threads_each)
+            except BaseException as error:          # re-raised by the caller's thread
+                results[i] = error
+
+    threads = [threading.Thread(target=work, daemon=True) for _ in range(min(workers, len(groups)))]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        while thread.is_alive():
+            thread.join(0.1)                        # a short wait: Ctrl-C reaches the caller between waits
+    for result in results:
+        if isinstance(result, BaseException):
+            raise result
+    return results
+
+
 class _Physics:
     """The MuJoCo state of R robots of one model, as (R, ...) arrays: one ``MjData`` (R = 1), or MuJoCo's
     batch on ``workers`` threads. ``step(ids)`` advances the robots numbered ``ids`` (None: all) one substep;
@@ -235,7 +274,7 @@ class _Fleet:
         imu = rob.imu_adr
         hip_q, hip_v = rob.motor_hip_qpos, rob.hip_dof
         rate_dof, rate_axis = rob.body_rate_dofs
-        qpos, qvel, ctrl, bias, sensordata = ph.qpos, ph.qvel, ph.ctrl, ph.bias, ph.sensordata
+        qpos, qvel, ctrl, bias = ph.qpos, ph.qvel, ph.ctrl, ph.bias
         sensors = Sensors(leg_angle=encoders.angle, leg_speed=encoders.speed, bus_voltage=np.zeros(n_robots),
                           duty=np.zeros((n_robots, 6)), gyro=np.zeros((n_robots, 3)) if gyros else None)
         true_rate = np.zeros(3)
@@ -254,9 +293,10 @@ class _Fleet:
         MUJOCO_WARNINGS.clear()
         wired = plant.wired(qvel, hip_v, ctrl, bias)
         step, leg_state, measured = ph.step, controller.leg_state, sensors.bus_voltage
+        imu_now = ph.sensordata[:, imu:imu + 6]
         log_rows = (log.qpos, log.qvel, log.scalars)
-        checks = (ph.energy, self.energy0, rob.height_qpos, plant.batch_energy, plant.batch_outputs, plant.bus,
-                  leg_state, ends, done, unsound, ended, log.motor, log.scalars, log.energy, log.leg_state)
+        checks = (ph.energy, self.energy0, rob.height_qpos, leg_state, ends, done, unsound, ended, log.motor,
+                  log.scalars, log.energy, log.leg_state)
         try:
             for k in range(n_max):
                 t = k * period
@@ -269,15 +309,13 @@ class _Fleet:
                 if k == 0:
                     controller.reset(sensors)
                 duty = controller.step(sensors)
-                wired.begin(duty, active)
-                np.copyto(sensors.duty, duty)
+                wired.begin(duty, active, sensors.duty)
                 step(ids)
-                log.imu[k] = sensordata[:, imu:imu + 6]     # the first substep's forward pass computed them at t
+                log.imu[k] = imu_now          # the first substep's forward pass computed them at t
                 for _ in range(substeps - 1):
                     wired.between(active)
                     step(ids)
-                wired.end(active)
-                n_ended = _end_period(k, active, qpos, *checks)
+                n_ended = _end_period(k, active, wired.constants, *wired.settle_args, qpos, *checks)
                 if stops or n_ended or ph.failed:
                     n_ended += self._ends(k, active, plant, failures, stops, unsound, ended)
                 if n_ended:
@@ -348,7 +386,7 @@ def done_running(active: np.ndarray, i: int) -> bool:
     return j < active.size and active[j] == i
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _read_sensors(k, t, qpos, qvel, hip_q, counts_per_rad, rate, noise, step_v, bus, angle, speed, measured,
                   log_qpos, log_qvel, log_scalars):  # pragma: no cover - compiled
     """Period k's readings of every robot (the encoders' counts and difference, the bus voltage's noise and ADC
@@ -365,12 +403,15 @@ def _read_sensors(k, t, qpos, qvel, hip_q, counts_per_rad, rate, noise, step_v, 
         log_scalars[k, r, 4] = measured[r]
 
 
-@njit(cache=True)
-def _end_period(k, active, qpos, energy, energy0, z_adr, delivered, outputs, bus, leg_state, ends, done, unsound,
-                ended, log_motor, log_scalars, log_energy, log_leg_state):  # pragma: no cover - compiled
-    """Period k's log row of the plant and the controller for every robot, and the active robots' checks:
-    a state no longer physical (module docstring) marks ``unsound`` and ``ended``, as does the last step.
-    Returns how many ended."""
+@njit(cache=True, nogil=True)
+def _end_period(k, active, constants, duty, velocities, speed_index, joint_of_motor, state, bus, delivered, outputs,
+                qpos, energy, energy0, z_adr, leg_state, ends, done, unsound, ended, log_motor, log_scalars, log_energy,
+                log_leg_state):  # pragma: no cover - compiled
+    """The end of period k: the active robots' plant settles after the last substep (``constants`` to
+    ``outputs``: :func:`rhex.actuation.plant.settle_robots`); every robot's log row of the plant and the
+    controller; the active robots' checks: a state no longer physical (module docstring) marks ``unsound``
+    and ``ended``, as does the last step. Returns how many ended."""
+    settle_robots(constants, active, duty, velocities, speed_index, joint_of_motor, state, bus, delivered, outputs)
     for r in range(qpos.shape[0]):
         log_motor[k, r] = outputs[r]
         log_scalars[k, r, 1:4] = bus[r, 1:4]
