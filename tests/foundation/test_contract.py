@@ -130,7 +130,8 @@ def test_a_batched_experiment_takes_workers_and_its_run_gets_them(batched_toy, t
     with pytest.raises(SystemExit):
         main(["toy-batch", "--help"])
     shown = " ".join(capsys.readouterr().out.split())
-    assert f"--workers N threads that run the simulations' batches (default {cpus}, the CPUs" in shown
+    assert ("--workers N threads that run the simulations' batches (default: the CPUs this process may use, "
+            f"here {cpus}); the results do not depend on it") in shown
     assert main(["toy-batch", "--workers", "3", "--json"]) == 0
     assert main(["toy-batch", "--json"]) == 0
     assert batched_toy == [3, cpus]

@@ -31,8 +31,9 @@ from the state MuJoCo has, in two halves around the substep:
   copper losses (R_a and R_amp), the winding's field energy and the constant
   load (:attr:`Actuators.energy`).
 
-No MuJoCo here: the plant is numpy with two numba-compiled kernels (they run at
-every physics substep), testable alone through :meth:`Actuators.step`.
+No MuJoCo here: the plant is numpy with numba-compiled kernels (they run at every
+physics substep, each over all the robots of a batch), testable alone through
+:meth:`Actuators.step`.
 """
 
 from __future__ import annotations
@@ -280,7 +281,8 @@ def _settle_and_drive(c, robots, duty, velocities, speed_index, joint_of_motor, 
 
 
 @njit(cache=True, nogil=True)
-def _drive_one(c, duty, velocities, speed_index, joint_of_motor, state, bus, joint_force, joint_bias):  # pragma: no cover
+def _drive_one(c, duty, velocities, speed_index, joint_of_motor, state, bus, joint_force,
+               joint_bias):  # pragma: no cover - compiled
     ks, gear, r_a, r_amp, r_b, v0, inductance, i_peak, i_cont, heat_decay, i_aux, h = c
     ke = gear / ks
     n = duty.size
@@ -332,7 +334,8 @@ def _drive_one(c, duty, velocities, speed_index, joint_of_motor, state, bus, joi
 
 
 @njit(cache=True, nogil=True)
-def _settle_one(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy, out):  # pragma: no cover
+def _settle_one(c, duty, velocities, speed_index, joint_of_motor, state, bus, energy,
+                out):  # pragma: no cover - compiled
     ks, gear, r_a, r_amp, r_b, v0, inductance, i_peak, i_cont, heat_decay, i_aux, h = c
     ke = gear / ks
     v_bus = bus[0]

@@ -123,10 +123,9 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
     if experiment.seed:
         parser.add_argument("--seed", type=int, default=0, help="random seed for sensor noise and trial variations (default 0)")
     if experiment.batched:
-        cpus = len(os.sched_getaffinity(0))
-        parser.add_argument("--workers", type=_workers, default=cpus, metavar="N",
-                            help=f"threads that run the simulations' batches (default {cpus}, the CPUs this process "
-                                 f"may use)")
+        parser.add_argument("--workers", type=_workers, metavar="N",
+                            help=f"threads that run the simulations' batches (default: the CPUs this process may use, "
+                                 f"here {usable_cpus()}); the results do not depend on it")
     if experiment.out:
         parser.add_argument("--out", type=output_path, default=Path(experiment.out), metavar="DIR",
                             help=f"output folder for logs, tables and figures (default {experiment.out}); a new or empty "
@@ -137,6 +136,11 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
     parser.add_argument("--json", action="store_true", help="print the result as JSON instead of a table")
     parser.set_defaults(func=lambda args: run_command(experiment, args))
     return parser
+
+
+def usable_cpus() -> int:
+    """The CPUs this process may run on: ``--workers``'s default."""
+    return len(os.sched_getaffinity(0))
 
 
 def _workers(text: str) -> int:
@@ -345,7 +349,7 @@ def run_command(experiment: Experiment, args: argparse.Namespace) -> int:
         out.start()
     record = {"command": [str(a) for a in getattr(args, "command_line", sys.argv)], "experiment": experiment.name,
               "settings": settings.to_dict(), **({"legs": legs} if experiment.legs is not None else {})}
-    batch = {"workers": args.workers} if experiment.batched else {}
+    batch = {"workers": args.workers or usable_cpus()} if experiment.batched else {}
     with _Progress(experiment) as progress:
         try:
             result = experiment.run(params, settings, seed=seed, progress=progress, **batch)

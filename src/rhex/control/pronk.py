@@ -8,12 +8,14 @@ touchdown synchronization") and is clock-based from there:
     STAND --start--> CROUCH --ready--> STANCE_I --split--> STANCE_II --swept--> FLIGHT
     FLIGHT --touchdown--> STANCE_I;   FLIGHT --touchdown, stop requested--> LAND --settled--> STAND
 
-Each state has its own action: STANCE_I raises ``split`` at alpha * t_swp
+Each state has its own action (``_during``): STANCE_I raises ``split`` at alpha * t_swp
 (already at theta_dot_2's set-point that period), STANCE_II ``swept`` at
-t_swp. A group sets its legs' set-point on its own
-:class:`rhex.control.servo.ServoGroup` (legs from :mod:`rhex.control.legs`);
-start and stop come from a :class:`rhex.control.schedule.Schedule`; feedback
-(the ``pitch`` hook, :class:`PronkHook`) sees each group's phase by name.
+t_swp; each sets its group's legs' servo set-point (legs from :mod:`rhex.control.legs`).
+The table (``TRANSITIONS``, with each state's entry and exit actions) is compiled with the
+actions, over a leading robot axis, so that one controller drives a batch of robots
+(:meth:`PronkController.stack`). Start and stop come from a per-robot schedule
+(:class:`rhex.control.schedule.Schedule`); feedback (the ``pitch`` hook, :class:`PronkHook`)
+sees each group's phase by name and adjusts its :class:`rhex.control.servo.ServoGroup`.
 
 How Table 7 is read (hip angle from straight down, positive = toe moving back):
 * theta_td: touchdown angle; flight retracts the legs to -theta_td (toe ahead of the hip);
@@ -292,19 +294,20 @@ class PronkController(Controller):
         the hook's duty."""
         r, pitch = self.rows, self.pitch
         pitch.sense(sensors, self.schedule)
-        _sense(self.driving, t, duty, bus, speed, self.estimator, *self.detector_settings, self.period, r["detector"],
-               r["timer"], r["count"], r["fired"], r["first"], r["current"])
-        out = _machines(self.driving, t, NEXT, CLOCKS, LIFTS, GROUP_LEGS, r["state"], r["t0"], r["gait"], r["gains"], r["start"],
-                        r["stop"], r["sweep_scale"], r["fired"], r["detector"], r["timer"], r["count"], r["target"],
-                        r["speed"], r["kp"], r["kd"], r["leg_state"])
+        _sense(self.driving, t, duty, bus, speed, self.estimator, *self.detector_settings, self.period,
+               r["detector"], r["timer"], r["count"], r["fired"], r["first"], r["current"])
+        out = _machines(self.driving, t, NEXT, CLOCKS, LIFTS, GROUP_LEGS, r["state"], r["t0"], r["gait"], r["gains"],
+                        r["start"], r["stop"], r["sweep_scale"], r["fired"], r["detector"], r["timer"], r["count"],
+                        r["target"], r["speed"], r["kp"], r["kd"], r["leg_state"])
         if out >= 0:
             self._no_transition(out)
         target = r["target"][0]
-        for servo, g in zip(self.group_servos, range(len(GROUPS))):
+        for g, servo in enumerate(self.group_servos):
             servo.target[:] = target
             pitch.adjust(servo, PHASES[STATES[r["state"][0, g]]])
             np.copyto(target, servo.target, where=servo.legs)
-        _servo(self.driving, angle, speed, bus, r["target"], r["speed"], r["kp"], r["kd"], self.back_emf, r["duty"])
+        _servo(self.driving, angle, speed, bus, r["target"], r["speed"], r["kp"], r["kd"], self.back_emf,
+               r["duty"])
         stance = np.zeros(N_LEGS, dtype=bool)
         for g, legs in enumerate(GROUPS):
             stance |= legs & (PHASES[STATES[r["state"][0, g]]] == "stance")

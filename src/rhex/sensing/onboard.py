@@ -30,16 +30,17 @@ class Encoders:
 
         The two arrays returned are updated in place by the next call."""
         rows = positions.reshape(1, -1) if positions.ndim == 1 else positions
-        _quantise(rows, index, self.counts_per_rad, self.rate if self.started else 0.0, self.angle, self.speed)
+        quantise_encoders(rows, index, self.counts_per_rad, self.rate if self.started else 0.0, self.angle, self.speed)
         self.started = True
         return (self.angle[0], self.speed[0]) if self.robots is None else (self.angle, self.speed)
 
 
 class BusVoltmeter:
-    """Battery terminal voltage through an ADC: seeded Gaussian noise, then quantisation; one reading per robot.
+    """Battery terminal voltage through an ADC: seeded Gaussian noise, then quantisation (:func:`adc_reading`);
+    one reading per robot and period.
 
     Each robot's generator draws the noise of all its readings up front (``samples``, per robot), so a
-    reading is one lookup."""
+    reading is one lookup: reading k of robot r is ``adc_reading(voltage, noise[r, k], step_v)``."""
 
     def __init__(self, params: RobotParams, rngs: list[np.random.Generator], samples: list[int]):
         self.step_v = params.sensors.voltage_resolution
@@ -48,15 +49,19 @@ class BusVoltmeter:
             for row, rng, n in zip(self.noise, rngs, samples):
                 row[:n] = rng.normal(0.0, params.sensors.voltage_noise, n)
 
-    def read(self, voltage: np.ndarray, k: int) -> np.ndarray:
-        """Reading number ``k`` of each robot's true ``voltage`` (V), (R,)."""
-        return np.round((voltage + self.noise[:, k]) / self.step_v) * self.step_v
-
 
 @njit(cache=True, nogil=True)
-def _quantise(positions, index, counts_per_rad, rate, angle, speed):  # pragma: no cover - compiled
+def quantise_encoders(positions, index, counts_per_rad, rate, angle, speed):  # pragma: no cover - compiled
+    """Each robot's encoder readings of ``positions[r, index]`` (rad): whole counts, and the count difference
+    times ``rate`` (1/s; 0 for the first reading)."""
     for r in range(positions.shape[0]):
         for i in range(index.size):
             new = np.floor(positions[r, index[i]] * counts_per_rad) / counts_per_rad
             speed[r, i] = (new - angle[r, i]) * rate
             angle[r, i] = new
+
+
+@njit(cache=True, nogil=True)
+def adc_reading(voltage, noise, step_v):  # pragma: no cover - compiled
+    """The ADC's reading of ``voltage`` + ``noise`` (V): the nearest whole step (ties to even)."""
+    return np.round((voltage + noise) / step_v) * step_v

@@ -11,7 +11,7 @@ from typing import Any
 
 from rhex.params import RobotParams
 
-_PACKAGES = ("rhex", "mujoco", "numpy", "scipy", "numba", "matplotlib")
+_PACKAGES = ("rhex", "mujoco", "numpy", "scipy", "numba", "matplotlib", "pyarrow")
 
 
 def versions() -> dict[str, str]:

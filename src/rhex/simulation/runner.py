@@ -42,7 +42,7 @@ from rhex.model import RobotModel, build_model
 from rhex.params import RobotParams
 from rhex.sensing.gyro import GyroSpec
 from rhex.sensing.gyro_stream import StreamingGyro
-from rhex.sensing.onboard import BusVoltmeter, Encoders
+from rhex.sensing.onboard import BusVoltmeter, Encoders, adc_reading, quantise_encoders
 from rhex.simulation.log import BatchLog, RunLog
 
 
@@ -193,12 +193,14 @@ class _Physics:
     batch on ``workers`` threads. ``step(ids)`` advances the robots numbered ``ids`` (None: all) one substep;
     ``failed`` collects the robots MuJoCo raised an error in, with its message."""
 
-    def __init__(self, model: mujoco.MjModel, starts: list[mujoco.MjData], workers: int):
-        self.model = model
+    def __init__(self, robot: RobotModel, starts: list[InitialState], data: mujoco.MjData | None, workers: int):
+        self.model = model = robot.model
         self.batch = None
         self.failed: list[tuple[int, str]] = []
+        d = data if data is not None else mujoco.MjData(model)
         if len(starts) == 1:
-            d = self.data = starts[0]
+            _start(robot, d, starts[0])
+            self.data = d
             self.step = lambda ids: mujoco.mj_step(model, d)
             self.qpos, self.qvel, self.ctrl = d.qpos[None], d.qvel[None], d.ctrl[None]
             self.energy, self.sensordata, self.geom_xpos = d.energy[None], d.sensordata[None], d.geom_xpos[None]
@@ -207,7 +209,8 @@ class _Physics:
         from mujoco.batch import Batch
 
         b = self.batch = Batch(model, len(starts), nthread=max(1, min(workers, len(starts))))
-        for row, d in zip(b.state, starts):
+        for row, start in zip(b.state, starts):
+            _start(robot, d, start)
             mujoco.mj_getState(model, d, row, mujoco.mjtState.mjSTATE_INTEGRATION)
         self.qpos, self.qvel, self.ctrl = b.qpos, b.qvel, b.ctrl
         self.energy, self.sensordata, self.geom_xpos = b.bind("energy"), b.bind("sensordata"), b.bind("geom_xpos")
@@ -248,15 +251,7 @@ class _Fleet:
             self.n_steps.append(n)
         if len({run.gyro is None for run in runs}) > 1:
             raise ValueError("a batch's robots either all carry a gyro or none does")
-        starts = []
-        for i, run in enumerate(runs):
-            d = data if data is not None else mujoco.MjData(robot.model)
-            init = run.initial
-            robot.set_standing(d, hip_angles=np.asarray(init.hip_angles, dtype=float), height=init.height,
-                               pitch=init.pitch, velocity=(init.forward_speed, init.vertical_speed),
-                               pitch_rate=init.pitch_rate)
-            starts.append(d)
-        self.physics = _Physics(robot.model, starts, workers)
+        self.physics = _Physics(robot, [run.initial for run in runs], data, workers)
         self.energy0 = self.physics.energy[:, 0] + self.physics.energy[:, 1]
         self.controller = _stacked([run.controller for run in runs])
 
@@ -317,7 +312,7 @@ class _Fleet:
                     step(ids)
                 n_ended = _end_period(k, active, wired.constants, *wired.settle_args, qpos, *checks)
                 if stops or n_ended or ph.failed:
-                    n_ended += self._ends(k, active, plant, failures, stops, unsound, ended)
+                    n_ended += self._ends(k, running, plant, failures, stops, unsound, ended)
                 if n_ended:
                     controller.finish(np.flatnonzero(running & ended))
                     running &= ~ended
@@ -336,7 +331,7 @@ class _Fleet:
             raise
         return self._finish(log, done, failures)
 
-    def _ends(self, k: int, active: np.ndarray, plant: Actuators, failures: list, stops: list,
+    def _ends(self, k: int, running: np.ndarray, plant: Actuators, failures: list, stops: list,
               unsound: np.ndarray, ended: np.ndarray) -> int:
         """After period k: each unsound robot's failure, MuJoCo's failures, the stop conditions; returns how
         many robots these end (``ended`` marks them, with those at their duration)."""
@@ -350,7 +345,7 @@ class _Fleet:
                 count += 1
         self.physics.failed.clear()
         for i, stop, state in stops:
-            if not ended[i] and failures[i] is None and done_running(active, i) and stop(state, t):
+            if running[i] and not ended[i] and failures[i] is None and stop(state, t):
                 ended[i] = True
                 count += 1
         return count
@@ -380,23 +375,21 @@ def _stacked(controllers: list[Controller]) -> Controller:
     return controllers[0].stack(controllers) if len(kinds) == 1 else PerRobot(controllers)
 
 
-def done_running(active: np.ndarray, i: int) -> bool:
-    """Robot ``i`` is among the ``active`` (sorted) robots."""
-    j = np.searchsorted(active, i)
-    return j < active.size and active[j] == i
+def _start(robot: RobotModel, data: mujoco.MjData, initial: InitialState) -> None:
+    """Put ``data`` in the state a run starts from."""
+    robot.set_standing(data, hip_angles=np.asarray(initial.hip_angles, dtype=float), height=initial.height,
+                       pitch=initial.pitch, velocity=(initial.forward_speed, initial.vertical_speed),
+                       pitch_rate=initial.pitch_rate)
 
 
 @njit(cache=True, nogil=True)
 def _read_sensors(k, t, qpos, qvel, hip_q, counts_per_rad, rate, noise, step_v, bus, angle, speed, measured,
                   log_qpos, log_qvel, log_scalars):  # pragma: no cover - compiled
-    """Period k's readings of every robot (the encoders' counts and difference, the bus voltage's noise and ADC
-    step, rhex.sensing.onboard), and its log row's state at t."""
+    """Period k's readings of every robot (the encoders and the bus voltage's ADC, rhex.sensing.onboard), and its
+    log row's state at t."""
+    quantise_encoders(qpos, hip_q, counts_per_rad, rate if k > 0 else 0.0, angle, speed)
     for r in range(qpos.shape[0]):
-        for i in range(hip_q.size):
-            new = np.floor(qpos[r, hip_q[i]] * counts_per_rad) / counts_per_rad
-            speed[r, i] = (new - angle[r, i]) * (rate if k > 0 else 0.0)
-            angle[r, i] = new
-        measured[r] = np.round((bus[r, 0] + noise[r, k]) / step_v) * step_v
+        measured[r] = adc_reading(bus[r, 0], noise[r, k], step_v)
         log_qpos[k, r] = qpos[r]
         log_qvel[k, r] = qvel[r]
         log_scalars[k, r, 0] = t
