@@ -7,8 +7,8 @@ from rhex.control import HoldPosture, RestThenMove, Schedule
 from rhex.control.interface import Controller, Sensors
 from rhex.control.legs import (ALL_LEGS, BACK_TWO, FRONT_FOUR, FRONT_PAIR, LEFT_SIDE, MIDDLE_PAIR, REAR_PAIR,
                                RIGHT_SIDE, SIDE_SIGN, TRIPOD_A, TRIPOD_B, legs, per_leg)
-from rhex.control.pd import PDServo
-from rhex.control.servo import ServoBank, ServoGroup
+from rhex.control.pd import PDServo, servo_duty
+from rhex.control.servo import ServoGroup
 from rhex.control.touchdown import TOUCHDOWN, TouchdownDetector, TouchdownSensing, TouchdownSettings
 from rhex.params import RobotParams
 
@@ -33,36 +33,24 @@ def test_leg_groups_are_the_thesis_legs_and_read_only():
     assert per_leg().shape == (6,) and per_leg(4, np.nan).shape == (4, 6)
 
 
-def test_servo_groups_own_their_set_points_and_the_bank_gathers_them_into_one_pd():
+def test_servo_groups_own_their_set_points_with_the_gains_of_their_phase():
     front = ServoGroup(FRONT_FOUR, {"stance": (4.0, 0.04), "flight": (4, 0)})
-    back = ServoGroup(BACK_TWO, {"stance": (2.0, 0.02)})
-    bank = ServoBank([front, back], back_emf=0.5)
     front.set("flight", np.linspace(-0.3, 0.2, 6), 1.0)
-    back.set("stance", 0.1)
     assert front.kp.dtype == float and np.all(front.kp == 4.0) and np.all(front.kd == 0.0)
-    sensors = Sensors(leg_angle=np.full(6, 0.05), leg_speed=np.full(6, 0.5), bus_voltage=24.0)
-    duty = bank.duty(sensors)
-    target = np.where(FRONT_FOUR, np.linspace(-0.3, 0.2, 6), 0.1)
-    speed = np.where(FRONT_FOUR, 1.0, 0.0)
-    kp, kd = np.where(FRONT_FOUR, 4.0, 2.0), np.where(FRONT_FOUR, 0.0, 0.02)
-    assert np.array_equal(bank.target, target) and np.array_equal(bank.speed, speed)
-    expected = PDServo(kp, kd, back_emf=0.5)(sensors.leg_angle, sensors.leg_speed, target, speed, 24.0)
-    assert np.array_equal(duty, expected)
+    assert np.array_equal(front.target, np.linspace(-0.3, 0.2, 6)) and np.all(front.speed == 1.0)
 
 
-def test_servo_bank_takes_a_robot_axis():
-    group = ServoGroup(ALL_LEGS, {"walk": (4.0, 0.06)}, robots=3)
-    bank = ServoBank([group], back_emf=0.5, robots=3)
-    angles = np.arange(18.0).reshape(3, 6) / 100
-    group.set("walk", angles, 2.0)
-    sensors = Sensors(leg_angle=np.zeros((3, 6)), leg_speed=np.zeros((3, 6)),
-                      bus_voltage=np.array([[24.0], [22.0], [0.5]]))
-    duty = bank.duty(sensors)
-    assert duty.shape == (3, 6)
-    for r, v in enumerate((24.0, 22.0, 0.5)):          # each robot as if alone
-        one = ServoBank([ServoGroup(ALL_LEGS, {"walk": (4.0, 0.06)})], back_emf=0.5)
-        one.groups[0].set("walk", angles[r], 2.0)
-        assert np.array_equal(duty[r], one.duty(Sensors(bus_voltage=v)))
+def test_the_compiled_servo_of_a_batch_is_the_pd_servo_of_each_robot_alone():
+    rng = np.random.default_rng(3)
+    angle, speed, target, target_speed = (rng.normal(0.0, 0.5, (4, 6)) for _ in range(4))
+    kp, kd = rng.uniform(0, 6, (4, 6)), rng.uniform(0, 0.1, (4, 6))
+    bus = np.array([24.0, 22.0, 0.5, 26.0])                      # 0.5 V: the feed-forward's floor of 1 V
+    duty = np.zeros((4, 6))
+    servo_duty(np.arange(4), angle, speed, bus, target, target_speed, kp, kd, 0.5, duty)
+    assert np.abs(duty).max() == 1.0                               # some saturate
+    for r in range(4):
+        alone = PDServo(kp[r], kd[r], back_emf=0.5)(angle[r], speed[r], target[r], target_speed[r], bus[r])
+        assert np.array_equal(duty[r], alone)
 
 
 def test_touchdown_detectors_take_a_robot_axis_and_liftoff_blanks_every_robot():

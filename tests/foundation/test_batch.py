@@ -12,11 +12,11 @@ import math
 import numpy as np
 import pytest
 
-from rhex.control import HoldPosture
+from rhex.control import HoldPosture, RestThenMove
 from rhex.control.interface import PerRobot
 from rhex.control.pitch_pronk import PitchControlledPronk
 from rhex.control.pronk import TABLE7_FRONT, PronkController
-from rhex.control.tripod import TripodWalk
+from rhex.control.tripod import TripodGait, TripodWalk
 from rhex.params import LEG_SETS, RobotParams
 from rhex.sensing.gyro import gyro_preset
 from rhex.simulation import InitialState, Run, Simulation, run_batch, run_groups
@@ -44,8 +44,13 @@ def assert_same_logs(batch, singles):
             assert np.array_equal(getattr(a, name)[:a.n], getattr(b, name)[:b.n]), name
 
 
-@pytest.mark.parametrize("kind", ["sagittal", "3d"])
-@pytest.mark.parametrize("make", [pronk, lambda i: HoldPosture(0.02 * i)], ids=["pronk", "stand"])
+def walk(i: int) -> TripodWalk:
+    return TripodWalk(P, TripodGait(period=0.53 + 0.05 * i), start_time=0.1, stop_time=0.5)   # a gait per robot
+
+
+@pytest.mark.parametrize("kind, make", [("sagittal", pronk), ("3d", pronk), ("sagittal", lambda i: HoldPosture(0.02 * i)),
+                                        ("3d", lambda i: HoldPosture(0.02 * i)), ("3d", walk)],
+                         ids=["pronk-sagittal", "pronk-3d", "stand-sagittal", "stand-3d", "tripod-3d"])
 def test_a_batch_is_its_runs_one_at_a_time_to_the_bit(kind, make):
     singles = runs(make, 3)
     one_at_a_time = [Simulation(P, kind, seed=r.seed).run(r.controller, r.duration, initial=r.initial, stop=r.stop)
@@ -73,16 +78,16 @@ def test_vectorised_controllers_are_stacked_over_the_robot_axis():
 
 
 @pytest.mark.parametrize("kind, make, gyro", [
-    ("3d", lambda i: TripodWalk(P), None),
+    ("3d", lambda i: RestThenMove(TripodWalk(P), 0.2 + 0.1 * i), None),
     ("sagittal", lambda i: PitchControlledPronk(P, "kinematic", start_time=1.0 + 0.01 * i), gyro_preset("vg941-3d")),
-], ids=["tripod", "pitch-pronk"])
+], ids=["rest-then-walk", "pitch-pronk"])
 def test_controllers_that_are_not_vectorised_run_side_by_side_to_the_bit(kind, make, gyro):
     assert isinstance(make(0).stack([make(0), make(1)]), PerRobot)
     batch = runs(make, 2, gyro)
     one_at_a_time = [Simulation(P, kind, seed=r.seed, gyro=gyro).run(r.controller, r.duration, initial=r.initial,
                                                                       stop=r.stop) for r in runs(make, 2, gyro)]
     assert_same_logs(run_batch(P, kind, batch, workers=2), one_at_a_time)
-    if kind == "sagittal":                       # the ended robot's controller was not driven after its end
+    if gyro is not None:                         # the ended robot's controller was not driven after its end
         assert [len(r.controller.history) for r in batch] == [log.n for log in one_at_a_time]
 
 

@@ -48,7 +48,7 @@ def drive(controller, t_end, period=1e-3):
         sensors.leg_speed = controller.target_speed.copy()
         times.append(sensors.time)
         targets.append(controller.target.copy())
-        states.append(STATES[controller.machine.index])
+        states.append(STATES[controller.leg_state[0]])
     return np.array(times), np.array(targets), states
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 class PDServo:
@@ -34,3 +35,15 @@ class PDServo:
                 raise ValueError("a servo with back-EMF feed-forward needs the bus voltage")
             duty = duty + target_speed * self.back_emf / np.maximum(bus_voltage, 1.0)
         return np.minimum(np.maximum(duty, -self.duty_limit), self.duty_limit)
+
+
+@njit(cache=True, nogil=True)
+def servo_duty(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, duty):  # pragma: no cover - compiled
+    """:class:`PDServo` with back-EMF feed-forward, compiled over the robots numbered ``robots`` of (R, 6) arrays
+    (``bus``: (R,) measured bus voltage, V), into ``duty``: the controllers that drive batches use it."""
+    for r in robots:
+        for i in range(angle.shape[1]):
+            d = kp[r, i] * (target[r, i] - angle[r, i]) + kd[r, i] * (target_speed[r, i] - speed[r, i])
+            if back_emf:
+                d = d + target_speed[r, i] * back_emf / max(bus[r], 1.0)
+            duty[r, i] = -1.0 if d < -1.0 else (1.0 if d > 1.0 else d)

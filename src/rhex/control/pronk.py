@@ -43,7 +43,6 @@ its vertical speed and the sweep holds ~0.8 m/s (:mod:`rhex.experiments.return_m
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -54,6 +53,8 @@ from numba import njit
 
 from rhex.control.interface import N_LEGS, Controller, Sensors
 from rhex.control.legs import BACK_TWO, FRONT_FOUR, SIDE_SIGN, per_leg
+from rhex.control.pd import servo_duty
+from rhex.control.rows import RowController, row_view
 from rhex.control.schedule import Schedule
 from rhex.control.servo import ServoGroup
 from rhex.control.state_machine import transition_table
@@ -152,7 +153,7 @@ ROW_ARRAYS = ("state", "t0", "gait", "gains", "start", "stop", "sweep_scale", "t
               "leg_state", "detector", "timer", "count", "fired", "first", "current", "duty")
 
 
-class PronkController(Controller):
+class PronkController(RowController):
     """Stand, pronk on command, stop back to standing. Sees only the robot computer's readings.
 
     Each period: touchdown sensing (Eq. 10's current estimate into the detectors of
@@ -163,6 +164,7 @@ class PronkController(Controller):
 
     name = "pronk"
     state_names = STATES
+    ROW_ARRAYS = ROW_ARRAYS
 
     def __init__(self, params: RobotParams, front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, *,
                  gains: ServoGains = ServoGains(), touchdown: TouchdownSettings = TouchdownSettings(),
@@ -186,7 +188,6 @@ class PronkController(Controller):
         self.time = 0.0
         t = touchdown
         self.detector_settings = (t.blanking_time, t.low_current, t.settle_time, t.high_current, t.samples)
-        self.driving = np.arange(1)             # the robots still run (all, until the runner finishes some)
         self._constants = (self.estimator, *self.detector_settings, self.period, self.back_emf, NEXT, CLOCKS, LIFTS,
                            GROUP_LEGS)
         gait = [[g.touchdown_angle, g.speed_1, g.speed_2, g.split, g.sweep_time] for g in (front, back)]
@@ -204,50 +205,30 @@ class PronkController(Controller):
         self._steer(0.0)
         self.group_servos = [ServoGroup(legs, {}) for legs in GROUPS]      # what a pitch hook adjusts
 
-    def _view(name: str, doc: str):       # noqa: N805 - a property maker, used in the class body
-        return property(lambda self: self._rows[name][0] if self.robots is None else self._rows[name], doc=doc)
-
-    target = _view("target", "per leg: the servo's target angle, rad")
-    speed = _view("speed", "per leg: the servo's target speed, rad/s")
-    kp = _view("kp", "per leg: the servo's gain, duty/rad")
-    kd = _view("kd", "per leg: the servo's damping gain, duty*s/rad")
-    leg_state = _view("leg_state", "per leg: its group's state, an index of STATES (what the log records)")
-    duty = _view("duty", "per leg: the duty commanded this period")
-    touched = _view("fired", "per leg: a touchdown detected this period")
-    first_touchdown = _view("first", "per leg: its first detected touchdown, s (NaN until then)")
-    del _view
-
-    @leg_state.setter
-    def leg_state(self, value: np.ndarray) -> None:   # the base class's initial zeros: the machine owns them
-        pass
+    target = row_view("target", "per leg: the servo's target angle, rad")
+    speed = row_view("speed", "per leg: the servo's target speed, rad/s")
+    kp = row_view("kp", "per leg: the servo's gain, duty/rad")
+    kd = row_view("kd", "per leg: the servo's damping gain, duty*s/rad")
+    duty = row_view("duty", "per leg: the duty commanded this period")
+    touched = row_view("fired", "per leg: a touchdown detected this period")
+    first_touchdown = row_view("first", "per leg: its first detected touchdown, s (NaN until then)")
 
     @property
     def start_time(self) -> float:
         return self.schedule.start_time
 
+    def stacks_with(self, first: RowController) -> bool:
+        """Plain pronks (no hook, no turn) with the same plant constants and touchdown thresholds."""
+        return (type(self) is PronkController and self.pitch is None and self.turn == 0.0 and first.pitch is None
+                and self.period == first.period and np.array_equal(self.estimator, first.estimator)
+                and self.back_emf == first.back_emf and self.detector_settings == first.detector_settings)
+
     @classmethod
     def stack(cls, controllers: Sequence[Controller]) -> Controller:
-        """One pronking controller over the robots of ``controllers`` (plain pronks of one robot each, with
-        the same plant constants and touchdown thresholds), whose rows the originals then view; anything else
-        runs side by side."""
-        first = controllers[0]
-        alike = all(type(c) is PronkController and c.pitch is None and c.robots is None and c.turn == 0.0
-                    and c.period == first.period and np.array_equal(c.estimator, first.estimator)
-                    and c.back_emf == first.back_emf and c.detector_settings == first.detector_settings
-                    for c in controllers)
-        if cls is not PronkController or not alike:
-            return super().stack(controllers)
-        stacked = copy.copy(first)
-        stacked.robots = len(controllers)
-        stacked.rows = {name: np.concatenate([c.rows[name] for c in controllers]) for name in ROW_ARRAYS}
-        stacked.schedule = None            # per robot: the rows' start and stop
-        stacked.driving = np.arange(len(controllers))
-        for i, c in enumerate(controllers):
-            c.rows = {name: rows[i:i + 1] for name, rows in stacked.rows.items()}
+        stacked = super().stack(controllers)
+        if isinstance(stacked, PronkController):
+            stacked.schedule = None            # per robot: the rows' start and stop
         return stacked
-
-    def finish(self, robots: np.ndarray) -> None:
-        self.driving = np.setdiff1d(self.driving, robots)
 
     def set_turn(self, turn: float) -> None:
         """Steer (3D model): the left legs' stance sweep is scaled by 1 + turn, the right legs' by
@@ -278,16 +259,6 @@ class PronkController(Controller):
             self._no_transition(out)
         return self._arrays[-1][0] if one else self._arrays[-1]
 
-    @property
-    def rows(self) -> dict[str, np.ndarray]:
-        """Per robot (first axis), the arrays the machine runs on (``ROW_ARRAYS``)."""
-        return self._rows
-
-    @rows.setter
-    def rows(self, rows: dict[str, np.ndarray]) -> None:
-        self._rows = rows
-        self._arrays = tuple(rows[name] for name in ROW_ARRAYS)
-
     def _hooked_step(self, sensors: Sensors, t: float, duty: np.ndarray, bus: np.ndarray, angle: np.ndarray,
                      speed: np.ndarray) -> np.ndarray:
         """:meth:`step` with the pitch hook (one robot): sense, the machines, each group's adjust, the servo,
@@ -306,8 +277,8 @@ class PronkController(Controller):
             servo.target[:] = target
             pitch.adjust(servo, PHASES[STATES[r["state"][0, g]]])
             np.copyto(target, servo.target, where=servo.legs)
-        _servo(self.driving, angle, speed, bus, r["target"], r["speed"], r["kp"], r["kd"], self.back_emf,
-               r["duty"])
+        servo_duty(self.driving, angle, speed, bus, r["target"], r["speed"], r["kp"], r["kd"], self.back_emf,
+                   r["duty"])
         stance = np.zeros(N_LEGS, dtype=bool)
         for g, legs in enumerate(GROUPS):
             stance |= legs & (PHASES[STATES[r["state"][0, g]]] == "stance")
@@ -410,17 +381,6 @@ def _sense(robots, time, duty, bus, speed, estimator, blanking_time, low_current
 
 
 @njit(cache=True, nogil=True)
-def _servo(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, duty):  # pragma: no cover - compiled
-    """The PD servo with back-EMF feed-forward (rhex.control.pd), saturated at +-1."""
-    for r in robots:
-        for i in range(angle.shape[1]):
-            d = kp[r, i] * (target[r, i] - angle[r, i]) + kd[r, i] * (target_speed[r, i] - speed[r, i])
-            if back_emf:
-                d = d + target_speed[r, i] * back_emf / max(bus[r], 1.0)
-            duty[r, i] = -1.0 if d < -1.0 else (1.0 if d > 1.0 else d)
-
-
-@njit(cache=True, nogil=True)
 def _period(robots, time, duty, bus, angle, speed, estimator, blanking_time, low_current, settle_time, high_current,
             samples, period, back_emf, next_state, clocks, lifts, group_legs, state, t0, gait, gains, start, stop,
             sweep_scale, target, target_speed, kp, kd, leg_state, detector, timer, count, fired, first,
@@ -431,7 +391,7 @@ def _period(robots, time, duty, bus, angle, speed, estimator, blanking_time, low
            period, detector, timer, count, fired, first, current)
     code = _machines(robots, time, next_state, clocks, lifts, group_legs, state, t0, gait, gains, start, stop, sweep_scale,
                      fired, detector, timer, count, target, target_speed, kp, kd, leg_state)
-    _servo(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, out)
+    servo_duty(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, out)
     return code
 
 

@@ -1,5 +1,5 @@
-"""Leg-group servos: each group owns its legs' set-point (target angle and speed, PD gains per phase);
-a bank gathers the groups into the one PD servo of :mod:`rhex.control.pd` (§4.5: gains per phase).
+"""Leg-group servos: each group owns its legs' set-point (target angle and speed, PD gains per phase, §4.5),
+for the PD servo of :mod:`rhex.control.pd`; the pronk's pitch hook adjusts a group's.
 
 Arrays are per leg, (6,) for one robot or (R, 6) for R robots; a group's values
 count only on its legs (``legs``, a mask from :mod:`rhex.control.legs`).
@@ -7,13 +7,11 @@ count only on its legs (``legs``, a mask from :mod:`rhex.control.legs`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 
 import numpy as np
 
-from rhex.control.interface import Sensors
 from rhex.control.legs import per_leg
-from rhex.control.pd import PDServo
 
 
 class ServoGroup:
@@ -32,23 +30,3 @@ class ServoGroup:
         self.target[...] = angle
         self.speed[...] = speed
         self.kp[...], self.kd[...] = self.phases[phase]
-
-
-class ServoBank:
-    """The groups' set-points on their legs, and the PD servo (with back-EMF feed-forward ``back_emf``,
-    volts per hip rad/s) towards them. Groups should not share legs: the later one's values win."""
-
-    def __init__(self, groups: Sequence[ServoGroup], *, back_emf: float = 0.0, robots: int | None = None):
-        self.groups = tuple(groups)
-        self.target = per_leg(robots)
-        self.speed = per_leg(robots)
-        self.kp = per_leg(robots)
-        self.kd = per_leg(robots)
-        self.pd = PDServo(self.kp, self.kd, back_emf=back_emf)      # shares the gain arrays
-
-    def duty(self, sensors: Sensors) -> np.ndarray:
-        """Gather the groups' set-points, then the PD duty towards them, saturated at +-1."""
-        for g in self.groups:
-            for mine, theirs in ((self.target, g.target), (self.speed, g.speed), (self.kp, g.kp), (self.kd, g.kd)):
-                np.copyto(mine, theirs, where=g.legs)
-        return self.pd(sensors.leg_angle, sensors.leg_speed, self.target, self.speed, sensors.bus_voltage)

@@ -25,8 +25,8 @@ waits for the next half cycle (one tripod up, the other at mid-stance, as
 WalkMachine's NoCommand event); LOWER then brings every leg to straight down
 in half a cycle, forwards (or back, if that is less than a quarter turn), and
 STAND holds it there. Start and stop times are a
-:class:`rhex.control.schedule.Schedule`; the six legs' set-point is one
-:class:`rhex.control.servo.ServoGroup`, each leg on its own clock phase.
+:class:`rhex.control.schedule.Schedule`'s, per robot: the machine and the clock (each leg on its own
+phase) are compiled over a leading robot axis, so that one controller drives a batch of robots.
 
 The hip angle is continuous (not wrapped): each leg tracks the clock's
 unwrapped target, a whole turn further every cycle. The servo is the PD of
@@ -42,11 +42,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rhex.control.interface import N_LEGS, Controller, Sensors
-from rhex.control.legs import ALL_LEGS, TRIPOD_A
+from numba import njit
+
+from rhex.control.interface import N_LEGS, Sensors
+from rhex.control.legs import TRIPOD_A, per_leg
+from rhex.control.pd import servo_duty
+from rhex.control.rows import RowController, row_view
 from rhex.control.schedule import Schedule
-from rhex.control.servo import ServoBank, ServoGroup
-from rhex.control.state_machine import State, StateMachine
+from rhex.control.state_machine import transition_table
 from rhex.errors import InputError
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
@@ -148,11 +151,33 @@ class WalkGains(Settings):
     kd: float = setting(0.06, "s/rad", "duty per rad/s of speed error (chosen)", low=0.0, low_open=False)
 
 
-class TripodWalk(Controller):
-    """Stand, walk the alternating tripod on command, stop back to standing. Sees only ``Sensors``."""
+# RHexLib's WalkMachine sequence: (from, event, to), and each state's entry action (module docstring).
+TRANSITIONS = (
+    ("stand", "start", "lift"),
+    ("lift", "ready", "walk"),
+    ("walk", "stop", "lower"),
+    ("lower", "ready", "stand"),
+)
+EVENTS = ("start", "ready", "stop")
+ENTRY = {"stand": "settle", "lift": "begin_lift", "walk": "begin_walk", "lower": "begin_lower"}
+NEXT = transition_table(STATES, EVENTS, TRANSITIONS)
+PHASE0 = np.where(TRIPOD_A, 1.0, 0.5)          # each leg's clock phase when walking starts
+PHASE0.flags.writeable = False
+# Per robot, the arrays the machine runs on, robot axis first, in the compiled step's order.
+ROW_ARRAYS = ("state", "t0", "gait", "gains", "start", "stop", "base", "ramp_from", "ramp_to", "walk_start",
+              "half_cycles", "target", "speed", "kp", "kd", "leg_state", "duty")
+
+
+class TripodWalk(RowController):
+    """Stand, walk the alternating tripod on command, stop back to standing. Sees only ``Sensors``.
+
+    The machine (``TRANSITIONS``, ``ENTRY``) and the Buehler clock are compiled over a leading robot axis:
+    :meth:`stack` makes one controller of many (their gaits, gains and schedules may differ), which is how
+    a batch walks. One robot's arrays read (6,)."""
 
     name = "tripod"
     state_names = STATES
+    ROW_ARRAYS = ROW_ARRAYS
 
     def __init__(self, params: RobotParams, gait: TripodGait = RHEXLIB_GAIT, *, gains: WalkGains = WalkGains(),
                  start_time: float = 0.2, stop_time: float | None = None):
@@ -160,82 +185,143 @@ class TripodWalk(Controller):
         gait.validate(prefix="tripod gait ")
         gait.check_speed(params.motor.max_hip_speed)
         self.gait = gait
-        self.servo = ServoGroup(ALL_LEGS, {"walk": (gains.kp, gains.kd)})   # one set-point, each leg's clock
-        self.servos = ServoBank([self.servo], back_emf=params.motor.back_emf_constant)
-        self.target, self.target_speed = self.servo.target, self.servo.speed
+        self.back_emf = params.motor.back_emf_constant
         self.schedule = Schedule(start_time, stop_time)
-        self.transition_time = gait.period / 2
-        self.phase0 = np.where(TRIPOD_A, 1.0, 0.5)    # clock phase of each leg when walking starts
-        self.base = np.zeros(N_LEGS)                  # each leg's straight-down angle (a whole number of turns)
-        self.ramp_from = np.zeros(N_LEGS)
-        self.ramp_to = np.zeros(N_LEGS)
         self.time = 0.0
-        self.t0 = 0.0
-        self.walk_start: float | None = None          # s, when the clock started (None until it has)
-        self.half_cycles = 0
-        states = [
-            State("stand", self.standing, entry=self.settle),
-            State("lift", self.ramping, entry=self.begin_lift),
-            State("walk", self.walking, entry=self.begin_walk),
-            State("lower", self.ramping, entry=self.begin_lower),
-        ]
-        transitions = [
-            ("stand", "start", "lift"),
-            ("lift", "ready", "walk"),
-            ("walk", "stop", "lower"),
-            ("lower", "ready", "stand"),
-        ]
-        self.machine = StateMachine(states, transitions, "stand")
+        self.rows = {
+            "state": np.zeros(1, dtype=np.int64), "t0": np.zeros(1),
+            "gait": np.array([[gait.period, gait.duty, gait.sweep, gait.offset]]),
+            "gains": np.array([[gains.kp, gains.kd]]),
+            "start": np.array([start_time]), "stop": np.array([math.inf if stop_time is None else stop_time]),
+            "base": per_leg(1), "ramp_from": per_leg(1), "ramp_to": per_leg(1), "walk_start": np.full(1, np.nan),
+            "half_cycles": np.zeros(1, dtype=np.int64), "target": per_leg(1), "speed": per_leg(1),
+            "kp": per_leg(1, gains.kp), "kd": per_leg(1, gains.kd), "leg_state": per_leg(1, 0, np.int64),
+            "duty": per_leg(1)}
+
+    target = row_view("target", "per leg: the servo's target angle, rad (unwrapped)")
+    target_speed = row_view("speed", "per leg: the servo's target speed, rad/s")
+    duty = row_view("duty", "per leg: the duty commanded this period")
+
+    @property
+    def walk_start(self) -> float | None:
+        """When the clock started, s (None until it has); one robot's."""
+        start = float(self.rows["walk_start"][0])
+        return None if math.isnan(start) else start
 
     def reset(self, sensors: Sensors) -> None:
-        self.base = TWO_PI * np.round(sensors.leg_angle / TWO_PI)
-        self.servo.set("walk", self.base)
+        """Stand where the legs are: each leg's straight-down angle the nearest whole number of turns."""
+        r = self.rows
+        angle = sensors.leg_angle.reshape(-1, N_LEGS)
+        base = TWO_PI * np.round(angle / TWO_PI)
+        for i in self.driving:
+            r["base"][i] = r["target"][i] = base[i]
+            r["speed"][i] = 0.0
 
     def step(self, sensors: Sensors) -> np.ndarray:
-        self.time = sensors.time
-        self.machine.step()
-        self.leg_state[:] = self.machine.index
-        return self.servos.duty(sensors)
+        self.time = t = sensors.time
+        one = sensors.leg_angle.ndim == 1
+        if one:
+            angle, speed, bus = sensors.leg_angle[None], sensors.leg_speed[None], np.array([sensors.bus_voltage])
+        else:
+            angle, speed, bus = sensors.leg_angle, sensors.leg_speed, sensors.bus_voltage
+        _period(self.driving, t, angle, speed, bus, self.back_emf, NEXT, PHASE0, *self._arrays)
+        duty = self._arrays[-1]
+        return duty[0] if one else duty
 
-    def settle(self) -> None:
-        self.base = TWO_PI * np.round(self.target / TWO_PI)
 
-    def standing(self) -> str | None:
-        self.servo.set("walk", self.base)
-        return "start" if self.schedule.moving(self.time) else None
+STAND, LIFT, WALK, LOWER = range(len(STATES))
+START, READY, STOP = range(len(EVENTS))
+NONE = -1
 
-    def begin_lift(self) -> None:
-        self.start_ramp(self.base + self.gait.angle(self.phase0))
 
-    def begin_lower(self) -> None:
-        # Forwards to the next straight-down angle, or back to it if that is less than a quarter turn.
-        self.start_ramp(TWO_PI * np.ceil((self.target - math.pi / 2) / TWO_PI))
+@njit(cache=True, nogil=True)
+def clock_angle(clock, duty, sweep, offset):  # pragma: no cover - compiled
+    """:meth:`TripodGait.angle` of one leg (rad, unwrapped) at clock phase ``clock`` (cycles)."""
+    cycle = np.floor(clock)
+    p = clock - cycle
+    x1, x2 = (1.0 - duty) / 2, (1.0 + duty) / 2
+    fly = (TWO_PI - sweep) / (1.0 - duty)
+    if p < x1:
+        theta = offset - math.pi + fly * p
+    elif p < x2:
+        theta = offset - sweep / 2 + sweep * (p - x1) / duty
+    else:
+        theta = offset + sweep / 2 + fly * (p - x2)
+    return TWO_PI * cycle + theta
 
-    def start_ramp(self, end: np.ndarray) -> None:
-        self.t0 = self.time
-        self.ramp_from = self.target.copy()
-        self.ramp_to = end
 
-    def ramping(self) -> str | None:
-        """Linear move from ``ramp_from`` to ``ramp_to`` in half a cycle (RHexLib's walk_tripod_time)."""
-        u = min((self.time - self.t0) / self.transition_time, 1.0)
-        self.servo.set("walk", self.ramp_from + (self.ramp_to - self.ramp_from) * u,
-                       (self.ramp_to - self.ramp_from) / self.transition_time if u < 1.0 else 0.0)
-        return "ready" if u >= 1.0 else None
+@njit(cache=True, nogil=True)
+def clock_speed(clock, period, duty, sweep):  # pragma: no cover - compiled
+    """:meth:`TripodGait.speed` of one leg (rad/s) at clock phase ``clock``."""
+    p = clock - np.floor(clock)
+    if p >= (1.0 - duty) / 2 and p < (1.0 + duty) / 2:
+        return sweep / (duty * period)
+    return (TWO_PI - sweep) / ((1.0 - duty) * period)
 
-    def begin_walk(self) -> None:
-        self.t0 = self.time
-        self.walk_start = self.time
-        self.half_cycles = 0
 
-    def clock(self) -> np.ndarray:
-        """Each leg's unwrapped clock phase, cycles."""
-        return self.phase0 + (self.time - self.t0) / self.gait.period
+@njit(cache=True, nogil=True)
+def _during(r, time, phase0, state, t0, gait, start, stop, base, ramp_from, ramp_to, half_cycles, target,
+            speed):  # pragma: no cover - compiled
+    """Robot r's state action, one period: the legs' set-point, and the event it raises (or NONE)."""
+    period, duty, sweep, offset = gait[r, 0], gait[r, 1], gait[r, 2], gait[r, 3]
+    stopping = time >= stop[r]
+    s = state[r]
+    if s == STAND:                                       # hold straight down until the start
+        for i in range(target.shape[1]):
+            target[r, i], speed[r, i] = base[r, i], 0.0
+        return START if time >= start[r] and not stopping else NONE
+    if s == LIFT or s == LOWER:                          # a linear move in half a cycle (walk_tripod_time)
+        half = period / 2
+        u = min((time - t0[r]) / half, 1.0)
+        for i in range(target.shape[1]):
+            span = ramp_to[r, i] - ramp_from[r, i]
+            target[r, i] = ramp_from[r, i] + span * u
+            speed[r, i] = span / half if u < 1.0 else 0.0
+        return READY if u >= 1.0 else NONE
+    for i in range(target.shape[1]):                     # WALK: the clock
+        clock = phase0[i] + (time - t0[r]) / period
+        target[r, i] = base[r, i] + clock_angle(clock, duty, sweep, offset)
+        speed[r, i] = clock_speed(clock, period, duty, sweep)
+    halves = int(np.floor(2.0 * (time - t0[r]) / period))
+    crossed = halves > half_cycles[r]
+    half_cycles[r] = halves
+    return STOP if crossed and stopping else NONE       # a stop waits for the next half cycle
 
-    def walking(self) -> str | None:
-        phase = self.clock()
-        self.servo.set("walk", self.base + self.gait.angle(phase), self.gait.speed(phase))
-        half_cycles = int(math.floor(2.0 * (self.time - self.t0) / self.gait.period))
-        crossed = half_cycles > self.half_cycles
-        self.half_cycles = half_cycles
-        return "stop" if crossed and self.schedule.stopping(self.time) else None
+
+@njit(cache=True, nogil=True)
+def _enter(r, new, time, phase0, t0, gait, base, ramp_from, ramp_to, walk_start, half_cycles,
+           target):  # pragma: no cover - compiled
+    """Robot r's entry action of state ``new`` (``ENTRY``)."""
+    duty, sweep, offset = gait[r, 1], gait[r, 2], gait[r, 3]
+    if new == STAND:                                     # settle: stand where the legs were lowered to
+        for i in range(target.shape[1]):
+            base[r, i] = TWO_PI * np.round(target[r, i] / TWO_PI)
+        return
+    if new == WALK:                                      # begin_walk: the clock starts
+        t0[r] = walk_start[r] = time
+        half_cycles[r] = 0
+        return
+    t0[r] = time                                         # begin_lift / begin_lower: a ramp from the set-point
+    for i in range(target.shape[1]):
+        ramp_from[r, i] = target[r, i]
+        if new == LIFT:                                  # tripod 1-3-5 straight up, 4-6-2 at mid-stance
+            ramp_to[r, i] = base[r, i] + clock_angle(phase0[i], duty, sweep, offset)
+        else:                                            # forwards to straight down, or back within a quarter turn
+            ramp_to[r, i] = TWO_PI * np.ceil((target[r, i] - math.pi / 2) / TWO_PI)
+
+
+@njit(cache=True, nogil=True)
+def _period(robots, time, angle, speed, bus, back_emf, next_state, phase0, state, t0, gait, gains, start, stop, base,
+            ramp_from, ramp_to, walk_start, half_cycles, target, target_speed, kp, kd, leg_state,
+            duty):  # pragma: no cover - compiled
+    """One period of every robot's walk: its state's action, the transition its event takes (with the new
+    state's entry), then the PD servo (rhex.control.pd) into ``duty``."""
+    for r in robots:
+        event = _during(r, time, phase0, state, t0, gait, start, stop, base, ramp_from, ramp_to, half_cycles,
+                        target, target_speed)
+        if event != NONE:
+            state[r] = next_state[state[r], event]
+            _enter(r, state[r], time, phase0, t0, gait, base, ramp_from, ramp_to, walk_start, half_cycles, target)
+        for i in range(leg_state.shape[1]):
+            leg_state[r, i] = state[r]
+    servo_duty(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, duty)
