@@ -97,3 +97,26 @@ def test_batches_of_different_models_side_by_side_on_threads_are_the_batches_one
              [(P, "sagittal", runs(pronk, 2)), (P, "3d", runs(pronk, 2))]]
     for threaded, sequential in zip(run_groups(groups, workers=2), alone):
         assert_same_logs(threaded, sequential)
+
+
+def test_a_batch_reports_the_fraction_of_its_robots_steps_done():
+    done = []
+    run_batch(P, "sagittal", runs(lambda i: HoldPosture(), 3), progress=done.append)
+    # 0.8, 0.9 and 1.0 s runs, the second stopped at 0.5 s: it counts whole from then on
+    assert done == sorted(done) and 0.0 <= done[0] < 0.05 and 0.95 < done[-1] <= 1.0
+    assert np.diff(done).max() > 0.14      # when the stopped one ended, its last 400 of 2700 steps at once
+
+
+def test_a_robot_that_diverges_drops_out_with_the_cause_its_single_run_gives():
+    """A NaN velocity (poked in through a stop condition at 50 ms): MuJoCo warns and resets that robot's data, and
+    the energy check stops it; the batch's other robot runs on to its end."""
+    def poison(body, t):
+        if abs(t - 0.05) < 1e-9:
+            body._qvel[2] = np.nan
+        return False
+
+    alone = Simulation(P, "sagittal").run(HoldPosture(), 0.2, stop=poison)
+    logs = run_batch(P, "sagittal", [Run(HoldPosture(), 0.2, stop=poison), Run(HoldPosture(), 0.2)], workers=2)
+    assert not alone.complete and "QVEL at DOF 2" in alone.failure.cause
+    assert str(logs[0].failure) == str(alone.failure) and logs[0].n == alone.n < 100
+    assert logs[1].complete and logs[1].n == 200

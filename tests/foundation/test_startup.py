@@ -63,6 +63,29 @@ def test_a_group_lists_its_commands_with_their_help_lines_from_the_table(capsys)
         assert f"{name.split()[1]} {contract.MODULES[name][1]}" in shown
 
 
-def test_every_built_in_experiment_has_the_help_line_of_the_table():
-    for name, (_, help_line) in contract.MODULES.items():
-        assert contract.load(name).help == help_line
+def test_the_compiled_kernels_cache_is_named_after_every_kernel_source(tmp_path):
+    """numba checks only a kernel's own file; the cache folder's name hashes every file holding a kernel, so a
+    change in one called from another (the PD servo, called by the pronk's and the tripod's steps) makes a new
+    folder, and so a recompile of all; a change elsewhere keeps it."""
+    import shutil
+
+    import rhex
+
+    copy = tmp_path / "src"
+    shutil.copytree(Path(rhex.__file__).parent, copy / "rhex", ignore=shutil.ignore_patterns("__pycache__"))
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache"), "PYTHONPATH": str(copy)}
+    env.pop("NUMBA_CACHE_DIR", None)
+
+    def folder() -> Path:
+        code = "import rhex, numba; print(numba.config.CACHE_DIR)"
+        return Path(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                   check=True, cwd=tmp_path).stdout.strip())
+
+    first = folder()
+    assert first.parent == tmp_path / "cache" / "rhex" and first.name.startswith("numba-")
+    with open(copy / "rhex" / "errors.py", "a") as f:             # no kernel in it
+        f.write("\n# an edit\n")
+    assert folder() == first
+    with open(copy / "rhex" / "control" / "pd.py", "a") as f:     # a kernel the controllers' kernels call
+        f.write("\n# an edit\n")
+    assert folder() != first

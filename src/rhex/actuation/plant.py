@@ -119,22 +119,19 @@ class Actuators:
     battery_current = property(lambda self: self._value(2), doc="A, the period's mean battery current")
     power = property(lambda self: self._value(3), doc="W, the period's mean battery power")
 
-    def command(self, duty: np.ndarray, robots: np.ndarray | None = None) -> None:
-        """Hold ``duty`` (6,) or (R, 6), clipped to [-1, 1], over the coming control period (for the robots
-        numbered ``robots``; default all)."""
+    def command(self, duty: np.ndarray) -> None:
+        """Hold ``duty`` (6,) or (R, 6), clipped to [-1, 1], over the coming control period."""
         if duty.ndim == 1:
             duty = duty.reshape(1, -1)
         if duty.shape != self.batch_duty.shape:
             robots = "" if self.robots is None else f" for each of {self.robots} robots"
             raise ValueError(f"expected {N_MOTORS} duty commands{robots}, got an array of shape {duty.shape}")
-        bad = _command(self.constants, self.all if robots is None else robots, duty, self.batch_duty,
-                       self.motor_state, self.bus)
+        bad = _command(self.constants, self.all, duty, self.batch_duty, self.motor_state, self.bus)
         if bad >= 0:
             raise ValueError(f"duty commands must be finite numbers, got {duty[bad]}")
 
     def drive(self, velocities: np.ndarray, speed_index: np.ndarray | None = None,
-              joint_force: np.ndarray | None = None, joint_bias: np.ndarray | None = None,
-              robots: np.ndarray | None = None) -> None:
+              joint_force: np.ndarray | None = None, joint_bias: np.ndarray | None = None) -> None:
         """Before a substep: the bus voltage and each joint's torque ``joint_force + joint_bias[:, 2] * omega``
         over it, from the hip speeds ``velocities[speed_index[joint]]`` (rad/s; per robot, (R, nv)) MuJoCo has
         now. ``joint_force`` and ``joint_bias`` default to this plant's arrays; the runner passes MuJoCo's
@@ -143,26 +140,15 @@ class Actuators:
             joint_force, joint_bias = self.joint_force, self.joint_bias
         elif joint_force.ndim == 1:
             joint_force, joint_bias = joint_force[None], joint_bias[None]
-        _drive(self.constants, self.all if robots is None else robots, self.batch_duty, _rows(velocities),
+        _drive(self.constants, self.all, self.batch_duty, _rows(velocities),
                self.identity if speed_index is None else speed_index, self.joint_of_motor, self.motor_state,
                self.bus, joint_force, joint_bias)
 
-    def settle(self, velocities: np.ndarray, speed_index: np.ndarray | None = None,
-               robots: np.ndarray | None = None) -> None:
+    def settle(self, velocities: np.ndarray, speed_index: np.ndarray | None = None) -> None:
         """After a substep: the currents at the hip speeds it ended with, and the energy it moved."""
-        settle_robots(self.constants, self.all if robots is None else robots, self.batch_duty, _rows(velocities),
+        settle_robots(self.constants, self.all, self.batch_duty, _rows(velocities),
                 self.identity if speed_index is None else speed_index, self.joint_of_motor, self.motor_state,
                 self.bus, self.batch_energy, self.batch_outputs)
-
-    def settle_and_drive(self, velocities: np.ndarray, speed_index: np.ndarray, joint_force: np.ndarray,
-                         joint_bias: np.ndarray, robots: np.ndarray | None = None) -> None:
-        """:meth:`settle` the substep just done and :meth:`drive` the next one, in one call (between a control
-        period's substeps, the same speeds serve both)."""
-        if joint_force.ndim == 1:
-            joint_force, joint_bias = joint_force[None], joint_bias[None]
-        _settle_and_drive(self.constants, self.all if robots is None else robots, self.batch_duty,
-                          _rows(velocities), speed_index, self.joint_of_motor, self.motor_state, self.bus,
-                          self.batch_energy, self.batch_outputs, joint_force, joint_bias)
 
     def wired(self, velocities: np.ndarray, speed_index: np.ndarray, joint_force: np.ndarray,
               joint_bias: np.ndarray) -> "WiredPlant":

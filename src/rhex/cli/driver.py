@@ -140,7 +140,7 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
 
 def usable_cpus() -> int:
     """The CPUs this process may run on: ``--workers``'s default."""
-    return len(os.sched_getaffinity(0))
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def _workers(text: str) -> int:
@@ -362,7 +362,7 @@ def run_command(experiment: Experiment, args: argparse.Namespace) -> int:
                 exc.add_note(f"the partial log in {out.path} is marked incomplete")
             raise
     if out is not None:
-        from rhex.simulation.provenance import run_record     # here: rhex.simulation imports MuJoCo
+        from rhex.simulation.provenance import run_record     # here: only commands that write need it
 
         result.provenance = run_record(params, seed=seed, **record) if params is not None else None
         result.write(out.path)

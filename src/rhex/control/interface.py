@@ -61,7 +61,8 @@ class Controller:
     @classmethod
     def stack(cls, controllers: "Sequence[Controller]") -> "Controller":
         """One controller driving the robots of ``controllers`` (one robot each), in their order. This one
-        runs them side by side (:class:`PerRobot`); a vectorised controller returns itself over all robots."""
+        runs them side by side (:class:`PerRobot`); a vectorised controller returns one controller over all the
+        robots (:class:`rhex.control.rows.RowController`)."""
         return PerRobot(controllers)
 
     def reset(self, sensors: Sensors) -> None:

@@ -177,7 +177,7 @@ class PronkController(RowController):
         back.validate(prefix="back.")
         gains.validate(prefix="gains.")
         touchdown.validate(prefix="touchdown.")
-        self.gains, self.touchdown_settings = gains, touchdown
+        self.gains = gains
         self.period = 1.0 / params.sim.control_rate
         self.schedule = Schedule(start_time, stop_time)
         m, dr = params.motor, params.drive
@@ -185,7 +185,6 @@ class PronkController(RowController):
         self.estimator = np.array([m.speed_constant, m.gear_ratio, m.resistance, dr.amplifier_resistance])
         self.back_emf = params.motor.back_emf_constant
         self.pitch = pitch
-        self.time = 0.0
         t = touchdown
         self.detector_settings = (t.blanking_time, t.low_current, t.settle_time, t.high_current, t.samples)
         self._constants = (self.estimator, *self.detector_settings, self.period, self.back_emf, NEXT, CLOCKS, LIFTS,
@@ -210,7 +209,6 @@ class PronkController(RowController):
     kp = row_view("kp", "per leg: the servo's gain, duty/rad")
     kd = row_view("kd", "per leg: the servo's damping gain, duty*s/rad")
     duty = row_view("duty", "per leg: the duty commanded this period")
-    touched = row_view("fired", "per leg: a touchdown detected this period")
     first_touchdown = row_view("first", "per leg: its first detected touchdown, s (NaN until then)")
 
     @property
@@ -245,7 +243,7 @@ class PronkController(RowController):
         """Touchdown sensing on the estimated currents, each group's machine (which sets its legs' servo),
         the PD servo towards the set-points; the pitch hook, if any, at its three points. Readings of one
         robot ((6,) arrays) or of this controller's robots ((R, 6))."""
-        self.time = t = sensors.time
+        t = sensors.time
         one = sensors.leg_angle.ndim == 1
         if one:
             angle, speed, duty = sensors.leg_angle[None], sensors.leg_speed[None], sensors.duty[None]
@@ -272,17 +270,21 @@ class PronkController(RowController):
                         r["target"], r["speed"], r["kp"], r["kd"], r["leg_state"])
         if out >= 0:
             self._no_transition(out)
-        target = r["target"][0]
+        setpoint = [r[name][0] for name in ("target", "speed", "kp", "kd")]    # this robot's, per leg
         for g, servo in enumerate(self.group_servos):
-            servo.target[:] = target
+            for mine, group in zip(setpoint, (servo.target, servo.speed, servo.kp, servo.kd)):
+                group[:] = mine
             pitch.adjust(servo, PHASES[STATES[r["state"][0, g]]])
-            np.copyto(target, servo.target, where=servo.legs)
+            for mine, group in zip(setpoint, (servo.target, servo.speed, servo.kp, servo.kd)):
+                np.copyto(mine, group, where=servo.legs)
         servo_duty(self.driving, angle, speed, bus, r["target"], r["speed"], r["kp"], r["kd"], self.back_emf,
                    r["duty"])
         stance = np.zeros(N_LEGS, dtype=bool)
         for g, legs in enumerate(GROUPS):
             stance |= legs & (PHASES[STATES[r["state"][0, g]]] == "stance")
-        return pitch.duty(r["duty"][0], sensors.row(0) if sensors.leg_angle.ndim == 2 else sensors, stance)
+        r["duty"][0] = pitch.duty(r["duty"][0].copy(), sensors.row(0) if sensors.leg_angle.ndim == 2 else sensors,
+                                  stance)
+        return r["duty"][0]
 
     def _no_transition(self, code: int) -> None:
         state, event = divmod(code, len(EVENTS))

@@ -25,9 +25,10 @@ class HoldPosture(Controller):
     @classmethod
     def stack(cls, controllers: Sequence[Controller]) -> Controller:
         """One posture controller over the robots of ``controllers`` (of the same gains), targets per robot."""
-        gains = controllers[0].gains
-        if cls is not HoldPosture or any(type(c) is not HoldPosture or c.gains != gains for c in controllers):
+        if cls is not HoldPosture or any(type(c) is not HoldPosture for c in controllers) or \
+                len({c.gains for c in controllers}) > 1:
             return super().stack(controllers)
+        gains = controllers[0].gains
         stacked = HoldPosture(kp=gains[0], kd=gains[1])
         Controller.__init__(stacked, len(controllers))
         stacked.target = np.array([c.target for c in controllers])

@@ -24,9 +24,9 @@ speed setting of examples/quickstart/sup.rc). WALK runs the clock. A stop
 waits for the next half cycle (one tripod up, the other at mid-stance, as
 WalkMachine's NoCommand event); LOWER then brings every leg to straight down
 in half a cycle, forwards (or back, if that is less than a quarter turn), and
-STAND holds it there. Start and stop times are a
-:class:`rhex.control.schedule.Schedule`'s, per robot: the machine and the clock (each leg on its own
-phase) are compiled over a leading robot axis, so that one controller drives a batch of robots.
+STAND holds it there. Start and stop times are per robot, as a
+:class:`rhex.control.schedule.Schedule`'s: the machine and the clock (each leg on its own phase) are
+compiled over a leading robot axis, so that one controller drives a batch of robots.
 
 The hip angle is continuous (not wrapped): each leg tracks the clock's
 unwrapped target, a whole turn further every cycle. The servo is the PD of
@@ -48,7 +48,6 @@ from rhex.control.interface import N_LEGS, Sensors
 from rhex.control.legs import TRIPOD_A, per_leg
 from rhex.control.pd import servo_duty
 from rhex.control.rows import RowController, row_view
-from rhex.control.schedule import Schedule
 from rhex.control.state_machine import transition_table
 from rhex.errors import InputError
 from rhex.params import RobotParams
@@ -186,8 +185,6 @@ class TripodWalk(RowController):
         gait.check_speed(params.motor.max_hip_speed)
         self.gait = gait
         self.back_emf = params.motor.back_emf_constant
-        self.schedule = Schedule(start_time, stop_time)
-        self.time = 0.0
         self.rows = {
             "state": np.zeros(1, dtype=np.int64), "t0": np.zeros(1),
             "gait": np.array([[gait.period, gait.duty, gait.sweep, gait.offset]]),
@@ -201,6 +198,10 @@ class TripodWalk(RowController):
     target = row_view("target", "per leg: the servo's target angle, rad (unwrapped)")
     target_speed = row_view("speed", "per leg: the servo's target speed, rad/s")
     duty = row_view("duty", "per leg: the duty commanded this period")
+
+    def stacks_with(self, first: RowController) -> bool:
+        """Walks on motors of the same back-EMF constant (the servo's feed-forward)."""
+        return type(self) is TripodWalk and self.back_emf == first.back_emf
 
     @property
     def walk_start(self) -> float | None:
@@ -218,7 +219,7 @@ class TripodWalk(RowController):
             r["speed"][i] = 0.0
 
     def step(self, sensors: Sensors) -> np.ndarray:
-        self.time = t = sensors.time
+        t = sensors.time
         one = sensors.leg_angle.ndim == 1
         if one:
             angle, speed, bus = sensors.leg_angle[None], sensors.leg_speed[None], np.array([sensors.bus_voltage])

@@ -121,7 +121,8 @@ MOTIONS: dict[str, tuple[MotionFactory, str]] = {
 
 
 def room_trial_logs(params: RobotParams, duration_s: float, seeds: Sequence[int], *, controller_factory: MotionFactory,
-                    rest_s: float = REST_S, workers: int = 1) -> list[RunLog]:
+                    rest_s: float = REST_S, workers: int = 1,
+                    progress: Callable[[float], None] | None = None) -> list[RunLog]:
     """§3.7 trials on the 3D model, one per seed, simulated as one batch: ``rest_s`` standing still, then
     ``duration_s`` of the factory's controller.
 
@@ -130,7 +131,7 @@ def room_trial_logs(params: RobotParams, duration_s: float, seeds: Sequence[int]
     """
     runs = [Run(RestThenMove(controller_factory(params, duration_s, seed), rest_s), rest_s + duration_s, seed=seed)
             for seed in seeds]
-    return run_batch(params, "3d", runs, workers=workers)
+    return run_batch(params, "3d", runs, workers=workers, progress=progress)
 
 
 @dataclass(frozen=True, eq=False)
@@ -371,9 +372,13 @@ def attitude_trials(params: RobotParams, settings: AttitudeTrialSettings = Attit
     trial_rows: dict[str, list[dict]] = {length: [] for length in LENGTHS}
     for li, length in enumerate(LENGTHS):
         seeds = [seed * 100_000 + li * 10_000 + i for i in range(counts[length])]
-        logs = [log for first in range(0, len(seeds), BATCH)
-                for log in room_trial_logs(params, durations[length], seeds[first:first + BATCH],
-                                           controller_factory=motion, rest_s=settings.rest, workers=workers)]
+        logs = []
+        for first in range(0, len(seeds), BATCH):
+            batch = seeds[first:first + BATCH]
+            report = None if progress is None else (lambda done, before=steps + first, n=len(batch):
+                                                    progress(before + done * n, total))
+            logs.extend(room_trial_logs(params, durations[length], batch, controller_factory=motion,
+                                        rest_s=settings.rest, workers=workers, progress=report))
         for i, (trial_seed, log) in enumerate(zip(seeds, logs)):
             truth = TrialTruth.from_log(log)
             truths[length].append(truth)
@@ -386,8 +391,6 @@ def attitude_trials(params: RobotParams, settings: AttitudeTrialSettings = Attit
                 "distance_m": float(np.hypot(pose["x_m"][-1] - pose["x_m"][0], pose["y_m"][-1] - pose["y_m"][0])),
             })
             steps += 1
-            if progress is not None:
-                progress(steps, total)
     # Random streams: [seed, 1, length, trial, gyro] gyro power-ups, [seed, 2, length, trial] accelerometer,
     # [seed, 3, unit, gyro] calibration sweeps.
     forces = {length: [accel_unit.measure(t.specific_force_m_s2, sample_rate_hz=1.0 / t.sample_period_s,

@@ -32,6 +32,7 @@ Command: ``rhex current validate`` (:data:`EXPERIMENT`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -65,12 +66,13 @@ MAX_DURATION = 600.0     # s (chosen)
 RUNS: dict[str, tuple[str, type[Controller]]] = {"walking": ("3d", TripodWalk), "pronking": ("sagittal", PronkController)}
 
 
-def record_runs(params: dict[str, RobotParams], duration: float, seed: int, *, workers: int = 1) -> dict[str, RunLog]:
+def record_runs(params: dict[str, RobotParams], duration: float, seed: int, *, workers: int = 1,
+                progress: Callable[[float], None] | None = None) -> dict[str, RunLog]:
     """Simulate the walking and the pronking run (``duration`` s each, each on its ``params[name]``), on
-    ``workers`` threads (two models: one batch each, side by side)."""
+    ``workers`` threads (two models: one batch each, side by side); ``progress(done)``: the fraction done."""
     groups = [(params[name], kind, [Run(controller(params[name]), duration, seed=seed)])
               for name, (kind, controller) in RUNS.items()]
-    return {name: logs[0] for name, logs in zip(RUNS, run_groups(groups, workers=workers))}
+    return {name: logs[0] for name, logs in zip(RUNS, run_groups(groups, workers=workers, progress=progress))}
 
 
 def turned_hip_speed(log: RunLog) -> np.ndarray:
@@ -200,9 +202,8 @@ def current_validation(params: RobotParams, settings: CurrentSettings = CurrentS
     (:func:`rhex.params.on_leg_set`); each run's sensors draw from their own seeded stream."""
     runs = {"walking": on_leg_set(params, "radial"), "pronking": on_leg_set(params, settings.legs)}
     total = len(runs) * settings.duration
-    logs = record_runs(runs, settings.duration, seed, workers=workers)
-    if progress is not None:
-        progress(total, total)
+    logs = record_runs(runs, settings.duration, seed, workers=workers,
+                       progress=None if progress is None else lambda done: progress(done * total, total))
     analyses = {name: analyse_run(name, log, runs[name], HallCurrentSensor(rng=np.random.default_rng([seed, i])))
                 for i, (name, log) in enumerate(logs.items())}
     return CurrentValidation(runs=analyses, failures=[f"{name}: {log.failure}" for name, log in logs.items()

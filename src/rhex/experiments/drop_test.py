@@ -180,10 +180,10 @@ def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, s
     for first in range(0, settings.drops, BATCH):
         batch = starts[first:first + BATCH]
         runs = [drop_run(params, factory(), height=h, pitch=p, leg_angle=leg_angle, seed=seed) for h, p in batch]
-        logs = run_batch(params, settings.model, runs, workers=workers)
+        report = None if progress is None else (lambda done, first=first, n=len(batch):
+                                                progress(first + done * n, settings.drops))
+        logs = run_batch(params, settings.model, runs, workers=workers, progress=report)
         drops.extend(timed_drop(landed(log), h, p) for log, (h, p) in zip(logs, batch))
-        if progress is not None:
-            progress(len(drops), settings.drops)
     stance_ms = np.array([d.stance_time * 1e3 for d in drops])
     k_total = params.total_stiffness
     radial = params.leg.compliance_angle == 0.0        # the damped spring-mass describes a radial leg only

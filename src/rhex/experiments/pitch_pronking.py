@@ -114,11 +114,11 @@ def factory(settings: PitchPronkSettings, method: str, feedback: PitchGains | No
 
 
 def timed_trials(params: RobotParams, indices: Sequence[int], settings: PitchPronkSettings, make: ControllerFactory,
-                 *, seed: int = 0, workers: int = 1) -> list[TimedRun]:
+                 *, seed: int = 0, workers: int = 1, progress: Callable[[float], None] | None = None) -> list[TimedRun]:
     """:func:`rhex.experiments.speed_trials.timed_runs` with the controller from ``make(params, start)``
     and the gyro fitted, each row diagnosed over the timed 2 m (or the whole run after the start)."""
     runs = timed_runs(params, indices, settings, make, seed=seed, kind=settings.model, gyro=gyro_preset(GYRO),
-                      workers=workers)
+                      workers=workers, progress=progress)
     for run in runs:
         window = run.window or (int(run.row["start_s"] / run.log.period), run.log.n)
         run.row.update(diagnose(run.log, run.controller, window))
@@ -184,14 +184,14 @@ def pitch_pronking(params: RobotParams, settings: PitchPronkSettings = PitchPron
         rows, kinds = [], []
         for first in range(0, settings.runs, BATCH):
             batch = range(first, min(first + BATCH, settings.runs))
+            report = None if progress is None else (lambda done, before=len(trials) + first, n=len(batch):
+                                                    progress(before + done * n, total))
             for i, run in zip(batch, timed_trials(params, batch, settings, factory(settings, method, feedback),
-                                                  seed=seed, workers=workers)):
+                                                  seed=seed, workers=workers, progress=report)):
                 rows.append({"method": method, **run.row})
                 kinds.append(run.failure_kind)
                 if i == 0:
                     examples[method] = (run.log, run.controller)
-            if progress is not None:
-                progress(len(trials) + len(rows), total)
         trials.extend(rows)
         summaries.append(summarise(method, rows, kinds))
     return PitchPronking(summaries, trials, findings(summaries), feedback, settings, seed, examples)

@@ -110,9 +110,11 @@ class TimedRun:
 
 def timed_runs(params: RobotParams, indices: Sequence[int], settings: TrialSettings,
                make_controller: Callable[[RobotParams, float], Controller], *, seed: int = 0,
-               kind: str = "sagittal", gyro: GyroSpec | None = None, workers: int = 1) -> list[TimedRun]:
+               kind: str = "sagittal", gyro: GyroSpec | None = None, workers: int = 1,
+               progress: Callable[[float], None] | None = None) -> list[TimedRun]:
     """Runs ``indices`` of the trials seeded by ``seed``, of the controller ``make_controller(params, start_time)``
-    (module docstring), simulated as one batch on ``workers`` threads."""
+    (module docstring), simulated as one batch on ``workers`` threads; ``progress(done)``: the fraction
+    simulated (:func:`rhex.simulation.run_batch`)."""
     runs, starts = [], []
     finish = settings.run_up + settings.distance
 
@@ -127,7 +129,7 @@ def timed_runs(params: RobotParams, indices: Sequence[int], settings: TrialSetti
         runs.append(Run(make_controller(params, start), settings.timeout, initial, past_finish,
                         seed=seed * 1000 + index, gyro=gyro))
         starts.append(start)
-    logs = run_batch(params, kind, runs, workers=workers)
+    logs = run_batch(params, kind, runs, workers=workers, progress=progress)
     return [_timed(params, index, settings, start, log, run.controller)
             for index, start, log, run in zip(indices, starts, logs, runs)]
 
@@ -185,12 +187,12 @@ def speed_trials(params: RobotParams, settings: SpeedTrialSettings = SpeedTrialS
     rows, kinds = [], []
     for first in range(0, settings.runs, BATCH):
         batch = range(first, min(first + BATCH, settings.runs))
+        report = None if progress is None else (lambda done, first=first, n=len(batch):
+                                                progress(first + done * n, settings.runs))
         for run in timed_runs(params, batch, settings, settings.controller, seed=seed, kind=settings.model,
-                              workers=workers):
+                              workers=workers, progress=report):
             rows.append(run.row)
             kinds.append(run.failure_kind)
-        if progress is not None:
-            progress(batch[-1] + 1, settings.runs)
     statistics = trial_statistics(rows)
     return SpeedTrials(rows, kinds, statistics, slip_comparison(params, statistics, settings.gait.front), settings,
                        seed)

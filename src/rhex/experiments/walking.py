@@ -112,13 +112,15 @@ def walk(params: RobotParams, settings: WalkSettings = WalkSettings(), *, seed: 
          progress: Progress | None = None) -> WalkRun:
     """One tripod walk in the 3D model (module docstring): its log and summary."""
     (log, summary), = walks(params, [settings], seed=seed,
-                            progress=None if progress is None else lambda t: progress(t, settings.duration))
+                            progress=None if progress is None else lambda done: progress(done * settings.duration,
+                                                                                         settings.duration))
     return WalkRun(log, summary, settings, params, seed)
 
 
 def walks(params: RobotParams, settings: Sequence[WalkSettings], *, seed: int = 0, workers: int = 1,
           progress: Callable[[float], None] | None = None) -> list[tuple[RunLog, dict]]:
-    """Tripod walks in the 3D model, one per settings, simulated as one batch: each one's log and summary."""
+    """Tripod walks in the 3D model, one per settings, simulated as one batch: each one's log and summary;
+    ``progress(done)``: the fraction simulated (:func:`rhex.simulation.run_batch`)."""
     runs = [Run(TripodWalk(params, s.gait, gains=s.gains, start_time=s.start, stop_time=s.stop), s.duration,
                 seed=seed) for s in settings]
     logs = run_batch(params, "3d", runs, workers=workers, progress=progress)
@@ -425,9 +427,10 @@ def walk_sweep(params: RobotParams, settings: WalkSweepSettings = WalkSweepSetti
                              gains=settings.gains) for gait, why in zip(gaits, refusals) if why is None]
     summaries = []
     for first in range(0, len(feasible), BATCH):
-        summaries.extend(summary for _, summary in walks(p, feasible[first:first + BATCH], seed=seed, workers=workers))
-        if progress is not None:
-            progress(len(summaries), len(feasible))
+        batch = feasible[first:first + BATCH]
+        report = None if progress is None else (lambda done, first=first, n=len(batch):
+                                                progress(first + done * n, len(feasible)))
+        summaries.extend(summary for _, summary in walks(p, batch, seed=seed, workers=workers, progress=report))
     summaries.reverse()
     rows = []
     for gait, why in zip(gaits, refusals):

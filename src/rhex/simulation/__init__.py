@@ -1,7 +1,7 @@
 """The 1 kHz simulation runner, its log and the record of each run's provenance.
 
 The runner and the log import MuJoCo and numba: they are imported on first use of a name below, so
-that the light modules here (``provenance``, ``record``) can be imported without them.
+that ``provenance`` can be imported without them.
 """
 
 from __future__ import annotations

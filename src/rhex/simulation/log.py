@@ -259,20 +259,11 @@ class RunLog:
             cols[f"accelerometer_{axis}_mps2"] = self.imu[:n, 3 + i]
         return cols
 
-    def write_csv(self, path) -> None:
-        from rhex.files import atomic_open    # written atomically: a failed write leaves no file under path
-
-        cols = self.columns()
-        names = list(cols)
-        table = np.column_stack([cols[c] for c in names]) if self.n else np.zeros((0, len(names)))
-        with atomic_open(path, "w") as f:
-            np.savetxt(f, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
-
 
 class BatchLog:
     """The logs of R robots run in lockstep: preallocated blocks with a robot axis, row k of every robot
-    written at once (by the runner's compiled steps); ``logs[i]`` is robot i's :class:`RunLog` (views of its
-    columns of the blocks)."""
+    written at once (by the runner's compiled steps); :meth:`log` copies robot i's out as its own
+    :class:`RunLog`, so that the blocks can go."""
 
     def __init__(self, robot: RobotModel, n_steps: int, robots: int, period: float):
         m = robot.model
@@ -283,5 +274,12 @@ class BatchLog:
         self.energy = np.zeros((n_steps, robots, len(ENERGY_TERMS)))
         self.leg_state = np.zeros((n_steps, robots, 6), dtype=np.int64)
         self.imu = np.zeros((n_steps, robots, 6))
-        self.logs = [RunLog(robot, period, self.qpos[:, i], self.qvel[:, i], self.motor[:, i], self.scalars[:, i],
-                            self.energy[:, i], self.leg_state[:, i], self.imu[:, i]) for i in range(robots)]
+        self.robot, self.period = robot, period
+
+    def log(self, i: int, n: int, failure: RunStopped | None) -> RunLog:
+        """Robot i's log of ``n`` rows, ended by ``failure`` (None: complete)."""
+        rows = [np.ascontiguousarray(block[:n, i]) for block in
+                (self.qpos, self.qvel, self.motor, self.scalars, self.energy, self.leg_state, self.imu)]
+        log = RunLog(self.robot, self.period, *rows)
+        log.finish(n, failure)
+        return log

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import queue
 import threading
-from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -96,10 +95,10 @@ class BodyState:
 StopCondition = Callable[[BodyState, float], bool]
 BATCH = 32     # robots an experiment simulates at once (their logs are kept until it has analysed them)
 
-# MuJoCo writes its warnings (e.g. an unstable step) to MUJOCO_LOG.TXT in the working directory; the
-# runner keeps the latest in memory instead and names it when it reports a divergence.
-MUJOCO_WARNINGS: deque[str] = deque(maxlen=16)
-mujoco.set_mju_user_warning(MUJOCO_WARNINGS.append)
+# MuJoCo writes its warnings (e.g. an unstable step) to MUJOCO_LOG.TXT in the working directory and the
+# terminal; the runner reads each robot's from its own warning counters instead (_warning_text) and names
+# them when it reports a divergence.
+mujoco.set_mju_user_warning(lambda message: None)
 
 
 @dataclass(frozen=True)
@@ -139,25 +138,32 @@ class Simulation:
         the log so far, likewise marked incomplete.
         """
         run = Run(controller, duration, initial, stop, self.seed, self.gyro)
-        return _Fleet(self.robot, [run], data=self.data).run(progress)[0]
+        report = None if progress is None else (lambda done: progress(done * duration))
+        return _Fleet(self.robot, [run], data=self.data).run(report)[0]
 
 
 def run_batch(params: RobotParams, kind: str, runs: Sequence[Run], *, workers: int = 1,
               progress: Callable[[float], None] | None = None) -> list[RunLog]:
     """Run every robot of ``runs`` (one model: ``params``, ``kind``) in lockstep and return their logs, in order:
     to the bit those of the runs one at a time (:class:`Simulation`), for any ``workers`` (MuJoCo's threads).
-    ``progress(t)`` is called with the batch's time."""
+    ``progress(done)`` is called with the fraction of the robots' steps done (a robot that ended early counts
+    whole). Ctrl-C raises KeyboardInterrupt (for one robot, :class:`rhex.errors.RunInterrupted` with its log)."""
     if not runs:
         return []
     return _Fleet(build_model(params, kind), list(runs), workers=workers).run(progress)
 
 
-def run_groups(groups: Sequence[tuple[RobotParams, str, Sequence[Run]]], *, workers: int = 1) -> list[list[RunLog]]:
+def run_groups(groups: Sequence[tuple[RobotParams, str, Sequence[Run]]], *, workers: int = 1,
+               progress: Callable[[float], None] | None = None) -> list[list[RunLog]]:
     """Batches of different models (each group: its parameters, model kind and runs, one :func:`run_batch`) on
     up to ``workers`` threads at once, since MuJoCo and the compiled steps release the GIL; each group's logs, to
-    the bit those of the groups one at a time. The threads are daemons: Ctrl-C stops the command at once."""
+    the bit those of the groups one at a time. The threads are daemons: Ctrl-C stops the command at once.
+    ``progress(done)``: the fraction done (on threads, the first group's, from its thread alone)."""
     if workers <= 1 or len(groups) <= 1:
-        return [run_batch(params, kind, runs, workers=workers) for params, kind, runs in groups]
+        n = len(groups)
+        return [run_batch(params, kind, runs, workers=workers,
+                          progress=None if progress is None else (lambda done, i=i: progress((i + done) / n)))
+                for i, (params, kind, runs) in enumerate(groups)]
     results: list = [None] * len(groups)
     todo = queue.SimpleQueue()
     for i in range(len(groups)):
@@ -172,7 +178,8 @@ def run_groups(groups: Sequence[tuple[RobotParams, str, Sequence[Run]]], *, work
                 return
             params, kind, runs = groups[i]
             try:
-                results[i] = run_batch(params, kind, runs, workers=threads_each)
+                results[i] = run_batch(params, kind, runs, workers=threads_each,
+                                       progress=progress if i == 0 else None)
             except BaseException as error:          # re-raised by the caller's thread
                 results[i] = error
 
@@ -194,14 +201,21 @@ class _Physics:
     ``failed`` collects the robots MuJoCo raised an error in, with its message."""
 
     def __init__(self, robot: RobotModel, starts: list[InitialState], data: mujoco.MjData | None, workers: int):
-        self.model = model = robot.model
+        model = robot.model
         self.batch = None
         self.failed: list[tuple[int, str]] = []
         d = data if data is not None else mujoco.MjData(model)
         if len(starts) == 1:
             _start(robot, d, starts[0])
             self.data = d
-            self.step = lambda ids: mujoco.mj_step(model, d)
+
+            def step(ids: np.ndarray | None) -> None:
+                try:
+                    mujoco.mj_step(model, d)
+                except mujoco.FatalError as error:
+                    self.failed.append((0, str(error)))
+
+            self.step = step
             self.qpos, self.qvel, self.ctrl = d.qpos[None], d.qvel[None], d.ctrl[None]
             self.energy, self.sensordata, self.geom_xpos = d.energy[None], d.sensordata[None], d.geom_xpos[None]
             self.bias = model.actuator_biasprm[None]
@@ -227,12 +241,13 @@ class _Physics:
             self.failed.extend((int(i), self.batch.error(int(i))) for i in error.ids)
 
     def warning(self, i: int) -> str | None:
-        """The latest MuJoCo warning of robot ``i``'s run, if any."""
+        """MuJoCo's warnings in robot ``i``'s run, as its text, or None."""
         if self.batch is None:
-            return MUJOCO_WARNINGS[-1].strip() if MUJOCO_WARNINGS else None
-        counts = self.batch.warning[i, :, 0]
-        raised = np.flatnonzero(counts)
-        return None if raised.size == 0 else f"warning {mujoco.mjtWarning(int(raised[-1])).name}"
+            stats = np.array([(w.lastinfo, w.number) for w in self.data.warning])
+        else:
+            stats = self.batch.warning[i]
+        raised = [mujoco.mju_warningText(kind, int(stats[kind, 0])) for kind in np.flatnonzero(stats[:, 1])]
+        return "; ".join(text.strip() for text in raised) or None
 
 
 class _Fleet:
@@ -284,8 +299,7 @@ class _Fleet:
         failures: list[RunStopped | None] = [None] * n_robots
         active, ids = plant.all, None              # the robots running; MuJoCo's to step (None: all)
         read = (encoders.counts_per_rad, encoders.rate, voltmeter.noise, voltmeter.step_v)
-        report_every = max(1, n_max // 100)
-        MUJOCO_WARNINGS.clear()
+        report_every, total_steps = max(1, n_max // 100), float(sum(self.n_steps))
         wired = plant.wired(qvel, hip_v, ctrl, bias)
         step, leg_state, measured = ph.step, controller.leg_state, sensors.bus_voltage
         imu_now = ph.sensordata[:, imu:imu + 6]
@@ -321,9 +335,9 @@ class _Fleet:
                         break
                     ids = active.astype(np.int32)
                 if progress is not None and k % report_every == 0:
-                    progress(t)
+                    progress(float(np.where(running, done, ends).sum()) / total_steps)
         except KeyboardInterrupt:
-            for i in active:
+            for i in np.flatnonzero(running & ~ended):
                 failures[i] = Interrupted(done[i] * period)
             logs = self._finish(log, done, failures)
             if n_robots == 1:
@@ -333,19 +347,21 @@ class _Fleet:
 
     def _ends(self, k: int, running: np.ndarray, plant: Actuators, failures: list, stops: list,
               unsound: np.ndarray, ended: np.ndarray) -> int:
-        """After period k: each unsound robot's failure, MuJoCo's failures, the stop conditions; returns how
-        many robots these end (``ended`` marks them, with those at their duration)."""
-        t, count = (k + 1) * self.period, 0
+        """After period k: each unsound robot's failure, MuJoCo's errors, the stop conditions of the robots that
+        ran it; returns how many robots these end besides those ``ended`` already marks (unsound ones and those
+        at their duration)."""
+        t, count = k * self.period + self.period, 0
         for i in np.flatnonzero(unsound):
             failures[i] = self._diagnose(int(i), t, float(plant.batch_energy[i, 0]))
             unsound[i] = False
         for i, message in self.physics.failed:
-            if not ended[i]:
-                failures[i], ended[i] = SimulationDiverged(t, f"MuJoCo: {message.strip()}"), True
-                count += 1
+            if running[i] and failures[i] is None:
+                failures[i] = SimulationDiverged(t, f"MuJoCo: {message.strip()}")
+                count += not ended[i]
+                ended[i] = True
         self.physics.failed.clear()
         for i, stop, state in stops:
-            if running[i] and not ended[i] and failures[i] is None and stop(state, t):
+            if running[i] and failures[i] is None and stop(state, t) and not ended[i]:
                 ended[i] = True
                 count += 1
         return count
@@ -364,9 +380,7 @@ class _Fleet:
         return SimulationDiverged(t, cause if warning is None else f"{cause} (MuJoCo: {warning})")
 
     def _finish(self, batch_log: BatchLog, done: np.ndarray, failures: list) -> list[RunLog]:
-        for log, n, failure in zip(batch_log.logs, done, failures):
-            log.finish(int(n), failure)
-        return batch_log.logs
+        return [batch_log.log(i, int(n), failure) for i, (n, failure) in enumerate(zip(done, failures))]
 
 
 def _stacked(controllers: list[Controller]) -> Controller:
