@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from rhex.errors import InputError
+from rhex.model.terrain import parse_terrain
 from rhex.settings import allowed, check_value, coerce, read_toml, setting
 
 SURFACE_NAMES = ("linoleum", "tile", "carpet", "snow")
@@ -141,6 +142,8 @@ class GroundParams:
     """The floor (§4.7: linoleum, tile, carpet, snow)."""
 
     surface: str = _p("linoleum", "", "ground surface preset (§4.7)", choices=SURFACE_NAMES)
+    terrain: str = _p("flat", "", "the ground ahead: flat, slope:DEG, step:HEIGHT_CM@X_M or rough:RMS_CM[:SEED] "
+                      "(rhex.model.terrain; the thesis's floors are flat)")
 
 
 @dataclass(frozen=True)
@@ -230,6 +233,7 @@ class RobotParams:
             raise InputError(f"body.height = {self.body.height:g} m does not clear the floor: standing, the body centre "
                              f"is {standing:.4g} m up (leg.length less the springs' compression); allowed: body.height "
                              f"below {2 * standing:.4g} m")
+        parse_terrain(self.ground.terrain)
         if self.drive.peak_current < self.drive.continuous_current:
             raise InputError(f"drive.peak_current = {self.drive.peak_current} A must be at least "
                              f"drive.continuous_current = {self.drive.continuous_current} A")

@@ -3,7 +3,7 @@
 A command's options come from its settings' fields: ``--name-with-dashes`` (or the field's ``flag``),
 the value in the field's edge unit (degrees, cm; SI otherwise), its range and source in the help, and
 one ``--GROUP KEY=VALUE`` option per nested group (e.g. ``--gait front.touchdown_angle=20``). The driver
-adds the options every command shares (``--params``/``--set``/``--legs`` for a robot, ``--seed``,
+adds the options every command shares (``--params``/``--set``/``--terrain``/``--legs`` for a robot, ``--seed``,
 ``--workers`` for a batched experiment, ``--out``, ``--settings``, ``--json``), checks all input before
 anything runs, prepares the output folder, shows progress, writes the result's files and figures, prints
 its table or JSON, and returns the exit status (:data:`rhex.experiments.contract.EXIT_CODES`).
@@ -105,7 +105,8 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
                         formatter_class=argparse.RawDescriptionHelpFormatter if laid_out else argparse.HelpFormatter)
     defaults = experiment.settings()
     shared = {"json", "settings_file", "command_line", "func"} | {dest for dest, used in (
-        ("params", experiment.robot), ("sets", experiment.robot), ("legs", experiment.legs is not None),
+        ("params", experiment.robot), ("sets", experiment.robot), ("terrain", experiment.robot),
+        ("legs", experiment.legs is not None),
         ("seed", experiment.seed), ("workers", experiment.batched), ("out", bool(experiment.out))) if used}
     for f in dataclasses.fields(defaults):
         if f.metadata.get("cli", True):
@@ -116,6 +117,9 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
         parser.add_argument("--params", type=Path, metavar="FILE", help="TOML file of parameter overrides ([leg] stiffness = 2000)")
         parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                             help="override one parameter, e.g. --set leg.stiffness=2000 (repeatable; see 'rhex params show')")
+        parser.add_argument("--terrain", metavar="TERRAIN",
+                            help="the ground ahead: flat, slope:DEG, step:HEIGHT_CM@X_M or rough:RMS_CM[:SEED] "
+                                 "(default flat: the thesis's floors); the same as --set ground.terrain=TERRAIN")
         if experiment.legs is not None:
             parser.add_argument("--legs", choices=list(LEG_SETS), default=experiment.legs,
                                 help=f"leg set: four-bar (RHex's pronking legs, ch. 6) or radial (Table 9 as read) "
@@ -202,7 +206,8 @@ class _Default:
         pass
 
     class List(list):
-        pass
+        def __copy__(self) -> list:        # argparse's "append" copies the default first: a given value is not it
+            return list(self)
 
     @classmethod
     def mark(cls, value: Any) -> Any:
@@ -333,7 +338,10 @@ def _group_change(f: dataclasses.Field, group: Settings, key: str, sep: str, tex
 def run_command(experiment: Experiment, args: argparse.Namespace) -> int:
     """Check every input, run, write, print; the exit status."""
     legs = args.legs if experiment.legs is not None else "radial"
-    params = load_params(args.params, args.sets, legs) if experiment.robot else None
+    sets = getattr(args, "sets", [])
+    if getattr(args, "terrain", None):
+        sets = [*sets, f"ground.terrain={args.terrain}"]
+    params = load_params(args.params, sets, legs) if experiment.robot else None
     settings = settings_from_args(experiment, args)
     seed = getattr(args, "seed", 0)
     if seed < 0:

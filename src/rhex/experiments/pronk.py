@@ -28,6 +28,7 @@ from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import Simulation
 from rhex.simulation.log_file import format_setting, log_every_setting
+from rhex.simulation.pushes import push_setting, pushes_of
 from rhex.tables import format_table
 
 SETTLE_S = 2.5   # s: the longest start-up (gait.StartUp; chosen: a dozen hops; they settle 1.2-2.0 s after the start)
@@ -49,8 +50,10 @@ class PronkSettings(Settings):
                                            default_factory=TouchdownSettings, cli=False)
     format: str = format_setting()
     log_every: int = log_every_setting()
+    push: tuple[str, ...] = push_setting()
 
     def check(self, name: Namer) -> None:
+        pushes_of(self.push, name.of("push"))
         if self.stop is not None and not self.start < self.stop <= self.duration:
             raise InputError(f"{name.of('stop')} = {name.show('stop', self.stop)} is out of range; allowed: after "
                              f"{name.of('start')} = {name.show('start', self.start)}, up to {name.of('duration')}")
@@ -69,7 +72,7 @@ def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, see
           progress: Progress | None = None) -> PronkRun:
     """Pronk for ``settings.duration`` s and summarise the steady gait (module docstring)."""
     sim = Simulation(params, settings.model, seed=seed)
-    log = sim.run(settings.controller(params), settings.duration,
+    log = sim.run(settings.controller(params), settings.duration, pushes=pushes_of(settings.push),
                   progress=None if progress is None else lambda t: progress(t, settings.duration))
     startup = StartUp.of(log, settings.start, cap=SETTLE_S, end=settings.stop)
     summary = gait_summary(log, end=settings.stop, startup=startup)

@@ -17,9 +17,10 @@ from rhex.experiments.contract import Experiment, Progress, SimulationRun, regis
 from rhex.experiments.summary import run_summary
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
-from rhex.settings import Settings, setting
+from rhex.settings import Namer, Settings, setting
 from rhex.simulation import Simulation
 from rhex.simulation.log_file import file_name, format_setting, log_every_setting
+from rhex.simulation.pushes import push_setting, pushes_of
 
 CONTROLLERS = {"stand": "hold every hip at --leg-angle (PD servo)"}
 
@@ -36,6 +37,10 @@ class SimulateSettings(Settings):
                                low=-math.radians(60), low_open=False, high=math.radians(60))
     format: str = format_setting()
     log_every: int = log_every_setting()
+    push: tuple[str, ...] = push_setting()
+
+    def check(self, name: Namer) -> None:
+        pushes_of(self.push, name.of("push"))
 
 
 @dataclass
@@ -75,7 +80,7 @@ def simulate(params: RobotParams, settings: SimulateSettings = SimulateSettings(
     """Run the controller for ``settings.duration`` s; a run that stops early (diverged) keeps its partial log."""
     sim = Simulation(params, settings.model, seed=seed)
     controller = HoldPosture(settings.leg_angle)
-    log = sim.run(controller, settings.duration,
+    log = sim.run(controller, settings.duration, pushes=pushes_of(settings.push),
                   progress=None if progress is None else (lambda t: progress(t, settings.duration)))
     return SimulateResult(log, run_summary(log), settings, params, seed)
 

@@ -51,6 +51,7 @@ from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import BATCH, Run, RunLog, run_batch
 from rhex.simulation.log_file import format_setting, log_every_setting
+from rhex.simulation.pushes import push_setting, pushes_of
 from rhex.tables import format_table
 
 THESIS_SPEED_MPS = 0.7            # §1.4: "maximum walking speed of approximately 0.7 m/s"
@@ -82,6 +83,7 @@ class WalkSettings(TripodGait):
     gains: WalkGains = setting(doc="the hips' PD gains (chosen)", default_factory=WalkGains, cli=False)
     format: str = format_setting()
     log_every: int = log_every_setting()
+    push: tuple[str, ...] = push_setting()
 
     @property
     def gait(self) -> TripodGait:
@@ -92,8 +94,10 @@ class WalkSettings(TripodGait):
         self.check_speed(params.motor.max_hip_speed, name)
 
     def check(self, name: Namer) -> None:
-        """The gait's rule, and a run that reaches at least one whole clock cycle after the settling time."""
+        """The gait's rule, the pushes, and a run that reaches at least one whole clock cycle after the settling
+        time."""
         super().check(name)
+        pushes_of(self.push, name.of("push"))
         if self.start >= self.duration:
             raise InputError(f"{name.of('start')} = {name.show('start', self.start)} is out of range; allowed: 0 to "
                              f"below {name.of('duration')}")
@@ -122,7 +126,7 @@ def walks(params: RobotParams, settings: Sequence[WalkSettings], *, seed: int = 
     """Tripod walks in the 3D model, one per settings, simulated as one batch: each one's log and summary;
     ``progress(done)``: the fraction simulated (:func:`rhex.simulation.run_batch`)."""
     runs = [Run(TripodWalk(params, s.gait, gains=s.gains, start_time=s.start, stop_time=s.stop), s.duration,
-                seed=seed) for s in settings]
+                seed=seed, pushes=pushes_of(s.push)) for s in settings]
     logs = run_batch(params, "3d", runs, workers=workers, progress=progress)
     return [(log, walk_summary(log, run.controller, s)) for log, run, s in zip(logs, runs, settings)]
 

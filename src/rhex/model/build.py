@@ -11,6 +11,7 @@ import numpy as np
 from rhex.model.kinds import MODEL_KINDS, ModelKind, model_kind
 from rhex.model.robot import END_STOP_MARGIN, robot_mjcf
 from rhex.model.scene import ROBOT_FILE, scene_mjcf
+from rhex.model.terrain import Terrain, parse_terrain
 from rhex.params import RobotParams
 
 __all__ = ["MODEL_KINDS", "RobotModel", "build_model"]
@@ -34,6 +35,8 @@ class RobotModel:
     toe_geoms: np.ndarray        # (n_legs,) geom ids of the toes
     body_geom: int
     floor_geom: int
+    ground_geoms: np.ndarray     # the ground's geoms (the floor plane, or a terrain's: rhex.model.terrain)
+    terrain: Terrain
     body_id: int
     imu_adr: int                 # sensordata address of the body gyro (3 values), then accelerometer (3)
 
@@ -100,8 +103,8 @@ def build_model(params: RobotParams, kind: str | ModelKind = "sagittal") -> Robo
     """Generate the robot and scene MJCF for ``kind`` ('sagittal' or '3d') and compile them."""
     kind = model_kind(kind)
     robot_xml = robot_mjcf(params, kind)
-    scene_xml = scene_mjcf(params)
-    model = mujoco.MjModel.from_xml_string(scene_xml, assets={ROBOT_FILE: robot_xml.encode()})
+    scene_xml, assets = scene_mjcf(params)
+    model = mujoco.MjModel.from_xml_string(scene_xml, assets={ROBOT_FILE: robot_xml.encode(), **assets})
     legs = kind.leg_names
 
     def jnt(name: str) -> int:
@@ -121,6 +124,8 @@ def build_model(params: RobotParams, kind: str | ModelKind = "sagittal") -> Robo
         hip_qpos=model.jnt_qposadr[hips].copy(), hip_dof=model.jnt_dofadr[hips].copy(),
         spring_qpos=model.jnt_qposadr[springs].copy(), spring_dof=model.jnt_dofadr[springs].copy(),
         toe_geoms=np.array([geom(f"{n}_toe") for n in legs]), body_geom=geom("body"), floor_geom=geom("floor"),
+        ground_geoms=np.array([g for g in range(model.ngeom) if (model.geom(g).name or "").startswith("floor")]),
+        terrain=parse_terrain(params.ground.terrain),
         body_id=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "body"),
         imu_adr=int(model.sensor_adr[gyro]),
     )

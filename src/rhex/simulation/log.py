@@ -25,6 +25,9 @@ from rhex.model import RobotModel
 from rhex.sensing.onboard import Encoders
 
 
+GAP_MAX = 1.0     # m: clearances above this read as this (MuJoCo's distance query looks no further)
+
+
 @dataclass
 class RunLog:
     """One robot's run, row by row (module docstring); a batch's logs are views of its :class:`BatchLog`."""
@@ -44,12 +47,14 @@ class RunLog:
     failure: RunStopped | None = None
     _toes: np.ndarray | None = field(default=None, repr=False)
     _body_low: np.ndarray | None = field(default=None, repr=False)
+    _toe_gap: np.ndarray | None = field(default=None, repr=False)
 
     def finish(self, n: int, failure: RunStopped | None) -> None:
         self.n = n
         self.failure = failure
         self._toes = None
         self._body_low = None
+        self._toe_gap = None
 
     @property
     def complete(self) -> bool:
@@ -168,19 +173,36 @@ class RunLog:
         data.qvel[:] = self.qvel[k]
 
     def _kinematics(self) -> None:
-        """Toe centres and the body box's lowest corner for every logged row (MuJoCo kinematics of qpos)."""
-        rob = self.robot
-        data = mujoco.MjData(rob.model)
-        half = rob.model.geom_size[rob.body_geom]
+        """Toe centres, and the toes' and the body box's clearance above the ground for every logged row (MuJoCo
+        kinematics of qpos). On the flat floor a clearance is a height; on a slope or a step
+        (:mod:`rhex.model.terrain`) it is MuJoCo's signed distance to the nearest of the ground's boxes; on rough
+        ground, a toe's is its gap to the height field's triangle beneath (:meth:`Terrain.sphere_clearance`)
+        and the body's the lowest of its corners' heights above the ground."""
+        rob, m = self.robot, self.robot.model
+        data = mujoco.MjData(m)
+        half = m.geom_size[rob.body_geom]
         corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+        terrain = rob.terrain
         self._toes = np.empty((self.n, rob.n_legs, 3))
+        self._toe_gap = np.empty((self.n, rob.n_legs))
         self._body_low = np.empty(self.n)
         for k in range(self.n):
             self.load_row(k, data)
-            mujoco.mj_kinematics(rob.model, data)
+            mujoco.mj_kinematics(m, data)
             self._toes[k] = data.geom_xpos[rob.toe_geoms]
-            rot = data.geom_xmat[rob.body_geom].reshape(3, 3)
-            self._body_low[k] = data.geom_xpos[rob.body_geom, 2] + (corners @ rot.T)[:, 2].min()
+            if terrain.flat:
+                rot = data.geom_xmat[rob.body_geom].reshape(3, 3)
+                self._body_low[k] = data.geom_xpos[rob.body_geom, 2] + (corners @ rot.T)[:, 2].min()
+                self._toe_gap[k] = self._toes[k, :, 2] - rob.params.leg.toe_radius
+            elif terrain.kind == "rough":
+                at = data.geom_xpos[rob.body_geom] + corners @ data.geom_xmat[rob.body_geom].reshape(3, 3).T
+                self._body_low[k] = (at[:, 2] - terrain.height(at[:, 0], at[:, 1])).min()
+                self._toe_gap[k] = terrain.sphere_clearance(self._toes[k], rob.params.leg.toe_radius)
+            else:
+                self._body_low[k] = min(mujoco.mj_geomDistance(m, data, rob.body_geom, g, GAP_MAX, None)
+                                        for g in rob.ground_geoms)
+                self._toe_gap[k] = [min(mujoco.mj_geomDistance(m, data, toe, g, GAP_MAX, None) for g in rob.ground_geoms)
+                                    for toe in rob.toe_geoms]
 
     def toe_positions(self) -> np.ndarray:
         """(n, n_legs, 3) world position of each toe sphere's centre, m."""
@@ -189,14 +211,18 @@ class RunLog:
         return self._toes
 
     def body_clearance(self) -> np.ndarray:
-        """(n,) height of the body box's lowest corner above the floor, m (<= 0: the body hits the floor)."""
+        """(n,) clearance of the body box above the ground (its lowest corner's height on the flat floor), m
+        (<= 0: the body hits the ground)."""
         if self._toes is None:
             self._kinematics()
         return self._body_low
 
     def toe_clearance(self) -> np.ndarray:
-        """(n, n_legs) height of each toe sphere's lowest point above the floor, m (<= 0 in contact)."""
-        return self.toe_positions()[:, :, 2] - self.robot.params.leg.toe_radius
+        """(n, n_legs) clearance of each toe sphere above the ground (its lowest point's height on the flat
+        floor), m (<= 0 in contact)."""
+        if self._toes is None:
+            self._kinematics()
+        return self._toe_gap
 
     def contact(self) -> np.ndarray:
         """(n, n_legs) bool: the toe touches the floor (true contact, for analysis only)."""

@@ -17,9 +17,10 @@ that finishes, stops or fails drops out of the physics. One robot (:class:`Simul
 batch of one, stepping its own ``MjData``.
 
 A robot's run stops, keeping its partial log marked incomplete, when its state
-stops being physical: a NaN, the body centre through the floor, or mechanical
-energy rising by more than the battery has delivered (plus 1 J and 1 % slack),
-which only numerical blow-up can do, since the motors are the only source.
+stops being physical: a NaN, the body centre through the floor (below the
+terrain's lowest ground), or mechanical energy rising by more than the battery
+has delivered (plus what pushes can have added, 1 J and 1 % slack), which only
+numerical blow-up can do, since the motors and the pushes are the only sources.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from rhex.sensing.gyro import GyroSpec
 from rhex.sensing.gyro_stream import StreamingGyro
 from rhex.sensing.onboard import BusVoltmeter, Encoders, adc_reading, quantise_encoders
 from rhex.simulation.log import BatchLog, RunLog
+from rhex.simulation.pushes import Push
 
 
 @dataclass(frozen=True)
@@ -64,12 +66,19 @@ class BodyState:
 
     def __init__(self, robot: RobotModel, qpos: np.ndarray, qvel: np.ndarray, geom_xpos: np.ndarray):
         self._kind, self._qpos, self._qvel, self._geom_xpos = robot.kind, qpos, qvel, geom_xpos
-        self._toes, self._toe_radius = robot.toe_geoms, robot.params.leg.toe_radius
+        self._toes, self._toe_radius, self._terrain = robot.toe_geoms, robot.params.leg.toe_radius, robot.terrain
 
     @property
     def toe_clearance(self) -> np.ndarray:
-        """(n_legs,) each toe's lowest point above the floor, m (<= 0: in contact)."""
-        return self._geom_xpos[self._toes, 2] - self._toe_radius
+        """(n_legs,) each toe's gap to the ground, m (<= 0: in contact): its lowest point's height on flat ground,
+        the gap along the ground's normal beneath it on rough ground, its lowest point above the ground beneath
+        it on a slope or a step (:mod:`rhex.model.terrain`)."""
+        toes = self._geom_xpos[self._toes]
+        if self._terrain.flat:
+            return toes[:, 2] - self._toe_radius
+        if self._terrain.kind == "rough":
+            return self._terrain.sphere_clearance(toes, self._toe_radius)
+        return toes[:, 2] - self._toe_radius - self._terrain.height(toes[:, 0], toes[:, 1])
 
     @property
     def x(self) -> float:
@@ -104,8 +113,9 @@ mujoco.set_mju_user_warning(lambda message: None)
 @dataclass(frozen=True)
 class Run:
     """One robot's run in a batch: its controller (of one robot), how long (s), from where, when to stop
-    (``stop(state, t)``, ``state`` a :class:`BodyState`), its seed (sensor noise) and gyro (a Table 4
-    preset: the controller then gets its readings in ``Sensors.gyro``)."""
+    (``stop(state, t)``, ``state`` a :class:`BodyState`), its seed (sensor noise), gyro (a Table 4
+    preset: the controller then gets its readings in ``Sensors.gyro``) and pushes on its body
+    (:mod:`rhex.simulation.pushes`)."""
 
     controller: Controller
     duration: float
@@ -113,6 +123,7 @@ class Run:
     stop: StopCondition | None = None
     seed: int = 0
     gyro: GyroSpec | None = None
+    pushes: tuple[Push, ...] = ()
 
 
 class Simulation:
@@ -129,7 +140,8 @@ class Simulation:
         self.data = mujoco.MjData(self.model)
 
     def run(self, controller: Controller, duration: float, *, initial: InitialState = InitialState(),
-            stop: StopCondition | None = None, progress: Callable[[float], None] | None = None) -> RunLog:
+            stop: StopCondition | None = None, progress: Callable[[float], None] | None = None,
+            pushes: tuple[Push, ...] = ()) -> RunLog:
         """Run for ``duration`` s (or until ``stop(state, t)`` is true, ``state`` a :class:`BodyState`) and
         return the log.
 
@@ -137,7 +149,7 @@ class Simulation:
         and the cause in ``log.failure``. Ctrl-C raises :class:`rhex.errors.RunInterrupted` carrying
         the log so far, likewise marked incomplete.
         """
-        run = Run(controller, duration, initial, stop, self.seed, self.gyro)
+        run = Run(controller, duration, initial, stop, self.seed, self.gyro, pushes)
         report = None if progress is None else (lambda done: progress(done * duration))
         return _Fleet(self.robot, [run], data=self.data).run(report)[0]
 
@@ -218,7 +230,7 @@ class _Physics:
             self.step = step
             self.qpos, self.qvel, self.ctrl = d.qpos[None], d.qvel[None], d.ctrl[None]
             self.energy, self.sensordata, self.geom_xpos = d.energy[None], d.sensordata[None], d.geom_xpos[None]
-            self.bias = model.actuator_biasprm[None]
+            self.bias, self.xfrc = model.actuator_biasprm[None], d.xfrc_applied[None]
             return
         from mujoco.batch import Batch
 
@@ -228,7 +240,7 @@ class _Physics:
             mujoco.mj_getState(model, d, row, mujoco.mjtState.mjSTATE_INTEGRATION)
         self.qpos, self.qvel, self.ctrl = b.qpos, b.qvel, b.ctrl
         self.energy, self.sensordata, self.geom_xpos = b.bind("energy"), b.bind("sensordata"), b.bind("geom_xpos")
-        self.bias = b.expand("actuator_biasprm")
+        self.bias, self.xfrc = b.expand("actuator_biasprm"), b.xfrc_applied
         b.forward()          # the derived fields (energy, sensors, kinematics) at the start, as each MjData has them
         self.step = self._step_batch
 
@@ -266,6 +278,16 @@ class _Fleet:
             self.n_steps.append(n)
         if len({run.gyro is None for run in runs}) > 1:
             raise ValueError("a batch's robots either all carry a gyro or none does")
+        self.pushes: dict[int, list[tuple[int, np.ndarray, float]]] = {}     # period -> (robot, force N, work bound J)
+        for i, (run, n) in enumerate(zip(runs, self.n_steps)):
+            for push in run.pushes:
+                direction = np.asarray(push.direction)
+                if robot.kind.planar and direction[1] != 0.0:
+                    raise InputError(f"a push along y needs the 3D model; the {robot.kind.name} model moves in x-z")
+                k = int(push.at(run.duration, run.seed) // self.period)
+                if k < n:
+                    # the work it can do is at most J*|v| + J^2 / (2 m_body): on the body alone, from speed v
+                    self.pushes.setdefault(k, []).append((i, direction * push.impulse / self.period, push.impulse))
         self.physics = _Physics(robot, [run.initial for run in runs], data, workers)
         self.energy0 = self.physics.energy[:, 0] + self.physics.energy[:, 1]
         self.controller = _stacked([run.controller for run in runs])
@@ -304,8 +326,10 @@ class _Fleet:
         step, leg_state, measured = ph.step, controller.leg_state, sensors.bus_voltage
         imu_now = ph.sensordata[:, imu:imu + 6]
         log_rows = (log.qpos, log.qvel, log.scalars)
-        checks = (ph.energy, self.energy0, rob.height_qpos, leg_state, ends, done, unsound, ended, log.motor,
-                  log.scalars, log.energy, log.leg_state)
+        pushed_work = np.zeros(n_robots)         # J, what pushes may have added to the mechanical energy
+        checks = (ph.energy, self.energy0, pushed_work, rob.height_qpos, rob.terrain.lowest, leg_state, ends, done,
+                  unsound, ended, log.motor, log.scalars, log.energy, log.leg_state)
+        pushing = False
         try:
             for k in range(n_max):
                 t = k * period
@@ -319,6 +343,8 @@ class _Fleet:
                     controller.reset(sensors)
                 duty = controller.step(sensors)
                 wired.begin(duty, active, sensors.duty)
+                if pushing or k in self.pushes:
+                    pushing = self._push(k, pushed_work)
                 step(ids)
                 log.imu[k] = imu_now          # the first substep's forward pass computed them at t
                 for _ in range(substeps - 1):
@@ -344,6 +370,16 @@ class _Fleet:
                 raise RunInterrupted(logs[0]) from None
             raise
         return self._finish(log, done, failures)
+
+    def _push(self, k: int, pushed_work: np.ndarray) -> bool:
+        """Period k's pushes on the bodies (the last period's lifted); whether any acts."""
+        xfrc, body, kind = self.physics.xfrc, self.robot.body_id, self.robot.kind
+        xfrc[:, body, :3] = 0.0
+        for i, force, impulse in self.pushes.get(k, ()):
+            xfrc[i, body, :3] += force
+            speed = float(np.hypot(self.physics.qvel[i, kind.forward_dof], self.physics.qvel[i, kind.vertical_dof]))
+            pushed_work[i] += impulse * speed + impulse ** 2 / (2 * self.params.body.mass)
+        return k in self.pushes
 
     def _ends(self, k: int, running: np.ndarray, plant: Actuators, failures: list, stops: list,
               unsound: np.ndarray, ended: np.ndarray) -> int:
@@ -372,7 +408,7 @@ class _Fleet:
         gained = float(self.physics.energy[i, 0] + self.physics.energy[i, 1] - self.energy0[i])
         if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
             cause = "the state became NaN or infinite"
-        elif not qpos[z_adr] > 0.0:
+        elif not qpos[z_adr] > self.robot.terrain.lowest:
             cause = f"the body centre went through the floor (z = {qpos[z_adr]:.4f} m)"
         else:
             cause = f"energy blow-up: mechanical energy rose {gained:.2f} J, but the battery delivered only {delivered:.2f} J"
@@ -412,8 +448,8 @@ def _read_sensors(k, t, qpos, qvel, hip_q, counts_per_rad, rate, noise, step_v, 
 
 @njit(cache=True, nogil=True)
 def _end_period(k, active, constants, duty, velocities, speed_index, joint_of_motor, state, bus, delivered, outputs,
-                qpos, energy, energy0, z_adr, leg_state, ends, done, unsound, ended, log_motor, log_scalars, log_energy,
-                log_leg_state):  # pragma: no cover - compiled
+                qpos, energy, energy0, pushed_work, z_adr, floor, leg_state, ends, done, unsound, ended, log_motor,
+                log_scalars, log_energy, log_leg_state):  # pragma: no cover - compiled
     """The end of period k: the active robots' plant settles after the last substep (``constants`` to
     ``outputs``: :func:`rhex.actuation.plant.settle_robots`); every robot's log row of the plant and the
     controller; the active robots' checks: a state no longer physical (module docstring) marks ``unsound``
@@ -428,7 +464,7 @@ def _end_period(k, active, constants, duty, velocities, speed_index, joint_of_mo
     for r in active:
         done[r] = k + 1
         gained = energy[r, 0] + energy[r, 1] - energy0[r]
-        if not (qpos[r, z_adr] > 0.0 and gained < delivered[r, 0] + 1.0 + 0.01 * abs(energy0[r])):
+        if not (qpos[r, z_adr] > floor and gained < delivered[r, 0] + pushed_work[r] + 1.0 + 0.01 * abs(energy0[r])):
             unsound[r] = True
         if unsound[r] or k + 1 >= ends[r]:
             ended[r] = True

@@ -1,0 +1,171 @@
+"""The ground ahead of the robot: flat, a slope, a step, or rough ground (the thesis's future work, §4.8, ch. 6).
+
+A terrain is given as text (``ground.terrain``; ``--terrain`` on the commands), SI inside, centimetres
+and degrees at this edge:
+
+* ``flat``: the floor plane of every thesis reproduction;
+* ``slope:DEG``: from ``x = SLOPE_START`` on, the ground rises (DEG > 0) or falls (DEG < 0) at DEG;
+* ``step:HEIGHT_CM@X_M``: from ``x = X_M`` on, the ground is HEIGHT_CM higher (up) or lower (down);
+* ``rough:RMS_CM[:SEED]``: a height field of ``CELL`` square cells whose heights are seeded Gaussian noise,
+  smoothed over ``CORRELATION`` and scaled to RMS_CM, faded in over ``FADE`` from ``x = ROUGH_START``.
+
+The robot starts standing at ``x = 0`` on level ground, which every terrain keeps around the start. The
+surface preset (friction and softness, :mod:`rhex.model.surfaces`) applies to every terrain geom.
+:meth:`Terrain.height` is the ground's height at a point, for stop conditions; the analyses measure
+clearances against the terrain's geoms themselves (:mod:`rhex.simulation.log`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rhex.errors import InputError
+
+SLOPE_START = 1.0           # m: a slope begins this far ahead of the start (chosen: clear of the standing robot)
+MIN_FEATURE_X = 0.5         # m: nearest a step may be (the body is 0.4 m long, Table 9)
+LENGTH = 60.0               # m: the course ahead of the start (a 30 s run at 1.3 m/s is 39 m)
+BEHIND = 2.0                # m: ground behind the start
+HALF_WIDTH = 1.0            # m: the course's half width (the 3D model is 0.4 m wide)
+DEPTH = 1.0                 # m: thickness of the terrain's boxes
+CELL = 0.02                 # m: rough ground's cell (the issue's "no smaller than 2 cm")
+CORRELATION = 0.04          # m: rough ground's smoothing length, two cells (chosen: a toe is 2.5 cm across)
+ROUGH_START, FADE = 0.5, 0.5    # m: rough ground fades in from 0.5 m to 1 m ahead of the start
+KINDS = ("flat", "slope", "step", "rough")
+FORMS = "flat, slope:DEG, step:HEIGHT_CM@X_M or rough:RMS_CM[:SEED]"
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """A parsed terrain (SI): ``kind`` in ``KINDS``; slope ``angle`` (rad); step ``height`` (m) at ``x`` (m);
+    rough ``rms`` (m) and ``seed``."""
+
+    kind: str = "flat"
+    angle: float = 0.0
+    rise: float = 0.0
+    x: float = 0.0
+    rms: float = 0.0
+    seed: int = 0
+
+    @property
+    def flat(self) -> bool:
+        return self.kind == "flat"
+
+    def height(self, x: np.ndarray | float, y: np.ndarray | float = 0.0) -> np.ndarray:
+        """The ground's height (m) at ``(x, y)`` (m)."""
+        x = np.asarray(x, dtype=float)
+        if self.kind == "slope":
+            return np.where(x > SLOPE_START, (x - SLOPE_START) * math.tan(self.angle), 0.0)
+        if self.kind == "step":
+            return np.where(x >= self.x, self.rise, 0.0)
+        if self.kind == "rough":
+            return self._triangle(x, y)[0]
+        return np.zeros_like(x)
+
+    @property
+    def lowest(self) -> float:
+        """The ground's lowest height on the course, m (a body centre below it has gone through the ground)."""
+        if self.kind == "slope":
+            return min(0.0, (LENGTH - SLOPE_START) * math.tan(self.angle))
+        if self.kind == "step":
+            return min(0.0, self.rise)
+        if self.kind == "rough":
+            return float(self._grid().min())
+        return 0.0
+
+    def sphere_clearance(self, centre: np.ndarray, radius: float) -> np.ndarray:
+        """Rough ground: the gap (m, <= 0 in contact) between spheres of ``radius`` at ``centre`` (..., 3) and
+        the ground's triangle beneath each, measured along that triangle's normal (exact for a sphere over a
+        face)."""
+        height, normal_z = self._triangle(centre[..., 0], centre[..., 1])
+        return (centre[..., 2] - height) * normal_z - radius
+
+    def _triangle(self, x: np.ndarray, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Rough ground's height at (x, y) and the z component of its unit normal there: MuJoCo's height field
+        splits each cell into two triangles across its (i, j)-(i+1, j+1) diagonal."""
+        grid, (x0, y0) = self._grid(), self.origin()
+        gx = np.clip((np.asarray(x, dtype=float) - x0) / CELL, 0, grid.shape[1] - 1.000001)
+        gy = np.clip((np.asarray(y, dtype=float) - y0) / CELL, 0, grid.shape[0] - 1.000001)
+        i, j = np.floor(gy).astype(int), np.floor(gx).astype(int)
+        u, v = gx - j, gy - i
+        h00, h10, h01, h11 = grid[i, j], grid[i, j + 1], grid[i + 1, j], grid[i + 1, j + 1]
+        lower = u >= v                                   # the triangle (0, 0), (1, 0), (1, 1)
+        slope_x = np.where(lower, h10 - h00, h11 - h01) / CELL
+        slope_y = np.where(lower, h11 - h10, h01 - h00) / CELL
+        height = h00 + np.where(lower, u * (h10 - h00) + v * (h11 - h10), v * (h01 - h00) + u * (h11 - h01))
+        return height, 1.0 / np.sqrt(1.0 + slope_x ** 2 + slope_y ** 2)
+
+    def origin(self) -> tuple[float, float]:
+        """(x, y) of the rough ground's first grid point, m."""
+        return -BEHIND, -HALF_WIDTH
+
+    def _grid(self) -> np.ndarray:
+        """:meth:`grid` as MuJoCo holds it (its height field stores float32), computed once."""
+        cached = self.__dict__.get("_heights")
+        if cached is None:
+            grid = self.grid()
+            low, high = grid.min(), grid.max()
+            cached = low + (high - low) * ((grid - low) / (high - low)).astype(np.float32).astype(float)
+            object.__setattr__(self, "_heights", cached)
+        return cached
+
+    def grid(self) -> np.ndarray:
+        """Rough ground's heights (m) on its grid points, rows along y: seeded, smoothed, scaled, faded in."""
+        from scipy.ndimage import gaussian_filter
+
+        nx, ny = round((LENGTH + BEHIND) / CELL) + 1, round(2 * HALF_WIDTH / CELL) + 1
+        noise = np.random.default_rng(self.seed).standard_normal((ny, nx))
+        smooth = gaussian_filter(noise, CORRELATION / CELL, mode="wrap")
+        x = self.origin()[0] + CELL * np.arange(nx)
+        fade = np.clip((x - ROUGH_START) / FADE, 0.0, 1.0)
+        full = fade >= 1.0
+        smooth *= self.rms / smooth[:, full].std()
+        return smooth * fade
+
+    def describe(self) -> str:
+        if self.kind == "slope":
+            return f"slope:{math.degrees(self.angle):g}"
+        if self.kind == "step":
+            return f"step:{self.rise * 100:g}@{self.x:g}"
+        if self.kind == "rough":
+            return f"rough:{self.rms * 100:g}:{self.seed}"
+        return "flat"
+
+
+def parse_terrain(text: str, name: str = "ground.terrain") -> Terrain:
+    """The terrain ``text`` names (module docstring); InputError naming ``name`` and the forms allowed."""
+    def bad(why: str) -> InputError:
+        return InputError(f"{name} = {text!r} {why}; allowed: {FORMS}")
+
+    kind, _, rest = str(text).strip().partition(":")
+    if kind not in KINDS:
+        raise bad(f"is not a terrain ({kind!r})")
+    if kind == "flat":
+        if rest:
+            raise bad("takes no value")
+        return Terrain()
+    try:
+        if kind == "slope":
+            degrees = float(rest)
+            if not (math.isfinite(degrees) and abs(degrees) <= 30.0):
+                raise bad("is out of range (slope: -30 to 30 deg)")
+            return Terrain("slope", angle=math.radians(degrees))
+        if kind == "step":
+            height, at, x = rest.partition("@")
+            height_m, x_m = float(height) / 100, float(x)
+            if not (at and math.isfinite(height_m) and 0 < abs(height_m) <= 0.1):
+                raise bad("is out of range (step: a height of -10 to 10 cm, not 0, @ a distance in m)")
+            if not (math.isfinite(x_m) and MIN_FEATURE_X <= x_m <= LENGTH):
+                raise bad(f"is out of range (step: at {MIN_FEATURE_X:g} to {LENGTH:g} m ahead)")
+            return Terrain("step", rise=height_m, x=x_m)
+        rms, _, seed = rest.partition(":")
+        rms_m = float(rms) / 100
+        if not (math.isfinite(rms_m) and 0 < rms_m <= 0.05):
+            raise bad("is out of range (rough: an RMS of more than 0 and at most 5 cm)")
+        return Terrain("rough", rms=rms_m, seed=int(seed) if seed else 0)
+    except InputError:
+        raise
+    except ValueError:
+        raise bad("is not of the form") from None
