@@ -191,6 +191,8 @@ MODULES = {
                         "§3.7's attitude trials (Table 5) for each gyro: uncalibrated, calibrated, fused"),
     "pitch-pronk": ("rhex.experiments.pitch_pronking",
                     "speed trials with pitch feedback in the pronk: none, kinematic, plane (§5.5)"),
+    "robustness": ("rhex.experiments.robustness",
+                   "the pronk's successes on floors, legs, pushes, steps, slopes and rough ground (§4.8)"),
 }
 
 # what each group of two-word commands is about (its help line)

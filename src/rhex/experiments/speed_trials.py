@@ -108,6 +108,15 @@ class TimedRun:
                            # stall), "" for a success
 
 
+def trial_start(settings: TrialSettings, index: int, seed: int, kind: str) -> tuple[float, InitialState]:
+    """Run ``index``'s seeded start (module docstring): when its gait starts (s), and its initial state."""
+    rng = np.random.default_rng([seed, index])
+    start = settings.start_delay + rng.uniform(-1, 1) * settings.start_spread
+    initial = InitialState(hip_angles=tuple(rng.uniform(-1, 1, model_kind(kind).n_legs) * settings.leg_spread),
+                           pitch=float(rng.uniform(-1, 1) * settings.pitch_spread))
+    return start, initial
+
+
 def timed_runs(params: RobotParams, indices: Sequence[int], settings: TrialSettings,
                make_controller: Callable[[RobotParams, float], Controller], *, seed: int = 0,
                kind: str = "sagittal", gyro: GyroSpec | None = None, workers: int = 1,
@@ -122,10 +131,7 @@ def timed_runs(params: RobotParams, indices: Sequence[int], settings: TrialSetti
         return body.x > finish + 0.05
 
     for index in indices:
-        rng = np.random.default_rng([seed, index])
-        start = settings.start_delay + rng.uniform(-1, 1) * settings.start_spread
-        initial = InitialState(hip_angles=tuple(rng.uniform(-1, 1, model_kind(kind).n_legs) * settings.leg_spread),
-                               pitch=float(rng.uniform(-1, 1) * settings.pitch_spread))
+        start, initial = trial_start(settings, index, seed, kind)
         runs.append(Run(make_controller(params, start), settings.timeout, initial, past_finish,
                         seed=seed * 1000 + index, gyro=gyro))
         starts.append(start)

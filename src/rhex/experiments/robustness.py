@@ -1,0 +1,181 @@
+"""Robustness: the pronk on a fixed list of grounds, legs, pushes and courses (the thesis's future work, §4.8).
+
+The thesis's open-loop gait "was consistent only for short runs of five to ten consecutive hops" off
+linoleum (§4.8). Each case (``CASES``) runs ``runs`` seeded pronks (the speed trials' variations of the
+start, :func:`rhex.experiments.speed_trials.trial_start`) for ``duration`` s. A run succeeds when it
+pronks to its end with no fall (a flip or the body on the ground), no toe stub of the steady gait (after
+its start-up, :class:`rhex.experiments.gait.StartUp`) and no stall (less than ``STALL_SPEED`` over the
+last ``STALL_WINDOW``): the speed trials' physical criteria. Per case: the successes, the speed and
+specific resistance over the steady gait of the successful runs, and the hops to failure of the failed
+ones. The 60 m course is longer than a 30 s run at 1.3 m/s.
+
+Controllers: ``table7``, the thesis's open-loop pronk (§4.5-4.6). A case that needs a command the
+open-loop gait cannot take (a speed, a yaw rate) runs only with a controller that takes it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from rhex.control.pronk import PronkController
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.gait import Hops, StartUp, failure, specific_resistance, steady_failure, toe_stubs
+from rhex.experiments.pronk import SETTLE_S
+from rhex.experiments.speed_trials import TrialSettings, trial_start
+from rhex.experiments.statistics import mean_std
+from rhex.params import RobotParams, on_leg_set
+from rhex.settings import Settings, setting
+from rhex.simulation import BATCH, Run, RunLog, run_batch
+from rhex.simulation.pushes import pushes_of
+
+CONTROLLERS = ("table7",)
+STALL_SPEED = 0.1     # m/s: slower over the last STALL_WINDOW is a stall (chosen: a tenth of the gait's ~1 m/s)
+STALL_WINDOW = 5.0    # s (chosen: some 25 hops)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One robustness case: its name, parameter overrides, leg set, pushes, model, and the commands it needs
+    (None: none)."""
+
+    name: str
+    overrides: dict = field(default_factory=dict)
+    legs: str = "four-bar"
+    pushes: tuple[str, ...] = ()
+    model: str = "sagittal"
+    speed: float | None = None        # m/s, a commanded speed
+    yaw_rate: float | None = None     # rad/s, a commanded turn
+
+    @property
+    def commanded(self) -> bool:
+        return self.speed is not None or self.yaw_rate is not None
+
+
+CASES = (
+    Case("linoleum"), Case("tile", {"ground.surface": "tile"}), Case("carpet", {"ground.surface": "carpet"}),
+    Case("four-bar legs"), Case("radial legs", legs="radial"),
+    Case("push +2 N*s", pushes=("2@random:x",)), Case("push -2 N*s", pushes=("2@random:-x",)),
+    Case("step +2 cm", {"ground.terrain": "step:2@3"}), Case("step -2 cm", {"ground.terrain": "step:-2@3"}),
+    Case("slope +5 deg", {"ground.terrain": "slope:5"}), Case("slope -5 deg", {"ground.terrain": "slope:-5"}),
+    Case("rough 1 cm", {"ground.terrain": "rough:1"}),
+    Case("speed 0.4 m/s", speed=0.4), Case("speed 0.8 m/s", speed=0.8), Case("speed 1.2 m/s", speed=1.2),
+    Case("3D straight", model="3d"), Case("3D 90 deg turn at 20 deg/s", model="3d", yaw_rate=math.radians(20)),
+)
+
+
+@dataclass(frozen=True)
+class RobustnessSettings(Settings):
+    """The controller, and how many runs per case of how long."""
+
+    controller: str = setting("table7", "", "table7: the thesis's open-loop pronk (§4.5-4.6)", choices=CONTROLLERS)
+    runs: int = setting(25, "", "runs per case (the issue's 25)", low=1, low_open=False, high=1000)
+    duration: float = setting(30.0, "s", "each run's length (the issue's 30 s)", low=SETTLE_S + STALL_WINDOW,
+                              low_open=False, high=300.0, metavar="S")
+
+
+def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSettings(), *, seed: int = 0,
+               progress: Progress | None = None, workers: int = 1) -> Robustness:
+    """Every case the controller can run (module docstring), ``settings.runs`` runs each, as batches."""
+    trial = TrialSettings()
+    cases = [case for case in CASES if not case.commanded]
+    rows, total = [], len(cases) * settings.runs
+    for c, case in enumerate(cases):
+        p = on_leg_set(params, case.legs).with_overrides(case.overrides)
+        outcomes = []
+        for first in range(0, settings.runs, BATCH):
+            indices = range(first, min(first + BATCH, settings.runs))
+            starts = [trial_start(trial, i, seed, case.model) for i in indices]
+            runs = [Run(PronkController(p, start_time=start), settings.duration, initial, seed=seed * 1000 + i,
+                        pushes=pushes_of(case.pushes)) for i, (start, initial) in zip(indices, starts)]
+            before = c * settings.runs + first
+            report = None if progress is None else (lambda done, before=before, n=len(runs):
+                                                    progress(before + done * n, total))
+            logs = run_batch(p, case.model, runs, workers=workers, progress=report)
+            outcomes.extend(outcome(log, start, p) for log, (start, _) in zip(logs, starts))
+        rows.append(case_row(case, settings.controller, outcomes))
+    return Robustness(rows, settings, seed)
+
+
+def outcome(log: RunLog, start: float, params: RobotParams) -> dict:
+    """One run's success, its failure (described, "" for none) and hops before it, and its steady gait's speed
+    and specific resistance."""
+    stubs = toe_stubs(log)
+    startup = StartUp.of(log, start, cap=SETTLE_S, stubs=stubs)
+    why = steady_failure(log, startup, stubs)
+    found = failure(log, after=startup.end, stubs=stubs)
+    kind, failed_at = ("", log.duration) if found is None else (found[1], found[0])
+    x, k0, window = log.forward_position, int(round(startup.end / log.period)), int(round(STALL_WINDOW / log.period))
+    if not why and log.n > window and (x[-1] - x[-window]) / STALL_WINDOW < STALL_SPEED:
+        why = kind = f"stall: under {STALL_SPEED:g} m/s over the last {STALL_WINDOW:g} s"
+    hops = Hops.of(log, start).stance
+    out = {"success": not why, "failure": why, "kind": kind, "hops_to_failure": None if not why else
+           sum(1 for a, _ in hops if a * log.period < failed_at)}
+    if not why and log.n > k0 + 1:
+        elapsed = (log.n - 1 - k0) * log.period
+        speed = float(x[-1] - x[k0]) / elapsed
+        power = float(log.power[k0:].mean())
+        out.update(speed_mps=speed, specific_resistance=specific_resistance(power, speed, params.total_mass,
+                                                                               params.sim.gravity))
+    return out
+
+
+def case_row(case: Case, controller: str, outcomes: list[dict]) -> dict:
+    """A case's row: runs, successes, mean speed and specific resistance of the successes, mean hops to failure
+    of the failures (None where there are none)."""
+    good = [o for o in outcomes if o["success"]]
+    failed = [o["hops_to_failure"] for o in outcomes if not o["success"]]
+    mean = (lambda key: mean_std(o[key] for o in good)["mean"] if good else None)
+    return {"name": case.name, "controller": controller, "runs": len(outcomes), "successes": len(good),
+            "speed_mps": mean("speed_mps"), "specific_resistance": mean("specific_resistance"),
+            "mean_hops_to_failure": float(np.mean(failed)) if failed else None,
+            "failures": sorted({o["kind"] for o in outcomes if not o["success"]})}
+
+
+@dataclass
+class Robustness(Result):
+    """The cases' rows (:func:`case_row`); files: the table, the JSON and the success-rate figure."""
+
+    cases: list[dict]
+    settings: RobustnessSettings
+    seed: int
+
+    stem = "robustness"
+    columns = ("name", "controller", "runs", "successes", "speed_mps", "specific_resistance", "mean_hops_to_failure")
+
+    @property
+    def title(self) -> str:
+        s = self.settings
+        return f"Robustness of the {s.controller} pronk: {s.runs} runs of {s.duration:g} s per case"
+
+    def to_json(self) -> dict:
+        s = self.settings
+        skipped = [case.name for case in CASES if case.commanded]
+        return {"cases": self.cases, "skipped_cases": skipped,
+                "settings": {"controller": s.controller, "runs": s.runs, "duration_s": s.duration, "seed": self.seed}}
+
+    def rows(self) -> list[dict]:
+        return self.cases
+
+    def figures(self, out: Path | None) -> list[Path]:
+        if out is None:
+            return []
+        from rhex.plotting.robustness import success_rates
+
+        path = out / "robustness.png"
+        success_rates(self.cases, path)
+        return [path]
+
+
+EXPERIMENT = register(Experiment(
+    name="robustness",
+    description="The pronk on a fixed list of cases (module rhex.experiments.robustness): floors (linoleum, tile, "
+                "carpet), leg sets (four-bar, radial), +-2 N*s pushes at a random phase, +-2 cm steps, +-5 deg "
+                "slopes, 1 cm rough ground, the 3D model; per case the successes of --runs runs of --duration s "
+                "(no fall, no toe stub of the steady gait, no stall), speed, specific resistance and the hops "
+                "to failure. Cases that need a commanded speed or yaw rate are listed as skipped for the "
+                "open-loop gait.",
+    settings=RobustnessSettings, run=robustness, legs=None, out="runs/robustness", progress="run", batched=True))

@@ -1,0 +1,46 @@
+"""rhex robustness: the cases the issue lists, each case's row, and the open-loop gait's known limits."""
+
+import json
+
+import pytest
+
+from rhex.cli.main import main
+from rhex.experiments.robustness import CASES
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory):
+    out = tmp_path_factory.mktemp("robustness")
+    import contextlib
+    import io
+
+    text = io.StringIO()
+    with contextlib.redirect_stdout(text):
+        assert main(["robustness", "--runs", "1", "--duration", "7.5", "--json", "--out", str(out)]) == 0
+    return json.loads(text.getvalue()), out
+
+
+def test_every_case_has_its_row_and_the_commanded_ones_are_skipped_for_the_open_loop(result):
+    record, out = result
+    names = [c["name"] for c in record["cases"]]
+    assert names + record["skipped_cases"] == [case.name for case in CASES if not case.commanded] + \
+        [case.name for case in CASES if case.commanded]
+    assert record["skipped_cases"] == ["speed 0.4 m/s", "speed 0.8 m/s", "speed 1.2 m/s", "3D 90 deg turn at 20 deg/s"]
+    for row in record["cases"]:
+        assert {"name", "controller", "runs", "successes", "speed_mps", "specific_resistance",
+                "mean_hops_to_failure"} <= set(row) and row["controller"] == "table7" and row["runs"] == 1
+        assert (row["speed_mps"] is None) == (row["successes"] == 0)
+        assert (row["mean_hops_to_failure"] is None) == (row["successes"] == row["runs"])
+    assert (out / "robustness.png").exists() and (out / "robustness.json").exists()
+
+
+def test_the_open_loop_gait_pronks_on_linoleum_and_not_on_the_radial_legs(result):
+    """§4.6's 25 of 25 on linoleum (README: Speed trials), and 0 of 25 on Table 9's radial legs as read."""
+    rows = {c["name"]: c for c in result[0]["cases"]}
+    assert rows["linoleum"]["successes"] == 1 and 0.8 < rows["linoleum"]["speed_mps"] < 1.2
+    assert rows["radial legs"]["successes"] == 0 and rows["radial legs"]["mean_hops_to_failure"] < 20
+
+
+def test_a_controller_not_built_is_refused_with_the_ones_allowed(capsys):
+    assert main(["robustness", "--controller", "closed-loop", "--runs", "1"]) == 2
+    assert "invalid choice: 'closed-loop'" in capsys.readouterr().err
