@@ -78,7 +78,7 @@ RUNS: dict[str, dict] = {
                                  "--duration-long", "1", "--controller", "stand", "--json", "--out", "{out}"]},
     "pitch-pronk": {"argv": ["pitch-pronk", "--runs", "1", "--methods", "none,kinematic", "--timeout", "3", "--json",
                              "--out", "{out}"]},
-    "robustness": {"argv": ["robustness", "--runs", "1", "--duration", "7.5", "--json", "--out", "{out}"]},
+    "robustness": {"argv": ["robustness", "--runs", "1", "--duration", "12.5", "--json", "--out", "{out}"]},
 }
 
 

@@ -16,7 +16,7 @@ def result(tmp_path_factory):
 
     text = io.StringIO()
     with contextlib.redirect_stdout(text):
-        assert main(["robustness", "--runs", "1", "--duration", "7.5", "--json", "--out", str(out)]) == 0
+        assert main(["robustness", "--runs", "1", "--duration", "12.5", "--json", "--out", str(out)]) == 0
     return json.loads(text.getvalue()), out
 
 
@@ -37,10 +37,13 @@ def test_every_case_has_its_row_and_the_commanded_ones_are_skipped_for_the_open_
 def test_the_open_loop_gait_pronks_on_linoleum_and_not_on_the_radial_legs(result):
     """§4.6's 25 of 25 on linoleum (README: Speed trials), and 0 of 25 on Table 9's radial legs as read."""
     rows = {c["name"]: c for c in result[0]["cases"]}
-    assert rows["linoleum"]["successes"] == 1 and 0.8 < rows["linoleum"]["speed_mps"] < 1.2
+    linoleum = rows["linoleum, four-bar legs"]
+    assert linoleum["successes"] == 1 and 0.8 < linoleum["speed_mps"] < 1.2
     assert rows["radial legs"]["successes"] == 0 and rows["radial legs"]["mean_hops_to_failure"] < 20
 
 
-def test_a_controller_not_built_is_refused_with_the_ones_allowed(capsys):
+def test_a_controller_not_built_and_a_terrain_are_refused(capsys):
     assert main(["robustness", "--controller", "closed-loop", "--runs", "1"]) == 2
     assert "invalid choice: 'closed-loop'" in capsys.readouterr().err
+    assert main(["robustness", "--terrain", "rough:1", "--runs", "1"]) == 2
+    assert "each robustness case sets its own ground" in capsys.readouterr().err

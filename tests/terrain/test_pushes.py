@@ -5,6 +5,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from rhex.cli.main import main
 from rhex.control import HoldPosture
 from rhex.errors import InputError
 from rhex.params import RobotParams
@@ -42,7 +43,16 @@ def test_a_random_push_falls_within_a_hop_cycle_from_the_middle_and_is_seeded():
     push = parse_push("2@random:-x")
     times = [push.at(10.0, seed) for seed in range(50)]
     assert all(5.0 <= t < 5.0 + CYCLE for t in times) and len(set(times)) == 50
-    assert push.at(10.0, 3) == push.at(10.0, 3) and push.direction == (-1.0, 0.0, 0.0)
+    assert push.at(10.0, 3) == push.at(10.0, 3) and push.at(10.0, 3, 1) != push.at(10.0, 3, 0)   # a run's second
+    assert push.direction == (-1.0, 0.0, 0.0)
+
+
+def test_a_push_acts_over_the_control_period_that_holds_its_time():
+    """At 0.3 s: period 300 (0.3 / 0.001 is 299.99999999999994 in floating point); row k is the state at k ms."""
+    log = Simulation(P, "sagittal").run(HoldPosture(), 0.4, initial=InitialState(height=0.9),
+                                        pushes=(parse_push("2@0.3"),))
+    vx = log.qvel[:, 0]
+    assert abs(vx[300]) < 1e-6 < vx[301]
 
 
 def test_a_pushed_robot_in_a_batch_is_its_single_run():
@@ -65,3 +75,11 @@ def test_bad_pushes_are_refused_with_the_form_allowed(text, words):
 def test_a_sideways_push_needs_the_3d_model():
     with pytest.raises(InputError, match="needs the 3D model"):
         Simulation(P, "sagittal").run(HoldPosture(), 0.1, pushes=(parse_push("1@0.05:y"),))
+
+
+@pytest.mark.parametrize("argv, words", [(["--push", "2@50"], "before the run's end, 5 s"),
+                                         (["--push", "1@1:y"], "needs the 3D model")])
+def test_a_push_the_run_cannot_take_is_refused_before_anything_is_written(tmp_path, capsys, argv, words):
+    out = tmp_path / "run"
+    assert main(["simulate", *argv, "--out", str(out)]) == 2
+    assert words in capsys.readouterr().err and not out.exists()

@@ -29,16 +29,15 @@ def engine_contacts(log, rows) -> np.ndarray:
     return out
 
 
-@pytest.mark.parametrize("terrain", ["step:2@1", "slope:-5", "rough:0.5:1"])
+@pytest.mark.parametrize("terrain", ["step:2@1", "slope:-5", "rough:1:1"])
 def test_the_logs_toe_contacts_are_the_engines(terrain):
     params = P.with_overrides({"ground.terrain": terrain})
     log = Simulation(params, "sagittal").run(PronkController(params), 4.0)
     rows = np.arange(500, log.n, 3)
     logged, engine = log.contact()[rows], engine_contacts(log, rows)
     assert logged.any() and (~logged).any()                                # stances and flights
-    # boxes: MuJoCo's own distance; rough ground: the gap along the triangle's normal (a toe over an edge of two
-    # triangles can differ for a sample)
-    assert (logged == engine).mean() >= (1.0 if not terrain.startswith("rough") else 0.99)
+    # boxes: MuJoCo's own distance; rough ground: the distance to the nearest of the height field's triangles
+    assert np.array_equal(logged, engine)
 
 
 def test_a_pronk_climbs_the_step_and_its_stances_are_on_it():

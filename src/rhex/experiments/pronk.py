@@ -53,7 +53,7 @@ class PronkSettings(Settings):
     push: tuple[str, ...] = push_setting()
 
     def check(self, name: Namer) -> None:
-        pushes_of(self.push, name.of("push"))
+        pushes_of(self.push, name.of("push"), duration=self.duration, planar=self.model == "sagittal")
         if self.stop is not None and not self.start < self.stop <= self.duration:
             raise InputError(f"{name.of('stop')} = {name.show('stop', self.stop)} is out of range; allowed: after "
                              f"{name.of('start')} = {name.show('start', self.start)}, up to {name.of('duration')}")

@@ -3,11 +3,12 @@
 The thesis's open-loop gait "was consistent only for short runs of five to ten consecutive hops" off
 linoleum (§4.8). Each case (``CASES``) runs ``runs`` seeded pronks (the speed trials' variations of the
 start, :func:`rhex.experiments.speed_trials.trial_start`) for ``duration`` s. A run succeeds when it
-pronks to its end with no fall (a flip or the body on the ground), no toe stub of the steady gait (after
-its start-up, :class:`rhex.experiments.gait.StartUp`) and no stall (less than ``STALL_SPEED`` over the
-last ``STALL_WINDOW``): the speed trials' physical criteria. Per case: the successes, the speed and
-specific resistance over the steady gait of the successful runs, and the hops to failure of the failed
-ones. The 60 m course is longer than a 30 s run at 1.3 m/s.
+pronks to its end, or to the end of the course, with no fall (a flip or the body on the ground, from
+the start), no toe stub of the steady gait (after its start-up, :class:`rhex.experiments.gait.StartUp`)
+and no stall (less than ``STALL_SPEED`` over the last ``STALL_WINDOW``): the speed trials' physical
+criteria. Per case: the successes, the speed and specific resistance over the steady gait of the
+successful runs, and the hops to failure of the failed ones. Each case sets its own ground: the
+robot's parameters may not name a terrain.
 
 Controllers: ``table7``, the thesis's open-loop pronk (§4.5-4.6). A case that needs a command the
 open-loop gait cannot take (a speed, a yaw rate) runs only with a controller that takes it.
@@ -23,13 +24,15 @@ import numpy as np
 
 from rhex.control.pronk import PronkController
 from rhex.experiments.contract import Experiment, Progress, Result, register
-from rhex.experiments.gait import Hops, StartUp, failure, specific_resistance, steady_failure, toe_stubs
+from rhex.experiments.gait import Hops, StartUp, describe_failure, failure, specific_resistance, toe_stubs
 from rhex.experiments.pronk import SETTLE_S
 from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.experiments.statistics import mean_std
 from rhex.params import RobotParams, on_leg_set
-from rhex.settings import Settings, setting
-from rhex.simulation import BATCH, Run, RunLog, run_batch
+from rhex.errors import InputError
+from rhex.model.terrain import LENGTH
+from rhex.settings import Namer, Settings, setting
+from rhex.simulation import BATCH, BodyState, Run, RunLog, run_batch
 from rhex.simulation.pushes import pushes_of
 
 CONTROLLERS = ("table7",)
@@ -56,8 +59,8 @@ class Case:
 
 
 CASES = (
-    Case("linoleum"), Case("tile", {"ground.surface": "tile"}), Case("carpet", {"ground.surface": "carpet"}),
-    Case("four-bar legs"), Case("radial legs", legs="radial"),
+    Case("linoleum, four-bar legs"), Case("tile", {"ground.surface": "tile"}),
+    Case("carpet", {"ground.surface": "carpet"}), Case("radial legs", legs="radial"),
     Case("push +2 N*s", pushes=("2@random:x",)), Case("push -2 N*s", pushes=("2@random:-x",)),
     Case("step +2 cm", {"ground.terrain": "step:2@3"}), Case("step -2 cm", {"ground.terrain": "step:-2@3"}),
     Case("slope +5 deg", {"ground.terrain": "slope:5"}), Case("slope -5 deg", {"ground.terrain": "slope:-5"}),
@@ -73,8 +76,13 @@ class RobustnessSettings(Settings):
 
     controller: str = setting("table7", "", "table7: the thesis's open-loop pronk (§4.5-4.6)", choices=CONTROLLERS)
     runs: int = setting(25, "", "runs per case (the issue's 25)", low=1, low_open=False, high=1000)
-    duration: float = setting(30.0, "s", "each run's length (the issue's 30 s)", low=SETTLE_S + STALL_WINDOW,
-                              low_open=False, high=300.0, metavar="S")
+    duration: float = setting(30.0, "s", "each run's length (the issue's 30 s; at most the 60 m course at 1.3 m/s)",
+                              low=SETTLE_S + 2 * STALL_WINDOW, low_open=False, high=45.0, metavar="S")
+
+    def check_robot(self, params: RobotParams, name: Namer) -> None:
+        if params.ground.terrain != "flat":
+            raise InputError(f"ground.terrain = {params.ground.terrain!r}: each robustness case sets its own ground; "
+                             "allowed: flat (the default)")
 
 
 def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSettings(), *, seed: int = 0,
@@ -89,8 +97,8 @@ def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSet
         for first in range(0, settings.runs, BATCH):
             indices = range(first, min(first + BATCH, settings.runs))
             starts = [trial_start(trial, i, seed, case.model) for i in indices]
-            runs = [Run(PronkController(p, start_time=start), settings.duration, initial, seed=seed * 1000 + i,
-                        pushes=pushes_of(case.pushes)) for i, (start, initial) in zip(indices, starts)]
+            runs = [Run(PronkController(p, start_time=start), settings.duration, initial, course_end,
+                        seed=seed * 1000 + i, pushes=pushes_of(case.pushes)) for i, (start, initial) in zip(indices, starts)]
             before = c * settings.runs + first
             report = None if progress is None else (lambda done, before=before, n=len(runs):
                                                     progress(before + done * n, total))
@@ -100,13 +108,18 @@ def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSet
     return Robustness(rows, settings, seed)
 
 
+def course_end(body: BodyState, t: float) -> bool:
+    """The end of the course: a metre short of the terrain's end (:data:`rhex.model.terrain.LENGTH`)."""
+    return body.x > LENGTH - 1.0
+
+
 def outcome(log: RunLog, start: float, params: RobotParams) -> dict:
     """One run's success, its failure (described, "" for none) and hops before it, and its steady gait's speed
     and specific resistance."""
     stubs = toe_stubs(log)
     startup = StartUp.of(log, start, cap=SETTLE_S, stubs=stubs)
-    why = steady_failure(log, startup, stubs)
-    found = failure(log, after=startup.end, stubs=stubs)
+    found = failure(log, stubs_after=startup.end, stubs=stubs)      # falls from the start, stubs after the start-up
+    why = describe_failure(found)
     kind, failed_at = ("", log.duration) if found is None else (found[1], found[0])
     x, k0, window = log.forward_position, int(round(startup.end / log.period)), int(round(STALL_WINDOW / log.period))
     if not why and log.n > window and (x[-1] - x[-window]) / STALL_WINDOW < STALL_SPEED:

@@ -40,7 +40,7 @@ class SimulateSettings(Settings):
     push: tuple[str, ...] = push_setting()
 
     def check(self, name: Namer) -> None:
-        pushes_of(self.push, name.of("push"))
+        pushes_of(self.push, name.of("push"), duration=self.duration, planar=self.model == "sagittal")
 
 
 @dataclass

@@ -97,7 +97,7 @@ class WalkSettings(TripodGait):
         """The gait's rule, the pushes, and a run that reaches at least one whole clock cycle after the settling
         time."""
         super().check(name)
-        pushes_of(self.push, name.of("push"))
+        pushes_of(self.push, name.of("push"), duration=self.duration, planar=False)
         if self.start >= self.duration:
             raise InputError(f"{name.of('start')} = {name.show('start', self.start)} is out of range; allowed: 0 to "
                              f"below {name.of('duration')}")

@@ -34,7 +34,6 @@ class RobotModel:
     spring_dof: np.ndarray
     toe_geoms: np.ndarray        # (n_legs,) geom ids of the toes
     body_geom: int
-    floor_geom: int
     ground_geoms: np.ndarray     # the ground's geoms (the floor plane, or a terrain's: rhex.model.terrain)
     terrain: Terrain
     body_id: int
@@ -123,7 +122,7 @@ def build_model(params: RobotParams, kind: str | ModelKind = "sagittal") -> Robo
         motor_to_joint=kind.motor_joint(),
         hip_qpos=model.jnt_qposadr[hips].copy(), hip_dof=model.jnt_dofadr[hips].copy(),
         spring_qpos=model.jnt_qposadr[springs].copy(), spring_dof=model.jnt_dofadr[springs].copy(),
-        toe_geoms=np.array([geom(f"{n}_toe") for n in legs]), body_geom=geom("body"), floor_geom=geom("floor"),
+        toe_geoms=np.array([geom(f"{n}_toe") for n in legs]), body_geom=geom("body"),
         ground_geoms=np.array([g for g in range(model.ngeom) if (model.geom(g).name or "").startswith("floor")]),
         terrain=parse_terrain(params.ground.terrain),
         body_id=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "body"),

@@ -28,10 +28,10 @@ SLOPE_START = 1.0           # m: a slope begins this far ahead of the start (cho
 MIN_FEATURE_X = 0.5         # m: nearest a step may be (the body is 0.4 m long, Table 9)
 LENGTH = 60.0               # m: the course ahead of the start (a 30 s run at 1.3 m/s is 39 m)
 BEHIND = 2.0                # m: ground behind the start
-HALF_WIDTH = 1.0            # m: the course's half width (the 3D model is 0.4 m wide)
+HALF_WIDTH = 3.0            # m: the course's half width (the 3D model's toes are 0.26 m apart; it drifts sideways)
 DEPTH = 1.0                 # m: thickness of the terrain's boxes
 CELL = 0.02                 # m: rough ground's cell (the issue's "no smaller than 2 cm")
-CORRELATION = 0.04          # m: rough ground's smoothing length, two cells (chosen: a toe is 2.5 cm across)
+CORRELATION = 0.04          # m: rough ground's smoothing length, two cells (chosen: a toe is 2 cm across)
 ROUGH_START, FADE = 0.5, 0.5    # m: rough ground fades in from 0.5 m to 1 m ahead of the start
 KINDS = ("flat", "slope", "step", "rough")
 FORMS = "flat, slope:DEG, step:HEIGHT_CM@X_M or rough:RMS_CM[:SEED]"
@@ -61,7 +61,7 @@ class Terrain:
         if self.kind == "step":
             return np.where(x >= self.x, self.rise, 0.0)
         if self.kind == "rough":
-            return self._triangle(x, y)[0]
+            return self._surface(x, y)
         return np.zeros_like(x)
 
     @property
@@ -76,15 +76,27 @@ class Terrain:
         return 0.0
 
     def sphere_clearance(self, centre: np.ndarray, radius: float) -> np.ndarray:
-        """Rough ground: the gap (m, <= 0 in contact) between spheres of ``radius`` at ``centre`` (..., 3) and
-        the ground's triangle beneath each, measured along that triangle's normal (exact for a sphere over a
-        face)."""
-        height, normal_z = self._triangle(centre[..., 0], centre[..., 1])
-        return (centre[..., 2] - height) * normal_z - radius
+        """Rough ground: the gap (m, <= 0 in contact) between spheres of ``radius`` (less than a cell) at
+        ``centre`` (..., 3) and the height field: the distance to the nearest of the triangles of the cells
+        the sphere overhangs, less the radius."""
+        grid, (x0, y0) = self._grid(), self.origin()
+        c = np.asarray(centre, dtype=float).reshape(-1, 3)
+        j0 = np.clip(np.floor((c[:, 0] - radius - x0) / CELL).astype(int), 0, grid.shape[1] - 2)
+        i0 = np.clip(np.floor((c[:, 1] - radius - y0) / CELL).astype(int), 0, grid.shape[0] - 2)
+        best = np.full(len(c), np.inf)
+        for di in (0, 1):
+            for dj in (0, 1):
+                i, j = np.minimum(i0 + di, grid.shape[0] - 2), np.minimum(j0 + dj, grid.shape[1] - 2)
+                corner = [np.stack([x0 + (j + a) * CELL, y0 + (i + b) * CELL, grid[i + b, j + a]], axis=-1)
+                          for a, b in ((0, 0), (1, 0), (1, 1), (0, 1))]
+                for tri in ((0, 1, 2), (0, 2, 3)):            # across the (i, j)-(i+1, j+1) diagonal, as MuJoCo
+                    best = np.minimum(best, _point_triangle(c, *(corner[t] for t in tri)))
+        below = c[:, 2] < self._surface(c[:, 0], c[:, 1])             # a centre under the surface: negative
+        return (np.where(below, -best, best) - radius).reshape(np.shape(centre)[:-1])
 
-    def _triangle(self, x: np.ndarray, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """Rough ground's height at (x, y) and the z component of its unit normal there: MuJoCo's height field
-        splits each cell into two triangles across its (i, j)-(i+1, j+1) diagonal."""
+    def _surface(self, x: np.ndarray, y: np.ndarray | float) -> np.ndarray:
+        """Rough ground's height at (x, y): MuJoCo's height field splits each cell into two triangles across its
+        (i, j)-(i+1, j+1) diagonal (here as there)."""
         grid, (x0, y0) = self._grid(), self.origin()
         gx = np.clip((np.asarray(x, dtype=float) - x0) / CELL, 0, grid.shape[1] - 1.000001)
         gy = np.clip((np.asarray(y, dtype=float) - y0) / CELL, 0, grid.shape[0] - 1.000001)
@@ -92,10 +104,7 @@ class Terrain:
         u, v = gx - j, gy - i
         h00, h10, h01, h11 = grid[i, j], grid[i, j + 1], grid[i + 1, j], grid[i + 1, j + 1]
         lower = u >= v                                   # the triangle (0, 0), (1, 0), (1, 1)
-        slope_x = np.where(lower, h10 - h00, h11 - h01) / CELL
-        slope_y = np.where(lower, h11 - h10, h01 - h00) / CELL
-        height = h00 + np.where(lower, u * (h10 - h00) + v * (h11 - h10), v * (h01 - h00) + u * (h11 - h01))
-        return height, 1.0 / np.sqrt(1.0 + slope_x ** 2 + slope_y ** 2)
+        return h00 + np.where(lower, u * (h10 - h00) + v * (h11 - h10), v * (h01 - h00) + u * (h11 - h01))
 
     def origin(self) -> tuple[float, float]:
         """(x, y) of the rough ground's first grid point, m."""
@@ -123,15 +132,6 @@ class Terrain:
         full = fade >= 1.0
         smooth *= self.rms / smooth[:, full].std()
         return smooth * fade
-
-    def describe(self) -> str:
-        if self.kind == "slope":
-            return f"slope:{math.degrees(self.angle):g}"
-        if self.kind == "step":
-            return f"step:{self.rise * 100:g}@{self.x:g}"
-        if self.kind == "rough":
-            return f"rough:{self.rms * 100:g}:{self.seed}"
-        return "flat"
 
 
 def parse_terrain(text: str, name: str = "ground.terrain") -> Terrain:
@@ -164,8 +164,31 @@ def parse_terrain(text: str, name: str = "ground.terrain") -> Terrain:
         rms_m = float(rms) / 100
         if not (math.isfinite(rms_m) and 0 < rms_m <= 0.05):
             raise bad("is out of range (rough: an RMS of more than 0 and at most 5 cm)")
+        if seed and not (seed.isdigit()):
+            raise bad("has a seed that is not a whole number, 0 or more")
         return Terrain("rough", rms=rms_m, seed=int(seed) if seed else 0)
     except InputError:
         raise
     except ValueError:
         raise bad("is not of the form") from None
+
+
+def _point_triangle(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """(N,) distance from points ``p`` to triangles ``abc`` (each (N, 3)): to the face where the point projects
+    inside it, else to the nearest edge."""
+    normal = np.cross(b - a, c - a)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    height = np.einsum("ij,ij->i", p - a, normal)
+    foot = p - height[:, None] * normal
+    inside = np.ones(len(p), dtype=bool)
+    for u, v in ((a, b), (b, c), (c, a)):
+        inside &= np.einsum("ij,ij->i", np.cross(v - u, foot - u), normal) >= 0.0
+    edges = [_point_segment(p, u, v) for u, v in ((a, b), (b, c), (c, a))]
+    return np.where(inside, np.abs(height), np.minimum.reduce(edges))
+
+
+def _point_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) distance from points ``p`` to segments ``ab``."""
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[:, None] * ab), axis=1)

@@ -176,16 +176,20 @@ class RunLog:
         """Toe centres, and the toes' and the body box's clearance above the ground for every logged row (MuJoCo
         kinematics of qpos). On the flat floor a clearance is a height; on a slope or a step
         (:mod:`rhex.model.terrain`) it is MuJoCo's signed distance to the nearest of the ground's boxes; on rough
-        ground, a toe's is its gap to the height field's triangle beneath (:meth:`Terrain.sphere_clearance`)
-        and the body's the lowest of its corners' heights above the ground."""
+        ground, a toe's is its distance to the height field's triangles (:meth:`Terrain.sphere_clearance`)
+        and the body's the lowest height above the ground of its corners and of points on its broad faces."""
         rob, m = self.robot, self.robot.model
         data = mujoco.MjData(m)
         half = m.geom_size[rob.body_geom]
         corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+        # rough ground: the body box's corners and a 9 x 5 grid on its bottom and top faces (a bump under a face)
+        faces = np.array([[u, v, w] for u in np.linspace(-1, 1, 9) for v in np.linspace(-1, 1, 5) for w in (-1, 1)])
+        probes = np.vstack([corners, faces * half])
         terrain = rob.terrain
         self._toes = np.empty((self.n, rob.n_legs, 3))
         self._toe_gap = np.empty((self.n, rob.n_legs))
         self._body_low = np.empty(self.n)
+        body_at = np.empty((self.n, len(probes), 3)) if terrain.kind == "rough" else None
         for k in range(self.n):
             self.load_row(k, data)
             mujoco.mj_kinematics(m, data)
@@ -194,15 +198,16 @@ class RunLog:
                 rot = data.geom_xmat[rob.body_geom].reshape(3, 3)
                 self._body_low[k] = data.geom_xpos[rob.body_geom, 2] + (corners @ rot.T)[:, 2].min()
                 self._toe_gap[k] = self._toes[k, :, 2] - rob.params.leg.toe_radius
-            elif terrain.kind == "rough":
-                at = data.geom_xpos[rob.body_geom] + corners @ data.geom_xmat[rob.body_geom].reshape(3, 3).T
-                self._body_low[k] = (at[:, 2] - terrain.height(at[:, 0], at[:, 1])).min()
-                self._toe_gap[k] = terrain.sphere_clearance(self._toes[k], rob.params.leg.toe_radius)
+            elif body_at is not None:                    # rough ground: measured for every row at once, below
+                body_at[k] = data.geom_xpos[rob.body_geom] + probes @ data.geom_xmat[rob.body_geom].reshape(3, 3).T
             else:
                 self._body_low[k] = min(mujoco.mj_geomDistance(m, data, rob.body_geom, g, GAP_MAX, None)
                                         for g in rob.ground_geoms)
                 self._toe_gap[k] = [min(mujoco.mj_geomDistance(m, data, toe, g, GAP_MAX, None) for g in rob.ground_geoms)
                                     for toe in rob.toe_geoms]
+        if body_at is not None:
+            self._body_low = (body_at[..., 2] - terrain.height(body_at[..., 0], body_at[..., 1])).min(axis=1)
+            self._toe_gap = terrain.sphere_clearance(self._toes, rob.params.leg.toe_radius)
 
     def toe_positions(self) -> np.ndarray:
         """(n, n_legs, 3) world position of each toe sphere's centre, m."""

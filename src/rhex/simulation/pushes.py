@@ -1,10 +1,11 @@
 """Pushes: impulses on the robot's body during a run (disturbances for the pronk's future work, §4.8, ch. 6).
 
 A push is given as text ``IMPULSE_NS@T_S[:DIR]`` (``--push``, repeatable): an impulse of IMPULSE_NS N*s
-at T_S s, along DIR (``x`` forwards, the default; ``-x``; ``z`` up, ``-z``; in the 3D model also ``y``,
-left, and ``-y``). ``@random`` draws the time from the run's own seeded stream, uniformly over one hop
-cycle (``CYCLE``) from the middle of the run: a random phase of the gait. The runner applies it as a
-constant force on the body's centre of mass over the one control period that holds the time.
+at T_S s, along DIR in world axes (``x``, the default: the way the robot starts heading; ``-x``; ``z`` up,
+``-z``; in the 3D model also ``y``, left, and ``-y``). ``@random`` draws the time from the run's seed and the
+push's place in the list, uniformly over ``CYCLE`` from the middle of the run: a random phase of the gait.
+The runner applies it as a constant force on the body's centre of mass over the one control period that
+holds the time.
 """
 
 from __future__ import annotations
@@ -18,8 +19,8 @@ import numpy as np
 from rhex.errors import InputError
 from rhex.settings import setting
 
-CYCLE = 0.25        # s: a hop cycle, Table 7's 0.13 s sweep and a flight about as long (§4.6: ~0.1 s)
-MAX_IMPULSE = 20.0  # N*s: 2 m/s to the 9.9 kg robot (Table 9), beyond any push it could ride out
+CYCLE = 0.25        # s: a hop (Table 7's 0.13 s sweep and a flight about as long; pronking hops are 0.21-0.23 s)
+MAX_IMPULSE = 20.0  # N*s: 2.5 m/s to the 8.06 kg robot (Table 9), beyond any push it could ride out
 DIRECTIONS = {"x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "-y": (0.0, -1.0, 0.0),
               "z": (0.0, 0.0, 1.0), "-z": (0.0, 0.0, -1.0)}
 FORM = "IMPULSE_NS@T_S[:DIR] or IMPULSE_NS@random[:DIR], DIR one of x, -x, y, -y, z, -z"
@@ -33,11 +34,12 @@ class Push:
     time: float | None
     direction: tuple[float, float, float]
 
-    def at(self, duration: float, seed: int) -> float:
-        """The push's time in a run of ``duration`` s seeded ``seed`` (``@random``: module docstring)."""
+    def at(self, duration: float, seed: int, index: int = 0) -> float:
+        """The time of a run's push number ``index``, the run ``duration`` s long and seeded ``seed``
+        (``@random``: module docstring)."""
         if self.time is not None:
             return self.time
-        return duration / 2 + CYCLE * float(np.random.default_rng([seed, 1]).uniform())
+        return duration / 2 + CYCLE * float(np.random.default_rng([seed, 1, index]).uniform())
 
 
 def parse_push(text: str, name: str = "--push") -> Push:
@@ -66,6 +68,15 @@ def push_setting() -> Any:
                    metavar="J@T[:DIR]")
 
 
-def pushes_of(texts: tuple[str, ...], name: str = "--push") -> tuple[Push, ...]:
-    """The pushes ``texts`` name (each checked)."""
-    return tuple(parse_push(text, name) for text in texts)
+def pushes_of(texts: tuple[str, ...], name: str = "--push", *, duration: float | None = None,
+              planar: bool = False) -> tuple[Push, ...]:
+    """The pushes ``texts`` name, each checked, and against a run of ``duration`` s (within it) on a ``planar``
+    model (no sideways push)."""
+    pushes = tuple(parse_push(text, name) for text in texts)
+    for text, push in zip(texts, pushes):
+        if duration is not None and push.time is not None and push.time >= duration:
+            raise InputError(f"{name} {text!r}: the time is out of range; allowed: before the run's end, "
+                             f"{duration:g} s")
+        if planar and push.direction[1] != 0.0:
+            raise InputError(f"{name} {text!r}: a push along y needs the 3D model; the sagittal model moves in x-z")
+    return pushes

@@ -25,6 +25,7 @@ numerical blow-up can do, since the motors and the pushes are the only sources.
 
 from __future__ import annotations
 
+import math
 import queue
 import threading
 from collections.abc import Callable, Sequence
@@ -71,8 +72,8 @@ class BodyState:
     @property
     def toe_clearance(self) -> np.ndarray:
         """(n_legs,) each toe's gap to the ground, m (<= 0: in contact): its lowest point's height on flat ground,
-        the gap along the ground's normal beneath it on rough ground, its lowest point above the ground beneath
-        it on a slope or a step (:mod:`rhex.model.terrain`)."""
+        its distance to the height field on rough ground, its lowest point above the ground beneath it on a slope
+        or a step (:mod:`rhex.model.terrain`)."""
         toes = self._geom_xpos[self._toes]
         if self._terrain.flat:
             return toes[:, 2] - self._toe_radius
@@ -280,11 +281,11 @@ class _Fleet:
             raise ValueError("a batch's robots either all carry a gyro or none does")
         self.pushes: dict[int, list[tuple[int, np.ndarray, float]]] = {}     # period -> (robot, force N, work bound J)
         for i, (run, n) in enumerate(zip(runs, self.n_steps)):
-            for push in run.pushes:
+            for index, push in enumerate(run.pushes):
                 direction = np.asarray(push.direction)
                 if robot.kind.planar and direction[1] != 0.0:
                     raise InputError(f"a push along y needs the 3D model; the {robot.kind.name} model moves in x-z")
-                k = int(push.at(run.duration, run.seed) // self.period)
+                k = math.floor(push.at(run.duration, run.seed, index) / self.period + 1e-9)   # the period holding it
                 if k < n:
                     # the work it can do is at most J*|v| + J^2 / (2 m_body): on the body alone, from speed v
                     self.pushes.setdefault(k, []).append((i, direction * push.impulse / self.period, push.impulse))
