@@ -330,29 +330,32 @@ class _Fleet:
         pushed_work = np.zeros(n_robots)         # J, what pushes may have added to the mechanical energy
         checks = (ph.energy, self.energy0, pushed_work, rob.height_qpos, rob.terrain.lowest, leg_state, ends, done,
                   unsound, ended, log.motor, log.scalars, log.energy, log.leg_state)
-        pushing = False
+        pushing, push_at, failed = False, self.pushes, ph.failed
+        # the compiled steps' arrays after (k, t) and (k, active): the same every period
+        reading = (qpos, qvel, hip_q, *read, plant.bus, encoders.angle, encoders.speed, measured, *log_rows)
+        ending = (wired.constants, *wired.settle_args, qpos, *checks)
         try:
             for k in range(n_max):
                 t = k * period
                 sensors.time = t
-                _read_sensors(k, t, qpos, qvel, hip_q, *read, plant.bus, encoders.angle, encoders.speed, measured,
-                              *log_rows)
-                for i, gyro in enumerate(gyros):
-                    true_rate[rate_axis] = qvel[i, rate_dof]      # the body's rate at t, in body axes
-                    sensors.gyro[i] = gyro.read(true_rate)
+                _read_sensors(k, t, *reading)
+                if gyros:
+                    for i, gyro in enumerate(gyros):
+                        true_rate[rate_axis] = qvel[i, rate_dof]      # the body's rate at t, in body axes
+                        sensors.gyro[i] = gyro.read(true_rate)
                 if k == 0:
                     controller.reset(sensors)
                 duty = controller.step(sensors)
                 wired.begin(duty, active, sensors.duty)
-                if pushing or k in self.pushes:
+                if push_at and (pushing or k in push_at):
                     pushing = self._push(k, pushed_work)
                 step(ids)
                 log.imu[k] = imu_now          # the first substep's forward pass computed them at t
                 for _ in range(substeps - 1):
                     wired.between(active)
                     step(ids)
-                n_ended = _end_period(k, active, wired.constants, *wired.settle_args, qpos, *checks)
-                if stops or n_ended or ph.failed:
+                n_ended = _end_period(k, active, *ending)
+                if stops or n_ended or failed:
                     n_ended += self._ends(k, running, plant, failures, stops, unsound, ended)
                 if n_ended:
                     controller.finish(np.flatnonzero(running & ended))
