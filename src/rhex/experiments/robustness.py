@@ -98,7 +98,8 @@ def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSet
             indices = range(first, min(first + BATCH, settings.runs))
             starts = [trial_start(trial, i, seed, case.model) for i in indices]
             runs = [Run(PronkController(p, start_time=start), settings.duration, initial, course_end,
-                        seed=seed * 1000 + i, pushes=pushes_of(case.pushes)) for i, (start, initial) in zip(indices, starts)]
+                        seed=seed * 1000 + i, pushes=pushes_of(case.pushes))
+                    for i, (start, initial) in zip(indices, starts)]
             before = c * settings.runs + first
             report = None if progress is None else (lambda done, before=before, n=len(runs):
                                                     progress(before + done * n, total))
