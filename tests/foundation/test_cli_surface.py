@@ -79,7 +79,25 @@ RUNS: dict[str, dict] = {
     "pitch-pronk": {"argv": ["pitch-pronk", "--runs", "1", "--methods", "none,kinematic", "--timeout", "3", "--json",
                              "--out", "{out}"]},
     "robustness": {"argv": ["robustness", "--runs", "1", "--duration", "12.5", "--json", "--out", "{out}"]},
+    "video": {"argv": ["video", "{in}", "--fps", "10", "--json", "--out", "{out}/video.mp4"], "inputs": None},
+    "report": {"argv": ["report", "{in}", "--no-video", "--json", "--out", "{out}/report.html"], "inputs": None},
 }
+
+
+def _tiny_run_folder() -> dict[str, str]:
+    """The files of a two-row sagittal run (what ``rhex simulate`` writes, cut down): the input of video and
+    report."""
+    columns = ["time_s", "x_m", "z_m", "pitch_rad"] + [f"leg{i}_{q}" for i in range(1, 7) for q in ("angle_rad", "state")] \
+        + [f"{leg}_{q}" for leg in ("front", "middle", "rear") for q in ("compression_m", "contact")]
+    row = {"time_s": 0.0, "z_m": 0.15}
+    lines = [",".join(columns)] + [",".join(str(row.get(c, 0.0) + (0.1 * k if c == "time_s" else 0.0)) for c in columns)
+                                   for k in range(2)]
+    record = {"experiment": "simulate", "model": "sagittal", "params": {}, "log": {"file": "timeseries.csv"},
+              "simulated_time_s": 0.2}
+    return {"run.json": json.dumps(record), "timeseries.csv": "\n".join(lines) + "\n"}
+
+
+RUNS["video"]["inputs"] = RUNS["report"]["inputs"] = _tiny_run_folder()
 
 
 # ---- (a) options -----------------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """The layers import one way: each package may import only the layers below it.
 
-    cli -> experiments -> plotting -> simulation -> control, estimation, sensing, actuation, model -> params
+    cli -> viewing -> experiments -> plotting -> simulation -> control, estimation, sensing, actuation, model -> params
+    envs (the Gymnasium environments) -> experiments' analyses, simulation, control, ...
 
 Controllers never import MuJoCo or the simulation (RHexLib's split: a controller talks to the hardware
 abstraction, :mod:`rhex.control.interface`); the figures never import the experiments, which pass them what
@@ -20,17 +21,19 @@ import pytest
 SRC = Path(__file__).resolve().parents[2] / "src" / "rhex"
 
 # package -> what it must not import (prefixes of module names)
+ABOVE = ("rhex.experiments", "rhex.cli", "rhex.viewing", "rhex.envs", "rhex.plotting")   # the layers below see none
 FORBIDDEN = {
-    "control": ("mujoco", "rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "rhex.model.build",
-                "matplotlib"),
-    "estimation": ("mujoco", "rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
-    "sensing": ("rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
-    "actuation": ("rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
-    "model": ("rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.control", "rhex.plotting", "matplotlib"),
-    "hardware": ("mujoco", "rhex.simulation", "rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
-    "simulation": ("rhex.experiments", "rhex.cli", "rhex.plotting", "matplotlib"),
-    "plotting": ("rhex.cli", "rhex.experiments"),
-    "experiments": ("rhex.cli", "matplotlib"),
+    "control": ("mujoco", "rhex.simulation", *ABOVE, "rhex.model.build", "matplotlib"),
+    "estimation": ("mujoco", "rhex.simulation", *ABOVE, "matplotlib"),
+    "sensing": ("rhex.simulation", *ABOVE, "matplotlib"),
+    "actuation": ("rhex.simulation", *ABOVE, "matplotlib"),
+    "model": ("rhex.simulation", *ABOVE, "rhex.control", "matplotlib"),
+    "hardware": ("mujoco", "rhex.simulation", *ABOVE, "matplotlib"),
+    "simulation": (*ABOVE, "matplotlib"),
+    "plotting": ("rhex.cli", "rhex.viewing", "rhex.envs", "rhex.experiments"),
+    "experiments": ("rhex.cli", "rhex.viewing", "rhex.envs", "matplotlib"),
+    "viewing": ("rhex.cli", "rhex.envs"),
+    "envs": ("rhex.cli", "rhex.viewing", "rhex.plotting", "matplotlib"),
 }
 
 

@@ -22,3 +22,12 @@ def test_the_python_api_example_runs_and_pronks(capsys):
     assert int(successes) >= 2 and 0.8 < float(trial_speed) < 1.2
     distances = [float(x) for x in batch_line.removesuffix(" m").split()]
     assert len(distances) == 3 and all(2.0 < x < 4.5 for x in distances)     # ~3.7 s pronking at ~0.9 m/s
+
+
+def test_the_environment_example_pronks(capsys):
+    """The environments' example: twenty Table 7 strides through ``rhex/Pronk-v0`` pronk at about Table 6's speed."""
+    section = README.read_text().split("**Environments.**", 1)[1]
+    code = re.findall(r"```python\n(.*?)```", section, re.S)[0]
+    exec(compile(code, "README.md", "exec"), {})
+    speed, fell = re.fullmatch(r"([\d.]+) m/s over [\d.]+ s, fell: (True|False)", capsys.readouterr().out.strip()).groups()
+    assert fell == "False" and 0.6 < float(speed) < 1.2

@@ -42,8 +42,8 @@ def test_the_open_loop_gait_pronks_on_linoleum_and_not_on_the_radial_legs(result
     assert rows["radial legs"]["successes"] == 0 and rows["radial legs"]["mean_hops_to_failure"] < 20
 
 
-def test_a_controller_not_built_and_a_terrain_are_refused(capsys):
-    assert main(["robustness", "--controller", "closed-loop", "--runs", "1"]) == 2
-    assert "invalid choice: 'closed-loop'" in capsys.readouterr().err
+def test_an_unknown_controller_and_a_terrain_are_refused(capsys):
+    assert main(["robustness", "--controller", "raibert", "--runs", "1"]) == 2
+    assert "invalid choice: 'raibert'" in capsys.readouterr().err
     assert main(["robustness", "--terrain", "rough:1", "--runs", "1"]) == 2
     assert "each robustness case sets its own ground" in capsys.readouterr().err

@@ -4,9 +4,11 @@ A command's options come from its settings' fields: ``--name-with-dashes`` (or t
 the value in the field's edge unit (degrees, cm; SI otherwise), its range and source in the help, and
 one ``--GROUP KEY=VALUE`` option per nested group (e.g. ``--gait front.touchdown_angle=20``). The driver
 adds the options every command shares (``--params``/``--set``/``--terrain``/``--legs`` for a robot, ``--seed``,
-``--workers`` for a batched experiment, ``--out``, ``--settings``, ``--json``), checks all input before
-anything runs, prepares the output folder, shows progress, writes the result's files and figures, prints
-its table or JSON, and returns the exit status (:data:`rhex.experiments.contract.EXIT_CODES`).
+``--workers`` for a batched experiment, ``--out``, ``--video`` for one that runs one simulation, ``--settings``,
+``--json``), checks all input before anything runs, prepares the output folder, shows progress, writes the
+result's files and figures, prints its table or JSON, and returns the exit status
+(:data:`rhex.experiments.contract.EXIT_CODES`). A field whose ``flag`` has no dashes is the command's positional
+argument (``rhex video RUN_DIR``). A file a command writes into a folder rhex wrote joins that folder's manifest.
 
 The list of commands comes from the registry's table (:data:`rhex.experiments.contract.MODULES`): only the
 command given is imported and has its parser built, so ``rhex --help`` starts fast.
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import json
 import os
 import shlex
 import sys
@@ -24,6 +27,7 @@ from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
+from rhex import files
 from rhex.cli.output import OutputFolder, check_output_file, output_path
 from rhex.errors import InputError, RunInterrupted
 from rhex.experiments import contract
@@ -31,6 +35,11 @@ from rhex.experiments.contract import EXIT_CODES, Experiment
 from rhex.jsonable import dumps_json
 from rhex.params import LEG_SETS, load_params
 from rhex.settings import EDGES, Namer, Settings, allowed, element_kind, kind_of, option, parse_text
+
+if sys.platform.startswith("linux"):
+    # MuJoCo reads MUJOCO_GL once, when first imported (by the command's module, after this): its offscreen
+    # renderer (rhex video, --video) needs EGL where there is no display.
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 class Commands(argparse._SubParsersAction):
@@ -107,7 +116,8 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
     shared = {"json", "settings_file", "command_line", "func"} | {dest for dest, used in (
         ("params", experiment.robot), ("sets", experiment.robot), ("terrain", experiment.robot),
         ("legs", experiment.legs is not None),
-        ("seed", experiment.seed), ("workers", experiment.batched), ("out", bool(experiment.out))) if used}
+        ("seed", experiment.seed), ("workers", experiment.batched), ("out", bool(experiment.out)),
+        ("video", experiment.partial_log)) if used}
     for f in dataclasses.fields(defaults):
         if f.metadata.get("cli", True):
             if _dest(f) in shared:
@@ -134,6 +144,9 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
         parser.add_argument("--out", type=output_path, default=Path(experiment.out), metavar="DIR",
                             help=f"output folder for logs, tables and figures (default {experiment.out}); a new or empty "
                                  f"folder, or one rhex wrote, whose earlier files are replaced")
+    if experiment.partial_log:
+        parser.add_argument("--video", action="store_true",
+                            help="also render the run's log as video.mp4 beside it (what 'rhex video' draws)")
     parser.add_argument("--settings", dest="settings_file", type=Path, metavar="FILE",
                         help="TOML file of this command's settings, SI units (the names and values its JSON file records "
                              "under run.settings); options given on the command line apply on top")
@@ -168,6 +181,9 @@ def _add_field(parser: argparse.ArgumentParser, f: dataclasses.Field, default: A
                             help=f"{m['doc']}: set one value, KEY one of {keys} (repeatable)")
         return
     kind = kind_of(f)
+    if not flag.startswith("-"):         # a flag without dashes: the command's positional argument (rhex video RUN_DIR)
+        parser.add_argument(flag, type=_parser_type(f, kind), metavar=m.get("metavar"), help=m["doc"])
+        return
     if kind == "bool":
         parser.add_argument(flag, dest=_dest(f), action="store_true", help=m["doc"])
         return
@@ -375,15 +391,41 @@ def run_command(experiment: Experiment, args: argparse.Namespace) -> int:
         result.provenance = run_record(params, seed=seed, **record) if params is not None else None
         result.write(out.path)
         result.figures(out.path)
+        video = _video(out.path) if getattr(args, "video", False) else None
     else:
-        result.write(None)
-        result.figures(None)
-    print(dumps_json(result.to_json()) if args.json else result.report())
+        _join_manifests([*result.write(None), *result.figures(None)])
+        video = None
+    print(dumps_json(result.to_json() if video is None else {**result.to_json(), "video": video.to_json()})
+          if args.json else result.report())
+    if video is not None and not args.json:
+        print(video.report())
     status, why = result.status()
     if status:
         print(f"rhex: {why}", file=sys.stderr)
     assert status in EXIT_CODES, status
     return status
+
+
+def _video(folder: Path):
+    """``--video``: the run's video beside its log (:func:`rhex.viewing.video.write_video`), with its progress bar."""
+    from rhex.viewing.video import write_video
+
+    with _Progress(contract.load("video")) as progress:
+        return write_video(folder, progress=progress)
+
+
+def _join_manifests(paths: list[Path]) -> None:
+    """A file written into a folder rhex wrote (one with a manifest, e.g. ``rhex video``'s video.mp4 in a run's
+    folder) joins that folder's manifest, so that the next run into the folder removes it with the rest."""
+    for path in paths:
+        manifest = Path(path).parent / OutputFolder.MANIFEST
+        try:
+            listed = json.loads(manifest.read_text(encoding="utf-8"))
+            names = listed["files"]
+        except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+            continue
+        if isinstance(names, list) and Path(path).name not in names:
+            files.write_text(manifest, json.dumps({**listed, "files": [*names, Path(path).name]}, indent=2) + "\n")
 
 
 class _Progress:

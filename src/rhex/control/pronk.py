@@ -200,9 +200,13 @@ class PronkController(RowController):
             "sweep_scale": per_leg(1, 1.0), "target": per_leg(1), "speed": per_leg(1), "kp": per_leg(1),
             "kd": per_leg(1), "leg_state": per_leg(1, 0, np.int64), "detector": per_leg(1, ARMED, np.int64),
             "timer": per_leg(1), "count": per_leg(1, 0, np.int64), "fired": per_leg(1, False, bool),
-            "first": per_leg(1, np.nan), "current": per_leg(1), "duty": per_leg(1)}
+            "first": per_leg(1, np.nan), "current": per_leg(1), "duty": per_leg(1), **self._own_rows(params)}
         self._steer(0.0)
         self.group_servos = [ServoGroup(legs, {}) for legs in GROUPS]      # what a pitch hook adjusts
+
+    def _own_rows(self, params: RobotParams) -> dict[str, np.ndarray]:
+        """A subclass's own per-robot arrays (its ``ROW_ARRAYS`` after the pronk's), made with the pronk's."""
+        return {}
 
     target = row_view("target", "per leg: the servo's target angle, rad")
     speed = row_view("speed", "per leg: the servo's target speed, rad/s")

@@ -128,9 +128,10 @@ class Experiment:
     the module docstring; ``robot``: it runs a robot (the command takes --params, --set and, with a ``legs``
     default, --legs); ``seed``: it takes --seed; ``out``: the default output folder ("" for an experiment
     whose outputs are the files its settings name); ``progress``: the unit of its progress bar; ``epilog``:
-    extra help text (e.g. its exit statuses); ``partial_log``: it runs one simulation, whose log so far the
-    command writes (marked incomplete) when Ctrl-C stops it; ``batched``: it runs its simulations as
-    batches, on ``run(..., workers=N)`` threads (the command takes --workers)."""
+    extra help text (e.g. its exit statuses); ``partial_log``: it runs one simulation (its result a
+    :class:`SimulationRun`), whose log so far the command writes (marked incomplete) when Ctrl-C stops it, and
+    whose command takes --video (the log rendered beside it, :mod:`rhex.viewing.video`); ``batched``: it runs
+    its simulations as batches, on ``run(..., workers=N)`` threads (the command takes --workers)."""
 
     name: str
     description: str
@@ -193,6 +194,10 @@ MODULES = {
                     "speed trials with pitch feedback in the pronk: none, kinematic, plane (§5.5)"),
     "robustness": ("rhex.experiments.robustness",
                    "the pronk's successes on floors, legs, pushes, steps, slopes and rough ground (§4.8)"),
+    "video": ("rhex.viewing.video", "render a run's log as an MP4 video: side view, toes on the ground, time, speed, "
+                                    "controller states"),
+    "report": ("rhex.viewing.report", "write one self-contained HTML page of an output folder: its summary beside the "
+                                      "thesis's numbers, figures, video, parameters and settings"),
 }
 
 # what each group of two-word commands is about (its help line)

@@ -1,5 +1,10 @@
 """One pronking run (§4.5-4.6): stand, pronk with the Table 7 gait, optionally stop back to standing.
 
+The controller is the thesis's open-loop pronk (``table7``, the default) or the closed loop of
+:mod:`rhex.control.closed_loop` (``closed-loop``: the same machine under speed and heading feedback on
+the robot's own sensors, with the VG941-3D gyro fitted; ``--speed``, and in 3D ``--yaw-rate`` and
+``--turn-angle``, command it).
+
 The summary is of the steady gait: the start-up, from the gait's start until the hops settle
 (:class:`rhex.experiments.gait.StartUp`: SETTLE_HOPS clean hops in a row, at most SETTLE_S), is
 reported on its own with its toe stubs, falls and missed touchdowns, and ``failure`` names a failure of
@@ -7,30 +12,35 @@ the steady gait only. Besides speed, power, specific resistance (§4.8) and stan
 (Table 6), the summary holds the touchdown detection's performance against true contact (§4.5,
 :mod:`rhex.experiments.touchdown_eval`) and each stance's energy balance
 (:mod:`rhex.experiments.stance_energy`). Files: the log (``timeseries.parquet``, or ``timeseries.csv`` with
-``format="csv"``; every ``log_every``-th row), ``run.json`` (what ran, the log file and the summary) and the
-figures of Fig. 40, 41, 42/45 and 46.
+``format="csv"``; every ``log_every``-th row), ``run.json`` (what ran, the log file and the summary), the
+figures of Fig. 40, 41, 42/45 and 46 and the contact diagram (each leg's stances, the flights).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
 from rhex.control.pronk import STATES, PronkController, PronkGait, ServoGains
 from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
 from rhex.experiments.contract import Experiment, Progress, SimulationRun, register
-from rhex.experiments.gait import SETTLE_HOPS, StartUp, gait_summary
+from rhex.experiments.gait import MIN_FLIGHT, SETTLE_HOPS, StartUp, gait_summary
 from rhex.experiments.stance_energy import stance_energy
 from rhex.experiments.touchdown_eval import touchdown_performance
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
+from rhex.sensing.gyro import gyro_preset
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import Simulation
 from rhex.simulation.log_file import format_setting, log_every_setting
 from rhex.simulation.pushes import push_setting, pushes_of
 from rhex.tables import format_table
 
+CONTROLLERS = ("table7", "closed-loop")
+GYRO = "vg941-3d"   # the closed loop's gyro (§3.5)
 SETTLE_S = 2.5   # s: the longest start-up (gait.StartUp; chosen: a dozen hops; they settle 1.2-2.0 s after the start)
 MEASURE_S = 1.0  # s of pronking at least to measure (chosen: about five hops)
 
@@ -40,6 +50,16 @@ class PronkSettings(Settings):
     """A pronking run: model, how long, when the gait starts and stops, and the controller's settings."""
 
     model: str = setting("sagittal", "", "sagittal-plane (§4.9) or full 3D model", choices=MODEL_KINDS)
+    controller: str = setting("table7", "", "table7: the thesis's open-loop pronk (§4.5-4.6); closed-loop: speed "
+                              "and heading feedback on the robot's own sensors (rhex.control.closed_loop)",
+                              choices=CONTROLLERS)
+    speed: float | None = setting(None, "m/s", "closed loop: the commanded forward speed (default 1 m/s)",
+                                  optional=True, low=0.0, high=2.0)
+    yaw_rate: float | None = setting(None, "rad/s", "closed loop, 3D model: the commanded yaw rate, + to the left",
+                                     optional=True, edge="deg/s", low=-math.radians(90), low_open=False,
+                                     high=math.radians(90))
+    turn_angle: float | None = setting(None, "rad", "closed loop, 3D model: turn this far at --yaw-rate, then go "
+                                       "straight", optional=True, edge="deg", low=-math.pi, high=math.pi)
     duration: float = setting(10.0, "s", "simulated time", high=3600.0)
     start: float = setting(0.2, "s", "start pronking at this time", low=0.0, low_open=False)
     stop: float | None = setting(None, "s", "stop pronking at this time and stand", optional=True)
@@ -53,6 +73,14 @@ class PronkSettings(Settings):
     push: tuple[str, ...] = push_setting()
 
     def check(self, name: Namer) -> None:
+        loop_only = [f for f in ("speed", "yaw_rate", "turn_angle") if getattr(self, f) is not None]
+        if loop_only and self.controller != "closed-loop":
+            raise InputError(f"{name.of(loop_only[0])} is a command of the closed-loop pronk; give "
+                             f"{name.of('controller')} = closed-loop, or leave it out")
+        turning = [f for f in ("yaw_rate", "turn_angle") if getattr(self, f) is not None]
+        if turning and self.model != "3d":
+            raise InputError(f"{name.of(turning[0])} turns the 3D model; the sagittal model cannot turn "
+                             f"(give {name.of('model')} = 3d)")
         pushes_of(self.push, name.of("push"), duration=self.duration, planar=self.model == "sagittal")
         if self.stop is not None and not self.start < self.stop <= self.duration:
             raise InputError(f"{name.of('stop')} = {name.show('stop', self.stop)} is out of range; allowed: after "
@@ -63,7 +91,16 @@ class PronkSettings(Settings):
                              f"{self.start + SETTLE_S + MEASURE_S:.4g} s ({name.of('start')}, then {SETTLE_S:g} s of "
                              f"start-up and {MEASURE_S:g} s to measure)")
 
-    def controller(self, params: RobotParams) -> PronkController:
+    def closed_loop(self) -> ClosedLoopSettings:
+        """The closed loop's commands: this run's, on its defaults."""
+        given = {f: getattr(self, f) for f in ("speed", "yaw_rate", "turn_angle") if getattr(self, f) is not None}
+        return ClosedLoopSettings().with_changes(given)
+
+    def make_controller(self, params: RobotParams) -> PronkController:
+        if self.controller == "closed-loop":
+            return ClosedLoopPronk(params, self.closed_loop(), front=self.gait.front, back=self.gait.back,
+                                   gains=self.gains, touchdown=self.touchdown, start_time=self.start,
+                                   stop_time=self.stop)
         return PronkController(params, self.gait.front, self.gait.back, gains=self.gains, touchdown=self.touchdown,
                                start_time=self.start, stop_time=self.stop)
 
@@ -71,8 +108,9 @@ class PronkSettings(Settings):
 def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, seed: int = 0,
           progress: Progress | None = None) -> PronkRun:
     """Pronk for ``settings.duration`` s and summarise the steady gait (module docstring)."""
-    sim = Simulation(params, settings.model, seed=seed)
-    log = sim.run(settings.controller(params), settings.duration, pushes=pushes_of(settings.push),
+    gyro = gyro_preset(GYRO) if settings.controller == "closed-loop" else None
+    sim = Simulation(params, settings.model, seed=seed, gyro=gyro)
+    log = sim.run(settings.make_controller(params), settings.duration, pushes=pushes_of(settings.push),
                   progress=None if progress is None else lambda t: progress(t, settings.duration))
     startup = StartUp.of(log, settings.start, cap=SETTLE_S, end=settings.stop)
     summary = gait_summary(log, end=settings.stop, startup=startup)
@@ -90,13 +128,17 @@ class PronkRun(SimulationRun):
 
     def figures(self, out: Path | None) -> list[Path]:
         from rhex.plotting import gait as figures
+        from rhex.plotting.contact import contact_diagram
 
         paths = [out / name for name in ("leg1_trajectory.png", "electrical.png", "vertical_orbit.png",
-                                         "horizontal_motion.png")]
+                                         "horizontal_motion.png", "contact_diagram.png")]
+        settled = self.summary["startup"]["end_s"]
         figures.leg_trajectory(self.log, paths[0], leg=1, state_names=STATES)
         figures.electrical(self.log, paths[1])
-        figures.vertical_orbit(self.log, paths[2], start=self.summary["startup"]["end_s"])
+        figures.vertical_orbit(self.log, paths[2], start=settled)
         figures.horizontal_motion(self.log, paths[3])
+        contact_diagram(self.log.time, self.log.contact(), self.log.robot.kind, paths[4], min_gap=MIN_FLIGHT,
+                        start=settled)
         return paths
 
     def rows(self) -> list[dict]:
@@ -143,7 +185,7 @@ class PronkRun(SimulationRun):
         lines.append(f"failure: {s['failure'] or 'none'} ({stubs} toe stub{'' if stubs == 1 else 's'} after the start-up)")
         if s["hops"] == 0 and s["failure"] != s["note"]:
             lines.append(s["note"])
-        lines.append(f"wrote {self.log_file}, run.json and 4 figures")
+        lines.append(f"wrote {self.log_file}, run.json and 5 figures")
         return "\n".join(lines)
 
     def status(self) -> tuple[int, str | None]:
@@ -177,9 +219,10 @@ def _startup_line(startup: dict) -> str:
 
 EXPERIMENT = register(Experiment(
     name="pronk",
-    description="Start standing, pronk (open-loop controller of §4.5, Table 7 gait) and optionally stop back to\n"
-                "standing; write the log (timeseries.parquet, or timeseries.csv with --format csv), run.json\n"
-                "and the figures of Fig. 40, 41, 42/45 and 46.\n\n"
+    description="Start standing, pronk (open-loop controller of §4.5, Table 7 gait; or --controller closed-loop:\n"
+                "speed and heading feedback on the robot's own sensors) and optionally stop back to standing;\n"
+                "write the log (timeseries.parquet, or timeseries.csv with --format csv), run.json,\n"
+                "the figures of Fig. 40, 41, 42/45 and 46 and the contact diagram.\n\n"
                 f"The summary is of the steady gait. The start-up, from --start until the hops settle ({SETTLE_HOPS}\n"
                 f"clean hops in a row: spring-mass stances, no toe stub, no fall; at most {SETTLE_S:g} s), is\n"
                 "reported on its own with its toe stubs, falls and missed touchdowns; the failure line names\n"

@@ -10,8 +10,11 @@ criteria. Per case: the successes, the speed and specific resistance over the st
 successful runs, and the hops to failure of the failed ones. Each case sets its own ground: the
 robot's parameters may not name a terrain.
 
-Controllers: ``table7``, the thesis's open-loop pronk (§4.5-4.6). A case that needs a command the
-open-loop gait cannot take (a speed, a yaw rate) runs only with a controller that takes it.
+Controllers: ``table7``, the thesis's open-loop pronk (§4.5-4.6), and ``closed-loop``
+(:mod:`rhex.control.closed_loop`, with the VG941-3D gyro fitted; it stands ``BIAS_REST`` s longer
+before the gait starts, for the gyro's bias, and runs that much longer). A case that needs a command
+the open-loop gait cannot take (a speed, a turn) runs only with the closed loop. The 3D cases also
+report the heading the runs ended on (true, degrees).
 """
 
 from __future__ import annotations
@@ -22,20 +25,23 @@ from pathlib import Path
 
 import numpy as np
 
+from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
 from rhex.control.pronk import PronkController
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import Hops, StartUp, describe_failure, failure, specific_resistance, toe_stubs
-from rhex.experiments.pronk import SETTLE_S
+from rhex.experiments.pronk import GYRO, SETTLE_S
 from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.experiments.statistics import mean_std
 from rhex.params import RobotParams, on_leg_set
 from rhex.errors import InputError
 from rhex.model.terrain import LENGTH
+from rhex.sensing.gyro import gyro_preset
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import BATCH, BodyState, Run, RunLog, run_batch
 from rhex.simulation.pushes import pushes_of
 
-CONTROLLERS = ("table7",)
+CONTROLLERS = ("table7", "closed-loop", "both")
+BIAS_REST = 1.0       # s: the closed loop's extra standing, §3.3's one-second gyro bias average
 STALL_SPEED = 0.1     # m/s: slower over the last STALL_WINDOW is a stall (chosen: a tenth of the gait's ~1 m/s)
 STALL_WINDOW = 5.0    # s (chosen: some 25 hops)
 
@@ -52,6 +58,7 @@ class Case:
     model: str = "sagittal"
     speed: float | None = None        # m/s, a commanded speed
     yaw_rate: float | None = None     # rad/s, a commanded turn
+    turn: float | None = None         # rad, how far to turn
 
     @property
     def commanded(self) -> bool:
@@ -66,7 +73,7 @@ CASES = (
     Case("slope +5 deg", {"ground.terrain": "slope:5"}), Case("slope -5 deg", {"ground.terrain": "slope:-5"}),
     Case("rough 1 cm", {"ground.terrain": "rough:1"}),
     Case("speed 0.4 m/s", speed=0.4), Case("speed 0.8 m/s", speed=0.8), Case("speed 1.2 m/s", speed=1.2),
-    Case("3D straight", model="3d"), Case("3D 90 deg turn at 20 deg/s", model="3d", yaw_rate=math.radians(20)),
+    Case("3D straight", model="3d"), Case("3D 90 deg turn at 20 deg/s", model="3d", yaw_rate=math.radians(20), turn=math.radians(90)),
 )
 
 
@@ -74,7 +81,8 @@ CASES = (
 class RobustnessSettings(Settings):
     """The controller, and how many runs per case of how long."""
 
-    controller: str = setting("table7", "", "table7: the thesis's open-loop pronk (§4.5-4.6)", choices=CONTROLLERS)
+    controller: str = setting("table7", "", "table7: the thesis's open-loop pronk (§4.5-4.6); closed-loop: "
+                              "rhex.control.closed_loop; both: the two, row beside row", choices=CONTROLLERS)
     runs: int = setting(25, "", "runs per case (the issue's 25)", low=1, low_open=False, high=1000)
     duration: float = setting(30.0, "s", "each run's length (the issue's 30 s; at most the 60 m course at 1.3 m/s)",
                               low=SETTLE_S + 2 * STALL_WINDOW, low_open=False, high=45.0, metavar="S")
@@ -89,24 +97,41 @@ def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSet
                progress: Progress | None = None, workers: int = 1) -> Robustness:
     """Every case the controller can run (module docstring), ``settings.runs`` runs each, as batches."""
     trial = TrialSettings()
-    cases = [case for case in CASES if not case.commanded]
-    rows, total = [], len(cases) * settings.runs
-    for c, case in enumerate(cases):
+    plan = [(name, case) for name in controllers_of(settings.controller) for case in CASES
+            if name == "closed-loop" or not case.commanded]
+    rows, total = [], len(plan) * settings.runs
+    for c, (name, case) in enumerate(plan):
+        closed = name == "closed-loop"
+        rest = BIAS_REST if closed else 0.0
         p = on_leg_set(params, case.legs).with_overrides(case.overrides)
         outcomes = []
         for first in range(0, settings.runs, BATCH):
             indices = range(first, min(first + BATCH, settings.runs))
             starts = [trial_start(trial, i, seed, case.model) for i in indices]
-            runs = [Run(PronkController(p, start_time=start), settings.duration, initial, course_end,
-                        seed=seed * 1000 + i, pushes=pushes_of(case.pushes))
+            runs = [Run(controller(p, case, start + rest, closed), settings.duration + rest, initial, course_end,
+                        seed=seed * 1000 + i, pushes=pushes_of(case.pushes), gyro=gyro_preset(GYRO) if closed else None)
                     for i, (start, initial) in zip(indices, starts)]
             before = c * settings.runs + first
             report = None if progress is None else (lambda done, before=before, n=len(runs):
                                                     progress(before + done * n, total))
             logs = run_batch(p, case.model, runs, workers=workers, progress=report)
-            outcomes.extend(outcome(log, start, p) for log, (start, _) in zip(logs, starts))
-        rows.append(case_row(case, settings.controller, outcomes))
+            outcomes.extend(outcome(log, start + rest, p) for log, (start, _) in zip(logs, starts))
+        rows.append(case_row(case, name, outcomes))
     return Robustness(rows, settings, seed)
+
+
+def controllers_of(choice: str) -> tuple[str, ...]:
+    """The controllers a ``controller`` setting names."""
+    return ("table7", "closed-loop") if choice == "both" else (choice,)
+
+
+def controller(params: RobotParams, case: Case, start: float, closed: bool) -> PronkController:
+    """The case's pronk: Table 7's open loop, or the closed loop with the case's commands (1 m/s by default)."""
+    if not closed:
+        return PronkController(params, start_time=start)
+    commands = ClosedLoopSettings(speed=1.0 if case.speed is None else case.speed,
+                                  yaw_rate=0.0 if case.yaw_rate is None else case.yaw_rate, turn_angle=case.turn)
+    return ClosedLoopPronk(params, commands, start_time=start)
 
 
 def course_end(body: BodyState, t: float) -> bool:
@@ -128,6 +153,9 @@ def outcome(log: RunLog, start: float, params: RobotParams) -> dict:
     hops = Hops.of(log, start).stance
     out = {"success": not why, "failure": why, "kind": kind, "hops_to_failure": None if not why else
            sum(1 for a, _ in hops if a * log.period < failed_at)}
+    if not log.robot.kind.planar:
+        yaw = np.unwrap(log.body_pose()["yaw_rad"])
+        out["heading_deg"] = math.degrees(float(yaw[-1] - yaw[0]))
     if not why and log.n > k0 + 1:
         elapsed = (log.n - 1 - k0) * log.period
         speed = float(x[-1] - x[k0]) / elapsed
@@ -146,7 +174,8 @@ def case_row(case: Case, controller: str, outcomes: list[dict]) -> dict:
     return {"name": case.name, "controller": controller, "runs": len(outcomes), "successes": len(good),
             "speed_mps": mean("speed_mps"), "specific_resistance": mean("specific_resistance"),
             "mean_hops_to_failure": float(np.mean(failed)) if failed else None,
-            "failures": sorted({o["kind"] for o in outcomes if not o["success"]})}
+            "failures": sorted({o["kind"] for o in outcomes if not o["success"]}),
+            **({"heading_deg": mean_std(o["heading_deg"] for o in outcomes)} if "heading_deg" in outcomes[0] else {})}
 
 
 @dataclass
@@ -163,11 +192,12 @@ class Robustness(Result):
     @property
     def title(self) -> str:
         s = self.settings
-        return f"Robustness of the {s.controller} pronk: {s.runs} runs of {s.duration:g} s per case"
+        which = "table7 and closed-loop pronks" if s.controller == "both" else f"{s.controller} pronk"
+        return f"Robustness of the {which}: {s.runs} runs of {s.duration:g} s per case"
 
     def to_json(self) -> dict:
         s = self.settings
-        skipped = [case.name for case in CASES if case.commanded]
+        skipped = [case.name for case in CASES if case.commanded] if s.controller == "table7" else []
         return {"cases": self.cases, "skipped_cases": skipped,
                 "settings": {"controller": s.controller, "runs": s.runs, "duration_s": s.duration, "seed": self.seed}}
 
@@ -190,6 +220,7 @@ EXPERIMENT = register(Experiment(
                 "carpet), leg sets (four-bar, radial), +-2 N*s pushes at a random phase, +-2 cm steps, +-5 deg "
                 "slopes, 1 cm rough ground, the 3D model; per case the successes of --runs runs of --duration s "
                 "(no fall, no toe stub of the steady gait, no stall), speed, specific resistance and the hops "
-                "to failure. Cases that need a commanded speed or yaw rate are listed as skipped for the "
-                "open-loop gait.",
+                "to failure. The closed loop (--controller closed-loop) also runs the speed commands 0.4, 0.8 "
+                "and 1.2 m/s and a 90 deg turn at 20 deg/s in 3D; for the open-loop gait they are listed as "
+                "skipped.",
     settings=RobustnessSettings, run=robustness, legs=None, out="runs/robustness", progress="run", batched=True))

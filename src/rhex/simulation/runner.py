@@ -14,7 +14,8 @@ vectorised call over the robot axis, and MuJoCo steps the robots on its own thre
 (:class:`mujoco.batch.Batch`, bit-identical to one ``MjData`` per robot at any thread count). Each
 robot has its own seed, initial state, stop condition, duration and controller settings; a robot
 that finishes, stops or fails drops out of the physics. One robot (:class:`Simulation`) is the
-batch of one, stepping its own ``MjData``.
+batch of one, stepping its own ``MjData``. :class:`Stepper` runs the same periods for a caller that steps
+its robots one period at a time, each on its own clock (the Gymnasium environments, :mod:`rhex.envs`).
 
 A robot's run stops, keeping its partial log marked incomplete, when its state
 stops being physical: a NaN, the body centre through the floor (below the
@@ -423,6 +424,181 @@ class _Fleet:
         return [batch_log.log(i, int(n), failure) for i, (n, failure) in enumerate(zip(done, failures))]
 
 
+class Stepper:
+    """R robots of one model that the caller steps one control period at a time (the environments of
+    :mod:`rhex.envs`): :func:`run_batch`'s plant, sensors, pushes and checks, but each robot on its own clock
+    from its own :meth:`reset`, and the caller choosing, every period, which robots step and what they command.
+
+    A period of the robots ``ids`` is :meth:`sense` (their robot computers' readings at their own times, into
+    the rows of ``sensors``) then :meth:`act` (their six duties held over the period through the plant,
+    MuJoCo's substeps, the checks of the module docstring). One robot steps its own ``MjData``, more MuJoCo's
+    batch, bit-identical to it, so a robot's periods do not depend on the others' or on when they step. A robot
+    whose state stops being physical gets its ``failure`` (the runner's :class:`rhex.errors.SimulationDiverged`)
+    and must be reset before it steps again.
+
+    The bus voltmeter's noise is drawn from the robot's seed ``horizon`` periods at a time, the first block at
+    :meth:`reset`, then the gyro's power-up from the same generator: a robot reset with the seed, start and
+    pushes of a :class:`Run` of ``horizon`` periods, and driven by the run's controller, goes through the run's
+    periods to the bit (tested).
+    """
+
+    _diagnose = _Fleet._diagnose             # a robot's divergence named as a batch run names it
+
+    def __init__(self, robot: RobotModel, robots: int = 1, *, gyro: GyroSpec | None = None, workers: int = 1,
+                 horizon: int = 1000):
+        """``gyro``: fit every robot with this gyro (a Table 4 preset; its readings in ``sensors.gyro``, rad/s,
+        body axes); ``workers``: MuJoCo's threads for a batch; ``horizon``: periods of noise drawn at a time."""
+        if robots < 1 or horizon < 1:
+            raise ValueError(f"a stepper needs robots >= 1 and horizon >= 1, got {robots} and {horizon}")
+        params = robot.params
+        self.robot, self.params, self.gyro, self.robots, self.horizon = robot, params, gyro, robots, horizon
+        self.period = 1.0 / params.sim.control_rate
+        self.substeps = round(self.period / params.sim.timestep)
+        ph = self.physics = _Physics(robot, [InitialState()] * robots, None, workers)
+        self._scratch = None if ph.batch is None else mujoco.MjData(robot.model)     # a reset robot's start
+        self.qpos, self.qvel = ph.qpos, ph.qvel
+        self.plant = Actuators(params, self.period, robot.motor_to_joint, self.substeps, robots=robots)
+        self._rest = Actuators(params, self.period, robot.motor_to_joint, self.substeps, robots=1)
+        self.encoders = Encoders(params, self.period, robots=robots)
+        self.sensors = Sensors(leg_angle=self.encoders.angle, leg_speed=self.encoders.speed,
+                               bus_voltage=np.zeros(robots), duty=np.zeros((robots, 6)),
+                               gyro=None if gyro is None else np.zeros((robots, 3)))
+        self.wired = self.plant.wired(ph.qvel, robot.hip_dof, ph.ctrl, ph.bias)
+        self.steps = np.zeros(robots, dtype=np.int64)            # periods each robot has run since its reset
+        self.failure: list[RunStopped | None] = [None] * robots
+        self.energy0 = np.zeros(robots)                          # J, mechanical energy at the reset
+        self.pushed_work = np.zeros(robots)                      # J, what pushes may have added since
+        self._noise = np.zeros((robots, horizon))
+        self._noise_from = np.zeros(robots, dtype=np.int64)      # the period of each robot's noise[:, 0]
+        self._rngs: list[np.random.Generator | None] = [None] * robots
+        self._gyros: list[StreamingGyro | None] = [None] * robots
+        self._true_rate = np.zeros(3)
+        self._pushes: list[dict[int, list[tuple[np.ndarray, float]]]] = [{} for _ in range(robots)]
+        self._pushing = np.zeros(robots, dtype=np.bool_)
+        self._unsound = np.zeros(robots, dtype=np.bool_)
+        self._ended = np.zeros(robots, dtype=np.bool_)
+        # _end_period's plant and checks, with a one-row log it writes and nobody reads, and no robot at its last step
+        self._ending = (self.wired.constants, *self.wired.settle_args, self.qpos, ph.energy, self.energy0,
+                        self.pushed_work, robot.height_qpos, robot.terrain.lowest,
+                        np.zeros((robots, 6), dtype=np.int64), np.full(robots, np.iinfo(np.int64).max),
+                        np.zeros(robots, dtype=np.int64), self._unsound, self._ended, np.zeros((1, robots, 3, 6)),
+                        np.zeros((1, robots, 5)), np.zeros((1, robots, 5)), np.zeros((1, robots, 6), dtype=np.int64))
+        self._rate_dofs = robot.body_rate_dofs
+
+    @property
+    def power(self) -> np.ndarray:
+        """(R,) each robot's electrical power from its battery over its last period, W."""
+        return self.plant.bus[:, 3]
+
+    @property
+    def battery_energy(self) -> np.ndarray:
+        """(R,) the energy each robot's battery has delivered since its reset, J."""
+        return self.plant.batch_energy[:, 0]
+
+    def time(self, i: int) -> float:
+        """Robot ``i``'s time since its reset, s (``k * period``, as a run's)."""
+        return float(self.steps[i] * self.period)
+
+    def reset(self, i: int, initial: InitialState = InitialState(), *, seed: int = 0,
+              pushes: tuple[Push, ...] = ()) -> None:
+        """Start robot ``i`` again from ``initial``: its clock at zero, its plant at rest, its sensors seeded by
+        ``seed`` (noise and gyro), its ``pushes`` timed from now (``@random`` over a run of ``horizon`` periods)."""
+        rob, ph = self.robot, self.physics
+        start = ph.data if ph.batch is None else self._scratch
+        _start(rob, start, initial)
+        if ph.batch is not None:
+            mujoco.mj_getState(rob.model, start, ph.batch.state[i], mujoco.mjtState.mjSTATE_INTEGRATION)
+            ph.batch.warning[i] = 0
+        self.energy0[i] = start.energy[0] + start.energy[1]
+        for name in ("batch_outputs", "joint_force", "joint_bias", "motor_state", "bus", "batch_energy"):
+            getattr(self.plant, name)[i] = getattr(self._rest, name)[0]
+        self.encoders.angle[i] = self.encoders.speed[i] = 0.0
+        s = self.sensors
+        s.duty[i] = s.bus_voltage[i] = 0.0
+        rng = self._rngs[i] = np.random.default_rng(seed)
+        self._noise_from[i] = 0
+        self._draw_noise(i)
+        if self.gyro is not None:
+            s.gyro[i] = 0.0
+            self._gyros[i] = StreamingGyro(self.gyro, self.period, rng)
+        schedule: dict[int, list[tuple[np.ndarray, float]]] = {}
+        for index, push in enumerate(pushes):
+            direction = np.asarray(push.direction)
+            if rob.kind.planar and direction[1] != 0.0:
+                raise InputError(f"a push along y needs the 3D model; the {rob.kind.name} model moves in x-z")
+            k = math.floor(push.at(self.horizon * self.period, seed, index) / self.period + 1e-9)
+            schedule.setdefault(k, []).append((direction * push.impulse / self.period, push.impulse))
+        self._pushes[i] = schedule
+        self._pushing[i] = False
+        self.pushed_work[i] = 0.0
+        self.steps[i] = 0
+        self.failure[i] = None
+
+    def _draw_noise(self, i: int) -> None:
+        """Robot ``i``'s next ``horizon`` periods of bus-voltmeter noise (as :class:`BusVoltmeter` draws a run's)."""
+        sigma = self.params.sensors.voltage_noise
+        if sigma > 0:
+            self._noise[i] = self._rngs[i].normal(0.0, sigma, self.horizon)
+
+    def sense(self, ids: np.ndarray) -> Sensors:
+        """The robots ``ids``' readings at their times (encoders, bus voltage, gyro), in their rows of ``sensors``,
+        which is returned (its ``time`` is the caller's to set)."""
+        rob, enc, s = self.robot, self.encoders, self.sensors
+        late = 0
+        while late >= 0:            # a robot past its noise block: its next block, then the readings again
+            late = _read_stepped(ids, self.steps, self._noise_from, self.horizon, self.qpos, rob.motor_hip_qpos,
+                                 enc.counts_per_rad, enc.rate, self._noise, self.params.sensors.voltage_resolution,
+                                 self.plant.bus, enc.angle, enc.speed, s.bus_voltage)
+            if late >= 0:
+                self._noise_from[late] += self.horizon
+                self._draw_noise(late)
+        if self.gyro is not None:
+            rate_dof, rate_axis = self._rate_dofs
+            for i in ids:
+                self._true_rate[rate_axis] = self.qvel[i, rate_dof]      # the body's rate now, in body axes
+                s.gyro[i] = self._gyros[i].read(self._true_rate)
+        return s
+
+    def act(self, ids: np.ndarray, duty: np.ndarray) -> bool:
+        """One period of the robots ``ids``: hold their rows of ``duty`` (R, 6; every row is copied to
+        ``sensors.duty``, so the others' must be what they last commanded), push, step, check. A robot whose state
+        stopped being physical, or that MuJoCo raised an error in, gets its ``failure``; returns whether one did."""
+        ph, steps = self.physics, self.steps
+        self.wired.begin(duty, ids, self.sensors.duty)
+        for i in ids if any(self._pushes) else ():
+            if self._pushing[i] or steps[i] in self._pushes[i]:
+                self._push(int(i))
+        chosen = None if ph.batch is None else ids.astype(np.int32)
+        ph.step(chosen)
+        for _ in range(self.substeps - 1):
+            self.wired.between(ids)
+            ph.step(chosen)
+        wrong = _end_period(0, ids, *self._ending)
+        steps[ids] += 1
+        failed = bool(wrong or ph.failed)
+        if failed:
+            for i in np.flatnonzero(self._unsound):
+                t = (steps[i] - 1) * self.period + self.period
+                self.failure[i] = self._diagnose(int(i), t, float(self.plant.batch_energy[i, 0]))
+            self._unsound[:] = self._ended[:] = False
+            for i, message in ph.failed:
+                if self.failure[i] is None:
+                    self.failure[i] = SimulationDiverged((steps[i] - 1) * self.period + self.period,
+                                                         f"MuJoCo: {message.strip()}")
+            ph.failed.clear()
+        return failed
+
+    def _push(self, i: int) -> None:
+        """Robot ``i``'s pushes of its current period on its body (the last period's lifted)."""
+        xfrc, body, kind, k = self.physics.xfrc, self.robot.body_id, self.robot.kind, int(self.steps[i])
+        xfrc[i, body, :3] = 0.0
+        for force, impulse in self._pushes[i].get(k, ()):
+            xfrc[i, body, :3] += force
+            speed = float(np.hypot(self.qvel[i, kind.forward_dof], self.qvel[i, kind.vertical_dof]))
+            self.pushed_work[i] += impulse * speed + impulse ** 2 / (2 * self.params.body.mass)
+        self._pushing[i] = k in self._pushes[i]
+
+
 def _stacked(controllers: list[Controller]) -> Controller:
     """One controller over all robots: the controllers' own stack if they are of one type, else side by side."""
     kinds = {type(c) for c in controllers}
@@ -474,3 +650,23 @@ def _end_period(k, active, constants, duty, velocities, speed_index, joint_of_mo
             ended[r] = True
             count += 1
     return count
+
+
+@njit(cache=True, nogil=True)
+def _read_stepped(ids, steps, noise_from, horizon, qpos, hip_q, counts_per_rad, rate, noise, step_v, bus, angle, speed,
+                  measured):  # pragma: no cover - compiled
+    """The robots ``ids``' readings at their own periods ``steps``: :func:`_read_sensors`'s, robot by robot (a
+    robot's first reading has zero speed), without the log. Returns -1, or, reading nothing, a robot whose noise
+    block (``noise`` from its period ``noise_from``) ends before its period."""
+    for r in ids:
+        if steps[r] - noise_from[r] >= horizon:
+            return r
+    for r in ids:
+        k = steps[r]
+        per_s = rate if k > 0 else 0.0
+        for i in range(hip_q.size):
+            new = np.floor(qpos[r, hip_q[i]] * counts_per_rad) / counts_per_rad
+            speed[r, i] = (new - angle[r, i]) * per_s
+            angle[r, i] = new
+        measured[r] = adc_reading(bus[r, 0], noise[r, k - noise_from[r]], step_v)
+    return -1

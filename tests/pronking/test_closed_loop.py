@@ -1,0 +1,90 @@
+"""The closed-loop pronk (rhex.control.closed_loop): what its feedback does to the physics, its estimates
+against the truth, its batch against single runs, and its input checks."""
+
+import math
+
+import numpy as np
+import pytest
+
+from rhex.cli.main import main
+from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
+from rhex.control.pronk import STATES, PronkController
+from rhex.errors import InputError
+from rhex.experiments.pronk import PronkSettings
+from rhex.experiments.speed_trials import TrialSettings, trial_start
+from rhex.params import load_params, on_leg_set
+from rhex.sensing.gyro import gyro_preset
+from rhex.simulation import Run, Simulation, run_batch
+
+GYRO = gyro_preset("vg941-3d")
+FOUR_BAR = on_leg_set(load_params(), "four-bar")
+
+
+def _mean_speed(log, last: float) -> float:
+    x, n, k = log.forward_position, log.n, int(round(last / log.period))
+    return float(x[n - 1] - x[n - 1 - k]) / last
+
+
+def test_on_tile_the_open_loop_stands_waiting_for_a_touchdown_and_the_flight_timeout_pronks_on():
+    """Tile's soft landings do not lift the estimated current over the detector's threshold: the open-loop
+    machine stays in flight with every toe on the ground and the robot stops; the closed loop ends such a
+    flight after its timeout and keeps pronking."""
+    p = FOUR_BAR.with_overrides({"ground.surface": "tile"})
+    start, initial = trial_start(TrialSettings(), 0, 0, "sagittal")
+    runs = [Run(c, 8.0, initial, seed=0, gyro=GYRO) for c in (PronkController(p, start_time=start + 1.0),
+                                                              ClosedLoopPronk(p, start_time=start + 1.0))]
+    stuck, pronking = run_batch(p, "sagittal", runs)
+    assert abs(_mean_speed(stuck, 3.0)) < 0.02
+    assert (stuck.leg_state[stuck.n - 3000: stuck.n] == STATES.index("flight")).all()
+    assert stuck.contact()[stuck.n - 1].all()
+    assert _mean_speed(pronking, 3.0) > 0.6
+
+
+def test_a_commanded_speed_is_held_within_five_percent_and_the_estimate_within_ten():
+    """0.85 m/s commanded (below Table 7's ~1 m/s) on linoleum: the mean speed over the last 6 s, and the
+    controller's own estimate from its stance kinematics, against the true motion."""
+    sim = Simulation(FOUR_BAR, "sagittal", seed=1, gyro=GYRO)
+    controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(speed=0.85), start_time=1.0)
+    log = sim.run(controller, 13.0)
+    speed = _mean_speed(log, 6.0)
+    assert speed == pytest.approx(0.85, rel=0.05)
+    assert controller.speed_estimate == pytest.approx(speed, rel=0.10)
+
+
+def test_the_heading_estimate_follows_the_true_yaw_in_3d():
+    """The gyro's z rate less its standing bias, integrated: within 2 deg of the body's true heading change
+    after 6 s of pronking (the VG941-3D's bias instability and scale errors, §3.5)."""
+    sim = Simulation(FOUR_BAR, "3d", seed=2, gyro=GYRO)
+    controller = ClosedLoopPronk(FOUR_BAR, start_time=1.0)
+    log = sim.run(controller, 7.0)
+    yaw = np.unwrap(log.body_pose()["yaw_rad"])
+    k = int(round(1.0 / log.period))
+    assert controller.heading_estimate == pytest.approx(yaw[log.n - 1] - yaw[k], abs=math.radians(2.0))
+
+
+def test_a_batch_of_closed_loops_equals_its_runs_one_at_a_time():
+    commands = (ClosedLoopSettings(speed=0.9), ClosedLoopSettings(speed=1.1, speed_kp=0.3))
+    make = [lambda s=s: ClosedLoopPronk(FOUR_BAR, s, start_time=0.5 + 0.1 * i) for i, s in enumerate(commands)]
+    batch = run_batch(FOUR_BAR, "sagittal", [Run(m(), 4.0, seed=i, gyro=GYRO) for i, m in enumerate(make)], workers=2)
+    for i, m in enumerate(make):
+        single = Simulation(FOUR_BAR, "sagittal", seed=i, gyro=GYRO).run(m(), 4.0)
+        assert np.array_equal(single.qpos[: single.n], batch[i].qpos[: batch[i].n])
+        assert np.array_equal(single.duty[: single.n], batch[i].duty[: batch[i].n])
+
+
+def test_the_closed_loop_needs_a_gyro_and_a_standing_start():
+    with pytest.raises(InputError, match="at least 0.1 s"):
+        ClosedLoopPronk(FOUR_BAR, start_time=0.05)
+    with pytest.raises(InputError, match="needs a gyro"):
+        Simulation(FOUR_BAR, "sagittal").run(ClosedLoopPronk(FOUR_BAR), 0.01)
+
+
+def test_closed_loop_commands_are_refused_where_they_do_not_apply(capsys):
+    with pytest.raises(InputError, match="closed-loop"):
+        PronkSettings(speed=0.8).validate()
+    with pytest.raises(InputError, match="sagittal model cannot turn"):
+        PronkSettings(controller="closed-loop", yaw_rate=0.2).validate()
+    assert main(["pronk", "--speed", "0.8"]) == 2
+    assert "controller" in capsys.readouterr().err
+    assert main(["pronk", "--controller", "closed-loop", "--speed", "3"]) == 2
+    assert "speed" in capsys.readouterr().err
