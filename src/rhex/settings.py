@@ -50,13 +50,15 @@ def setting(default: Any = dataclasses.MISSING, unit: str = "", doc: str = "", *
             choices: tuple[str, ...] | None = None, edge: str | None = None, optional: bool = False,
             flag: str | None = None, dest: str | None = None, metavar: str | tuple[str, ...] | None = None, cli: bool = True,
             required: bool = False, output: bool = False, nargs: int | str | None = None, sep: str | None = None,
-            repeat: bool = False, default_factory: Callable[[], Any] | None = None) -> Any:
+            repeat: bool = False, search: tuple[float, float] | None = None,
+            default_factory: Callable[[], Any] | None = None) -> Any:
     """A settings field: its SI unit, a one-line doc (with its source), the allowed range (``low``/``high``,
     open or closed; ``choices`` for strings), ``edge`` (the unit shown at the command line), ``optional``
     (None allowed: "not set"), and its command-line option (``flag``, default ``--name-with-dashes``;
     ``dest``: the name argparse keeps the option under, if not the field's; ``cli=False``: settable from code
     and TOML only; ``required``: the command line must give it;
-    ``output``: a file the run writes). A tuple field is given as ``nargs`` values after its option, as one
+    ``output``: a file the run writes; ``search``: the (low, high) range, SI, an optimiser may search, within the
+    allowed range: :mod:`rhex.experiments.optimize`). A tuple field is given as ``nargs`` values after its option, as one
     ``sep``-separated value, or one value per repeated option (``repeat``; with ``nargs`` too, a repetition's
     words are one text element, shell-quoted, which the experiment parses); the range applies to each
     element. A field whose default is a :class:`Settings` (``default_factory``) is a nested group, set on
@@ -65,7 +67,8 @@ def setting(default: Any = dataclasses.MISSING, unit: str = "", doc: str = "", *
         raise ValueError(f"unknown edge unit {edge!r}; known: {', '.join(EDGES)}")
     metadata = {"unit": unit, "doc": doc, "low": low, "low_open": low_open, "high": high, "high_open": high_open,
                 "choices": choices, "edge": edge, "optional": optional, "flag": flag, "metavar": metavar, "cli": cli,
-                "dest": dest, "required": required, "output": output, "nargs": nargs, "sep": sep, "repeat": repeat}
+                "dest": dest, "required": required, "output": output, "nargs": nargs, "sep": sep, "repeat": repeat,
+                "search": search}
     if default_factory is not None:
         return field(default_factory=default_factory, metadata=metadata)
     return field(default=default, metadata=metadata)

@@ -79,6 +79,8 @@ RUNS: dict[str, dict] = {
     "pitch-pronk": {"argv": ["pitch-pronk", "--runs", "1", "--methods", "none,kinematic", "--timeout", "3", "--json",
                              "--out", "{out}"]},
     "robustness": {"argv": ["robustness", "--runs", "1", "--duration", "12.5", "--json", "--out", "{out}"]},
+    "optimize": {"argv": ["optimize", "--budget", "2", "--seeds", "1", "--workers", "1", "--study", "{out}/s.journal",
+                          "--json", "--out", "{out}"]},
     "video": {"argv": ["video", "{in}", "--fps", "10", "--json", "--out", "{out}/video.mp4"], "inputs": None},
     "report": {"argv": ["report", "{in}", "--no-video", "--json", "--out", "{out}/report.html"], "inputs": None},
 }

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from rhex.cli.main import main
-from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
+from rhex.control.closed_loop import SCALE_RANGE, ClosedLoopPronk, ClosedLoopSettings
 from rhex.control.pronk import STATES, PronkController
 from rhex.errors import InputError
 from rhex.experiments.pronk import PronkSettings
+from rhex.experiments.robustness import CASES, case_outcomes, case_row
 from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.params import load_params, on_leg_set
 from rhex.sensing.gyro import gyro_preset
@@ -41,25 +42,41 @@ def test_on_tile_the_open_loop_stands_waiting_for_a_touchdown_and_the_flight_tim
 
 
 def test_a_commanded_speed_is_held_within_five_percent_and_the_estimate_within_ten():
-    """0.85 m/s commanded (below Table 7's ~1 m/s) on linoleum: the mean speed over the last 6 s, and the
-    controller's own estimate from its stance kinematics, against the true motion."""
+    """0.9 m/s commanded (inside the 0.85-0.95 m/s the theta_dot_1 law can hold) on linoleum: the mean speed over
+    the last 6 s, and the controller's own estimate from its stance kinematics, against the true motion; the law
+    regulates, its scale off its limits."""
     sim = Simulation(FOUR_BAR, "sagittal", seed=1, gyro=GYRO)
-    controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(speed=0.85), start_time=1.0)
+    controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(speed=0.9), start_time=1.0)
     log = sim.run(controller, 13.0)
     speed = _mean_speed(log, 6.0)
-    assert speed == pytest.approx(0.85, rel=0.05)
+    assert speed == pytest.approx(0.9, rel=0.05)
     assert controller.speed_estimate == pytest.approx(speed, rel=0.10)
+    scale = controller.rows["gait"][0, 0, 1] / controller.front.speed_1
+    assert SCALE_RANGE[0] < scale < SCALE_RANGE[1]
 
 
-def test_the_heading_estimate_follows_the_true_yaw_in_3d():
-    """The gyro's z rate less its standing bias, integrated: within 2 deg of the body's true heading change
-    after 6 s of pronking (the VG941-3D's bias instability and scale errors, §3.5)."""
-    sim = Simulation(FOUR_BAR, "3d", seed=2, gyro=GYRO)
-    controller = ClosedLoopPronk(FOUR_BAR, start_time=1.0)
+def test_a_commanded_turn_turns_the_3d_model_left_and_the_heading_estimate_follows():
+    """20 deg/s to the left asked: the heading law steers the sweeps and the body turns left (its most, MAX_TURN,
+    gives some 2-4 deg/s); the gyro's integrated z rate follows the true heading within 15 % (the VG941-3D's
+    scale and nonlinearity errors, §3.5)."""
+    sim = Simulation(FOUR_BAR, "3d", seed=0, gyro=GYRO)
+    controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(yaw_rate=math.radians(20)), start_time=1.0)
     log = sim.run(controller, 7.0)
     yaw = np.unwrap(log.body_pose()["yaw_rad"])
-    k = int(round(1.0 / log.period))
-    assert controller.heading_estimate == pytest.approx(yaw[log.n - 1] - yaw[k], abs=math.radians(2.0))
+    turned = yaw[log.n - 1] - yaw[int(round(1.0 / log.period))]
+    assert turned > math.radians(5.0)
+    assert controller.heading_estimate == pytest.approx(turned, rel=0.15)
+
+
+def test_a_missed_command_fails_a_robustness_run():
+    """The closed loop cannot hold 0.8 m/s (its slowest is ~0.85): the robustness case counts the run a failure
+    of the command, not of the gait, and reports the speed it pronked at."""
+    case = next(c for c in CASES if c.speed == 0.8)
+    outcomes = case_outcomes(FOUR_BAR, case, "closed-loop", 1, 12.5, 0)
+    row = case_row(case, "closed-loop", outcomes)
+    assert row["successes"] == 0 and row["failures"] == ["missed the commanded speed by over 5%"]
+    assert row["mean_hops_to_failure"] is None and row["achieved_speed_mps"] > 0.8 * 1.05
+    assert row["command"]["speed_mps"] == 0.8
 
 
 def test_a_batch_of_closed_loops_equals_its_runs_one_at_a_time():
@@ -72,11 +89,14 @@ def test_a_batch_of_closed_loops_equals_its_runs_one_at_a_time():
         assert np.array_equal(single.duty[: single.n], batch[i].duty[: batch[i].n])
 
 
-def test_the_closed_loop_needs_a_gyro_and_a_standing_start():
+def test_the_closed_loop_needs_a_gyro_and_a_standing_start(capsys, tmp_path):
     with pytest.raises(InputError, match="at least 0.1 s"):
         ClosedLoopPronk(FOUR_BAR, start_time=0.05)
     with pytest.raises(InputError, match="needs a gyro"):
         Simulation(FOUR_BAR, "sagittal").run(ClosedLoopPronk(FOUR_BAR), 0.01)
+    out = tmp_path / "early"
+    assert main(["pronk", "--controller", "closed-loop", "--start", "0.05", "--out", str(out)]) == 2
+    assert "--start = 0.05 s is too early" in capsys.readouterr().err and not out.exists()
 
 
 def test_closed_loop_commands_are_refused_where_they_do_not_apply(capsys):
@@ -84,6 +104,8 @@ def test_closed_loop_commands_are_refused_where_they_do_not_apply(capsys):
         PronkSettings(speed=0.8).validate()
     with pytest.raises(InputError, match="sagittal model cannot turn"):
         PronkSettings(controller="closed-loop", yaw_rate=0.2).validate()
+    with pytest.raises(InputError, match="of the same sign"):
+        PronkSettings(controller="closed-loop", model="3d", yaw_rate=0.2, turn_angle=-1.0).validate()
     assert main(["pronk", "--speed", "0.8"]) == 2
     assert "controller" in capsys.readouterr().err
     assert main(["pronk", "--controller", "closed-loop", "--speed", "3"]) == 2

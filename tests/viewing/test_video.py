@@ -7,6 +7,7 @@ import shutil
 import mujoco
 import numpy as np
 
+from rhex.model import side_view
 from rhex.viewing import video
 from rhex.viewing.run_folder import read_run
 
@@ -20,7 +21,7 @@ def toe_pixel(footage, k, leg, width, height):
     data = mujoco.MjData(m)
     data.qpos[:] = footage.qpos[k]
     mujoco.mj_kinematics(m, data)
-    el = math.radians(video.CAMERA_ELEVATION)
+    el = math.radians(side_view.ELEVATION)
     forward, up, right = np.array([0, math.cos(el), math.sin(el)]), np.array([0, -math.sin(el), math.cos(el)]), \
         np.array([1.0, 0, 0])
     lookat = np.array([data.qpos[footage.robot.kind.x_qpos], 0.0, footage.camera_z[k]])

@@ -74,14 +74,14 @@ class GaitParams(Settings):
     front group."""
 
     touchdown_angle: float = setting(math.radians(18), "rad", "theta_td: touchdown angle (Table 7)", edge="deg",
-                                     high=math.radians(45))
+                                     high=math.radians(45), search=(math.radians(8), math.radians(28)))
     speed_1: float = setting(math.radians(560), "rad/s", "theta_dot_1: first protraction speed (Table 7)",
-                             edge="deg/s", high=math.radians(1800))
+                             edge="deg/s", high=math.radians(1800), search=(math.radians(300), math.radians(1000)))
     speed_2: float = setting(math.radians(180), "rad/s", "theta_dot_2: second protraction speed (Table 7)",
-                             edge="deg/s", high=math.radians(1800))
+                             edge="deg/s", high=math.radians(1800), search=(math.radians(60), math.radians(600)))
     split: float = setting(0.33, "1", "alpha: fraction of the sweep time at theta_dot_1 (Table 7)", low=0.0,
-                           low_open=False, high=1.0)
-    sweep_time: float = setting(0.13, "s", "t_swp: stance sweep time (Table 7)", high=1.0)
+                           low_open=False, high=1.0, search=(0.1, 0.9))
+    sweep_time: float = setting(0.13, "s", "t_swp: stance sweep time (Table 7)", high=1.0, search=(0.08, 0.2))
 
 
 # Table 7 (speed trials on linoleum)
@@ -102,11 +102,13 @@ class ServoGains(Settings):
     """PD gains (duty/rad, duty*s/rad) per phase (§4.5): flight gains retract fast and let the current settle."""
 
     stance_kp: float = setting(4.0, "1/rad", "stance gain: tracks the two-speed sweep (chosen, module docstring)",
-                               low=0.0, low_open=False)
-    stance_kd: float = setting(0.04, "s/rad", "stance damping gain (chosen)", low=0.0, low_open=False)
+                               low=0.0, low_open=False, search=(2.0, 7.0))
+    stance_kd: float = setting(0.04, "s/rad", "stance damping gain (chosen)", low=0.0, low_open=False,
+                               search=(0.01, 0.08))
     flight_kp: float = setting(4.0, "1/rad", "flight gain: retraction and hold at the touchdown angle (chosen)",
-                               low=0.0, low_open=False)
-    flight_kd: float = setting(0.06, "s/rad", "flight damping gain (chosen)", low=0.0, low_open=False)
+                               low=0.0, low_open=False, search=(2.0, 8.0))
+    flight_kd: float = setting(0.06, "s/rad", "flight damping gain (chosen)", low=0.0, low_open=False,
+                               search=(0.03, 0.12))
     hold_kp: float = setting(3.0, "1/rad", "standing before and after pronking: the stand controller's gain",
                              low=0.0, low_open=False)
     hold_kd: float = setting(0.05, "s/rad", "standing damping gain", low=0.0, low_open=False)
@@ -248,12 +250,7 @@ class PronkController(RowController):
         the PD servo towards the set-points; the pitch hook, if any, at its three points. Readings of one
         robot ((6,) arrays) or of this controller's robots ((R, 6))."""
         t = sensors.time
-        one = sensors.leg_angle.ndim == 1
-        if one:
-            angle, speed, duty = sensors.leg_angle[None], sensors.leg_speed[None], sensors.duty[None]
-            bus = np.array([sensors.bus_voltage])
-        else:
-            angle, speed, duty, bus = sensors.leg_angle, sensors.leg_speed, sensors.duty, sensors.bus_voltage
+        one, angle, speed, duty, bus = batch_readings(sensors)
         if self.pitch is not None:
             return self._hooked_step(sensors, t, duty, bus, angle, speed)
         out = _period(self.driving, t, duty, bus, angle, speed, *self._constants, *self._arrays)
@@ -295,6 +292,15 @@ class PronkController(RowController):
         known = sorted(e for (src, e, _) in TRANSITIONS if src == STATES[state])
         raise RuntimeError(f"state {STATES[state]} raised {EVENTS[event]!r}, which has no transition; "
                            f"its events: {', '.join(known) or 'none'}")
+
+
+def batch_readings(sensors: Sensors) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Whether the readings are one robot's, and its or the batch's (R, 6) encoder angles and speeds, duties and
+    (R,) bus voltages: the compiled steps' shapes."""
+    if sensors.leg_angle.ndim == 1:
+        return (True, sensors.leg_angle[None], sensors.leg_speed[None], sensors.duty[None],
+                np.array([sensors.bus_voltage]))
+    return False, sensors.leg_angle, sensors.leg_speed, sensors.duty, sensors.bus_voltage
 
 
 STAND, CROUCH, STANCE_1, STANCE_2, FLIGHT, LAND = range(len(STATES))

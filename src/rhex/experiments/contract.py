@@ -194,6 +194,8 @@ MODULES = {
                     "speed trials with pitch feedback in the pronk: none, kinematic, plane (§5.5)"),
     "robustness": ("rhex.experiments.robustness",
                    "the pronk's successes on floors, legs, pushes, steps, slopes and rough ground (§4.8)"),
+    "optimize": ("rhex.experiments.optimize",
+                 "a resumable search over the pronk's gait and gains, on a process pool or a Ray cluster"),
     "video": ("rhex.viewing.video", "render a run's log as an MP4 video: side view, toes on the ground, time, speed, "
                                     "controller states"),
     "report": ("rhex.viewing.report", "write one self-contained HTML page of an output folder: its summary beside the "

@@ -40,6 +40,7 @@ import numpy as np
 
 from rhex.experiments.statistics import mean_std
 from rhex.model import slip
+from rhex.series import intervals, merge_gaps
 from rhex.simulation import RunLog
 
 # Chosen thresholds (the thesis judged its trials by eye, §4.6):
@@ -52,12 +53,6 @@ SETTLE_HOPS = 5                      # clean hops in a row end the start-up (cho
 SETTLE_STANCE = 3.0                  # of Eq. 20's stance time: a clean hop's longest (settled <= 2.8, start-up >= 3.1)
 
 
-def intervals(mask: np.ndarray) -> list[tuple[int, int]]:
-    """(start, stop) index pairs of the runs of True in a boolean series (stop exclusive)."""
-    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
-    return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
-
-
 def crossing_time(time: np.ndarray, values: np.ndarray, k: int, level: float = 0.0) -> float:
     """The instant (s) ``values`` crosses ``level`` between rows k-1 and k, interpolated linearly
     (``time[0]`` if k is 0)."""
@@ -65,18 +60,6 @@ def crossing_time(time: np.ndarray, values: np.ndarray, k: int, level: float = 0
         return float(time[0])
     a, b = values[k - 1], values[k]
     return float(time[k - 1] + (time[k] - time[k - 1]) * (level - a) / (b - a))
-
-
-def merge_gaps(mask: np.ndarray, min_gap: int) -> list[tuple[int, int]]:
-    """(start, stop) runs of True with the gaps between them shorter than ``min_gap`` rows merged
-    (contact flicker, a toe chattering on the floor)."""
-    merged: list[tuple[int, int]] = []
-    for a, b in intervals(mask):
-        if merged and a - merged[-1][1] < min_gap:
-            merged[-1] = (merged[-1][0], b)
-        else:
-            merged.append((a, b))
-    return merged
 
 
 @dataclass(frozen=True)

@@ -48,7 +48,7 @@ from rhex.control.pronk import PronkGait
 from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
 from rhex.experiments.contract import Experiment, Progress, Result, register
-from rhex.experiments.gait import intervals
+from rhex.series import intervals
 from rhex.experiments.speed_trials import TABLE6, TimedRun, TrialSettings, timed_runs
 from rhex.experiments.statistics import mean_std
 from rhex.model import MODEL_KINDS

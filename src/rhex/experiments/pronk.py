@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
+from rhex.control.closed_loop import MIN_REST, ClosedLoopPronk, ClosedLoopSettings
 from rhex.control.pronk import STATES, PronkController, PronkGait, ServoGains
 from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
@@ -60,6 +60,9 @@ class PronkSettings(Settings):
                                      high=math.radians(90))
     turn_angle: float | None = setting(None, "rad", "closed loop, 3D model: turn this far at --yaw-rate, then go "
                                        "straight", optional=True, edge="deg", low=-math.pi, high=math.pi)
+    closed_loop: ClosedLoopSettings = setting(doc="the closed loop's commands and gains (rhex.control.closed_loop); "
+                                                  "--speed, --yaw-rate and --turn-angle apply on top",
+                                              default_factory=ClosedLoopSettings, cli=False)
     duration: float = setting(10.0, "s", "simulated time", high=3600.0)
     start: float = setting(0.2, "s", "start pronking at this time", low=0.0, low_open=False)
     stop: float | None = setting(None, "s", "stop pronking at this time and stand", optional=True)
@@ -81,6 +84,13 @@ class PronkSettings(Settings):
         if turning and self.model != "3d":
             raise InputError(f"{name.of(turning[0])} turns the 3D model; the sagittal model cannot turn "
                              f"(give {name.of('model')} = 3d)")
+        if self.turn_angle is not None and (not self.yaw_rate or self.turn_angle * self.yaw_rate < 0.0):
+            raise InputError(f"{name.of('turn_angle')} = {name.show('turn_angle', self.turn_angle)} needs a "
+                             f"{name.of('yaw_rate')} of the same sign (the turn is made at that rate)")
+        if self.controller == "closed-loop" and self.start < MIN_REST:
+            raise InputError(f"{name.of('start')} = {name.show('start', self.start)} is too early for the closed "
+                             f"loop: it averages its gyro's bias standing first (§3.3); allowed: at least "
+                             f"{MIN_REST:g} s")
         pushes_of(self.push, name.of("push"), duration=self.duration, planar=self.model == "sagittal")
         if self.stop is not None and not self.start < self.stop <= self.duration:
             raise InputError(f"{name.of('stop')} = {name.show('stop', self.stop)} is out of range; allowed: after "
@@ -91,14 +101,14 @@ class PronkSettings(Settings):
                              f"{self.start + SETTLE_S + MEASURE_S:.4g} s ({name.of('start')}, then {SETTLE_S:g} s of "
                              f"start-up and {MEASURE_S:g} s to measure)")
 
-    def closed_loop(self) -> ClosedLoopSettings:
-        """The closed loop's commands: this run's, on its defaults."""
+    def loop_settings(self) -> ClosedLoopSettings:
+        """The closed loop's settings, with this run's commands on top."""
         given = {f: getattr(self, f) for f in ("speed", "yaw_rate", "turn_angle") if getattr(self, f) is not None}
-        return ClosedLoopSettings().with_changes(given)
+        return self.closed_loop.with_changes(given)
 
     def make_controller(self, params: RobotParams) -> PronkController:
         if self.controller == "closed-loop":
-            return ClosedLoopPronk(params, self.closed_loop(), front=self.gait.front, back=self.gait.back,
+            return ClosedLoopPronk(params, self.loop_settings(), front=self.gait.front, back=self.gait.back,
                                    gains=self.gains, touchdown=self.touchdown, start_time=self.start,
                                    stop_time=self.stop)
         return PronkController(params, self.gait.front, self.gait.back, gains=self.gains, touchdown=self.touchdown,

@@ -37,7 +37,8 @@ from rhex.control.pronk import PronkController
 from rhex.errors import ExperimentFailed
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.drop_test import drop_run, landed, pronk_touchdown_angles
-from rhex.experiments.gait import MIN_FLIGHT, merge_gaps
+from rhex.experiments.gait import MIN_FLIGHT
+from rhex.series import merge_gaps
 from rhex.model import MODEL_KINDS, model_kind, slip
 from rhex.params import TABLE9_LEG_DAMPING, LegParams, RobotParams
 from rhex.settings import Settings, setting

@@ -20,6 +20,7 @@ report the heading the runs ended on (true, degrees).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,6 +45,8 @@ CONTROLLERS = ("table7", "closed-loop", "both")
 BIAS_REST = 1.0       # s: the closed loop's extra standing, §3.3's one-second gyro bias average
 STALL_SPEED = 0.1     # m/s: slower over the last STALL_WINDOW is a stall (chosen: a tenth of the gait's ~1 m/s)
 STALL_WINDOW = 5.0    # s (chosen: some 25 hops)
+SPEED_TOLERANCE = 0.05                  # of a commanded speed (issue 15's +-5 %)
+HEADING_TOLERANCE = math.radians(10.0)  # of a commanded turn (issue 15's +-10 deg)
 
 
 @dataclass(frozen=True)
@@ -82,7 +85,7 @@ class RobustnessSettings(Settings):
     """The controller, and how many runs per case of how long."""
 
     controller: str = setting("table7", "", "table7: the thesis's open-loop pronk (§4.5-4.6); closed-loop: "
-                              "rhex.control.closed_loop; both: the two, row beside row", choices=CONTROLLERS)
+                              "rhex.control.closed_loop; both: the two, one after the other", choices=CONTROLLERS)
     runs: int = setting(25, "", "runs per case (the issue's 25)", low=1, low_open=False, high=1000)
     duration: float = setting(30.0, "s", "each run's length (the issue's 30 s; at most the 60 m course at 1.3 m/s)",
                               low=SETTLE_S + 2 * STALL_WINDOW, low_open=False, high=45.0, metavar="S")
@@ -96,28 +99,40 @@ class RobustnessSettings(Settings):
 def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSettings(), *, seed: int = 0,
                progress: Progress | None = None, workers: int = 1) -> Robustness:
     """Every case the controller can run (module docstring), ``settings.runs`` runs each, as batches."""
-    trial = TrialSettings()
     plan = [(name, case) for name in controllers_of(settings.controller) for case in CASES
             if name == "closed-loop" or not case.commanded]
     rows, total = [], len(plan) * settings.runs
     for c, (name, case) in enumerate(plan):
-        closed = name == "closed-loop"
-        rest = BIAS_REST if closed else 0.0
-        p = on_leg_set(params, case.legs).with_overrides(case.overrides)
-        outcomes = []
-        for first in range(0, settings.runs, BATCH):
-            indices = range(first, min(first + BATCH, settings.runs))
-            starts = [trial_start(trial, i, seed, case.model) for i in indices]
-            runs = [Run(controller(p, case, start + rest, closed), settings.duration + rest, initial, course_end,
-                        seed=seed * 1000 + i, pushes=pushes_of(case.pushes), gyro=gyro_preset(GYRO) if closed else None)
-                    for i, (start, initial) in zip(indices, starts)]
-            before = c * settings.runs + first
-            report = None if progress is None else (lambda done, before=before, n=len(runs):
-                                                    progress(before + done * n, total))
-            logs = run_batch(p, case.model, runs, workers=workers, progress=report)
-            outcomes.extend(outcome(log, start + rest, p) for log, (start, _) in zip(logs, starts))
+        before = c * settings.runs
+        report = None if progress is None else (lambda done, before=before: progress(before + done, total))
+        outcomes = case_outcomes(params, case, name, settings.runs, settings.duration, seed, workers=workers,
+                                 progress=report)
         rows.append(case_row(case, name, outcomes))
     return Robustness(rows, settings, seed)
+
+
+def case_outcomes(params: RobotParams, case: Case, controller_name: str, runs: int, duration: float, seed: int, *,
+                  make: Callable[[RobotParams, float], PronkController] | None = None, workers: int = 1,
+                  progress: Callable[[float], None] | None = None) -> list[dict]:
+    """``runs`` seeded runs of one case (:func:`outcome` each), as batches of at most ``BATCH``. ``make(params,
+    start)``: the controller, instead of the named one's defaults with the case's commands; ``progress(done)``:
+    the runs simulated."""
+    closed = controller_name == "closed-loop"
+    rest = BIAS_REST if closed else 0.0
+    p = on_leg_set(params, case.legs).with_overrides(case.overrides)
+    trial, outcomes = TrialSettings(), []
+    for first in range(0, runs, BATCH):
+        indices = range(first, min(first + BATCH, runs))
+        starts = [trial_start(trial, i, seed, case.model) for i in indices]
+        controllers = [controller(p, case, start + rest, closed) if make is None else make(p, start + rest)
+                       for start, _ in starts]
+        batch = [Run(c, duration + rest, initial, course_end, seed=seed * 1000 + i, pushes=pushes_of(case.pushes),
+                     gyro=gyro_preset(GYRO) if closed else None)
+                 for c, i, (_, initial) in zip(controllers, indices, starts)]
+        report = None if progress is None else (lambda done, first=first, n=len(batch): progress(first + done * n))
+        logs = run_batch(p, case.model, batch, workers=workers, progress=report)
+        outcomes.extend(outcome(log, start + rest, p, case) for log, (start, _) in zip(logs, starts))
+    return outcomes
 
 
 def controllers_of(choice: str) -> tuple[str, ...]:
@@ -139,9 +154,10 @@ def course_end(body: BodyState, t: float) -> bool:
     return body.x > LENGTH - 1.0
 
 
-def outcome(log: RunLog, start: float, params: RobotParams) -> dict:
+def outcome(log: RunLog, start: float, params: RobotParams, case: Case | None = None) -> dict:
     """One run's success, its failure (described, "" for none) and hops before it, and its steady gait's speed
-    and specific resistance."""
+    and specific resistance. A run of a commanded case also fails when it misses its command: the steady speed
+    off by more than ``SPEED_TOLERANCE``, or the turn, at the end, by more than ``HEADING_TOLERANCE``."""
     stubs = toe_stubs(log)
     startup = StartUp.of(log, start, cap=SETTLE_S, stubs=stubs)
     found = failure(log, stubs_after=startup.end, stubs=stubs)      # falls from the start, stubs after the start-up
@@ -150,9 +166,7 @@ def outcome(log: RunLog, start: float, params: RobotParams) -> dict:
     x, k0, window = log.forward_position, int(round(startup.end / log.period)), int(round(STALL_WINDOW / log.period))
     if not why and log.n > window and (x[-1] - x[-window]) / STALL_WINDOW < STALL_SPEED:
         why = kind = f"stall: under {STALL_SPEED:g} m/s over the last {STALL_WINDOW:g} s"
-    hops = Hops.of(log, start).stance
-    out = {"success": not why, "failure": why, "kind": kind, "hops_to_failure": None if not why else
-           sum(1 for a, _ in hops if a * log.period < failed_at)}
+    out: dict = {}
     if not log.robot.kind.planar:
         yaw = np.unwrap(log.body_pose()["yaw_rad"])
         out["heading_deg"] = math.degrees(float(yaw[-1] - yaw[0]))
@@ -162,20 +176,37 @@ def outcome(log: RunLog, start: float, params: RobotParams) -> dict:
         power = float(log.power[k0:].mean())
         out.update(speed_mps=speed, specific_resistance=specific_resistance(power, speed, params.total_mass,
                                                                                params.sim.gravity))
+        if case is not None and case.speed is not None and abs(speed / case.speed - 1.0) > SPEED_TOLERANCE:
+            why = kind = f"missed the commanded speed by over {SPEED_TOLERANCE:.0%}"
+        if case is not None and case.turn is not None and \
+                abs(math.radians(out["heading_deg"]) - case.turn) > HEADING_TOLERANCE:
+            why = kind = f"missed the commanded turn by over {math.degrees(HEADING_TOLERANCE):g} deg"
+    hops = Hops.of(log, start).stance
+    missed = why.startswith("missed")                 # pronked to the end, off its command: no hops to a failure
+    out.update({"success": not why, "failure": why, "kind": kind, "hops_to_failure": None if not why or missed else
+                sum(1 for a, _ in hops if a * log.period < failed_at)})
     return out
 
 
 def case_row(case: Case, controller: str, outcomes: list[dict]) -> dict:
     """A case's row: runs, successes, mean speed and specific resistance of the successes, mean hops to failure
-    of the failures (None where there are none)."""
+    of the runs that fell or stubbed (None where there are none); a commanded case's command and the mean speed
+    of all its runs that pronked to the end; a 3D case's mean final heading."""
     good = [o for o in outcomes if o["success"]]
-    failed = [o["hops_to_failure"] for o in outcomes if not o["success"]]
+    fell = [o["hops_to_failure"] for o in outcomes if not o["success"] and o["hops_to_failure"] is not None]
     mean = (lambda key: mean_std(o[key] for o in good)["mean"] if good else None)
-    return {"name": case.name, "controller": controller, "runs": len(outcomes), "successes": len(good),
-            "speed_mps": mean("speed_mps"), "specific_resistance": mean("specific_resistance"),
-            "mean_hops_to_failure": float(np.mean(failed)) if failed else None,
-            "failures": sorted({o["kind"] for o in outcomes if not o["success"]}),
-            **({"heading_deg": mean_std(o["heading_deg"] for o in outcomes)} if "heading_deg" in outcomes[0] else {})}
+    row = {"name": case.name, "controller": controller, "runs": len(outcomes), "successes": len(good),
+           "speed_mps": mean("speed_mps"), "specific_resistance": mean("specific_resistance"),
+           "mean_hops_to_failure": float(np.mean(fell)) if fell else None,
+           "failures": sorted({o["kind"] for o in outcomes if not o["success"]})}
+    if case.commanded:
+        pronked = [o["speed_mps"] for o in outcomes if "speed_mps" in o]
+        row["command"] = {"speed_mps": case.speed, "yaw_rate_deg_s": None if case.yaw_rate is None else
+                          math.degrees(case.yaw_rate), "turn_deg": None if case.turn is None else math.degrees(case.turn)}
+        row["achieved_speed_mps"] = float(np.mean(pronked)) if pronked else None
+    if "heading_deg" in outcomes[0]:
+        row["heading_deg"] = mean_std(o["heading_deg"] for o in outcomes)
+    return row
 
 
 @dataclass
@@ -197,7 +228,7 @@ class Robustness(Result):
 
     def to_json(self) -> dict:
         s = self.settings
-        skipped = [case.name for case in CASES if case.commanded] if s.controller == "table7" else []
+        skipped = [case.name for case in CASES if case.commanded] if s.controller != "closed-loop" else []
         return {"cases": self.cases, "skipped_cases": skipped,
                 "settings": {"controller": s.controller, "runs": s.runs, "duration_s": s.duration, "seed": self.seed}}
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
 from rhex.control.interface import Controller
 from rhex.control.pronk import GaitParams, PronkController, PronkGait, ServoGains
 from rhex.control.touchdown import TouchdownSettings
@@ -33,11 +34,13 @@ from rhex.experiments.statistics import mean_std
 from rhex.model import MODEL_KINDS, slip
 from rhex.model.kinds import model_kind
 from rhex.params import RobotParams
-from rhex.sensing.gyro import GyroSpec
+from rhex.sensing.gyro import GyroSpec, gyro_preset
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import BATCH, BodyState, InitialState, Run, RunLog, run_batch
 from rhex.tables import format_table
 
+CONTROLLERS = ("table7", "closed-loop")
+GYRO = "vg941-3d"     # the closed loop's gyro (§3.5)
 TABLE6 = {"speed_mps": 0.97, "power_w": 140.0, "specific_resistance": 1.85, "runs": 25, "successes": 20}  # §4.6
 
 
@@ -79,11 +82,23 @@ class SpeedTrialSettings(TrialSettings):
     gains: ServoGains = setting(doc="the servo gains per phase (§4.5)", default_factory=ServoGains, cli=False)
     touchdown: TouchdownSettings = setting(doc="the current-based touchdown detector (§4.5, Fig. 36)",
                                            default_factory=TouchdownSettings, cli=False)
+    controller: str = setting("table7", "", "table7: the thesis's open-loop pronk (§4.5-4.6); closed-loop: "
+                              "rhex.control.closed_loop (with the VG941-3D gyro fitted)", choices=CONTROLLERS)
+    closed_loop: ClosedLoopSettings = setting(doc="the closed loop's commands and gains (rhex.control.closed_loop)",
+                                              default_factory=ClosedLoopSettings, cli=False)
 
-    def controller(self, params: RobotParams, start: float) -> PronkController:
+    def make_controller(self, params: RobotParams, start: float) -> PronkController:
         """The pronking controller, its gait starting at ``start`` (s)."""
+        if self.controller == "closed-loop":
+            return ClosedLoopPronk(params, self.closed_loop, front=self.gait.front, back=self.gait.back,
+                                   gains=self.gains, touchdown=self.touchdown, start_time=start)
         return PronkController(params, self.gait.front, self.gait.back, gains=self.gains, touchdown=self.touchdown,
                                start_time=start)
+
+    @property
+    def gyro(self) -> GyroSpec | None:
+        """The gyro the controller reads: the closed loop's VG941-3D (§3.5), none for the open loop."""
+        return gyro_preset(GYRO) if self.controller == "closed-loop" else None
 
 
 DIVERGED = "simulation diverged"   # the failure kind of a run whose simulation diverged
@@ -182,6 +197,7 @@ def _timed(params: RobotParams, index: int, settings: TrialSettings, start: floa
             "flight_time_ms": float(np.mean([(b - a) * log.period for a, b in flight]) * 1e3) if flight else float("nan"),
             "apex_height_m": float(np.mean(apex)) if apex else float("nan"),
             "ground_clearance_m": float(np.mean(clearance)) if clearance else float("nan"),
+            "rms_current_a": float(np.sqrt((log.motor_current[k1:k2] ** 2).mean(axis=0)).max()),
         })
     return TimedRun(row, log, controller, window, what)
 
@@ -195,8 +211,8 @@ def speed_trials(params: RobotParams, settings: SpeedTrialSettings = SpeedTrialS
         batch = range(first, min(first + BATCH, settings.runs))
         report = None if progress is None else (lambda done, first=first, n=len(batch):
                                                 progress(first + done * n, settings.runs))
-        for run in timed_runs(params, batch, settings, settings.controller, seed=seed, kind=settings.model,
-                              workers=workers, progress=report):
+        for run in timed_runs(params, batch, settings, settings.make_controller, seed=seed, kind=settings.model,
+                              gyro=settings.gyro, workers=workers, progress=report):
             rows.append(run.row)
             kinds.append(run.failure_kind)
     statistics = trial_statistics(rows)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rhex.experiments.gait import intervals
+from rhex.series import intervals
 from rhex.simulation import RunLog
 
 

@@ -22,7 +22,8 @@ import numpy as np
 
 from rhex.control.legs import FRONT_FOUR
 from rhex.control.pronk import STATES
-from rhex.experiments.gait import MIN_FLIGHT, Hops, merge_gaps
+from rhex.experiments.gait import MIN_FLIGHT, Hops
+from rhex.series import merge_gaps
 from rhex.simulation import RunLog
 
 FLIGHT, STANCE_1, LAND = STATES.index("flight"), STATES.index("stance_1"), STATES.index("land")

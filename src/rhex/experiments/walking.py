@@ -46,7 +46,8 @@ import numpy as np
 from rhex.control.tripod import STATES, TRIPOD_A, TripodGait, TripodWalk, WalkGains
 from rhex.errors import InputError
 from rhex.experiments.contract import Experiment, Progress, Result, SimulationRun, register
-from rhex.experiments.gait import describe_failure, failure, merge_gaps, specific_resistance, value_range
+from rhex.experiments.gait import describe_failure, failure, specific_resistance, value_range
+from rhex.series import merge_gaps
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import BATCH, Run, RunLog, run_batch

@@ -14,6 +14,7 @@ import numpy as np
 
 from rhex.model.kinds import ModelKind
 from rhex.plotting import pyplot, save_figure
+from rhex.series import merge_gaps
 
 FLIGHT_COLOUR = "#9ecae1"
 STANCE_COLOUR = "#2b8c3e"      # the video's toe-on-the-ground green (rhex.viewing.video)
@@ -73,12 +74,4 @@ def _label(kind: ModelKind, leg: int) -> str:
 def _runs(time: np.ndarray, down: np.ndarray, step: float, min_gap: float) -> list[tuple[float, float]]:
     """(start, end) times of the runs of True in ``down`` (each row lasting ``step``), gaps under ``min_gap`` s
     closed."""
-    edges = np.flatnonzero(np.diff(np.r_[0, down.astype(np.int8), 0]))
-    runs: list[tuple[float, float]] = []
-    for a, b in zip(edges[::2], edges[1::2]):
-        t0, t1 = float(time[a]), float(time[b - 1]) + step
-        if runs and t0 - runs[-1][1] < min_gap:
-            runs[-1] = (runs[-1][0], t1)
-        else:
-            runs.append((t0, t1))
-    return runs
+    return [(float(time[a]), float(time[b - 1]) + step) for a, b in merge_gaps(down, int(round(min_gap / step)))]

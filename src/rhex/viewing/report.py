@@ -3,7 +3,7 @@
 For a run's folder (``run.json`` and its log: ``rhex simulate``, ``pronk``, ``walk``) the page shows what ran
 (the command, model, seed, versions), the summary beside the thesis's numbers where the thesis has them
 (:data:`THESIS`: Table 6's speed trials, Table 8's drop test, §4.5's flights, Fig. 41's battery line,
-Fig. 45's touchdown speed), the run's video (rendered first, as ``rhex video`` does, if the folder has
+Fig. 45's descent speed after the first touchdown), the run's video (rendered first, as ``rhex video`` does, if the folder has
 none), the contact diagram (:func:`rhex.plotting.contact.contact_diagram`) and every PNG figure in the folder,
 then the settings and the robot's parameters. Any other folder (an experiment's JSON result and its PNGs)
 gets each JSON file's contents as tables and its figures. Images are embedded as base64 data URIs, and so
@@ -97,7 +97,8 @@ _GAIT = [
 THESIS: dict[str, list[Thesis]] = {
     "pronk": [*_GAIT,
               Thesis("vertical speed at touchdown", _at("stance_energy", "touchdown_vertical_speed_mps", "mean"),
-                     FIG45_MPS, "m/s", "Fig. 45: stance's plateau of constant velocity \"near -0.57 m/s\""),
+                     FIG45_MPS, "m/s", "Fig. 45: the descent after the back toe's early touchdown, a plateau of "
+                     "\"constant velocity near -0.57 m/s\" (§4.9): early in the stance, beside the touchdown speed"),
               Thesis("battery line V0 (fit of bus voltage against current)", _at("battery", "v0"), FIG41["v0"], "V",
                      "Fig. 41: V = V0 - I R"),
               Thesis("battery line R", _at("battery", "r"), FIG41["r"], "Ω", "Fig. 41: V = V0 - I R")],

@@ -38,20 +38,18 @@ from rhex import files  # noqa: E402
 from rhex.errors import ExperimentFailed, InputError  # noqa: E402
 from rhex.experiments.contract import Experiment, Progress, Result, register  # noqa: E402
 from rhex.model import RobotModel, build_model  # noqa: E402
+from rhex.model.side_view import CONTACT_RGBA, SideView  # noqa: E402
 from rhex.settings import Namer, Settings, setting  # noqa: E402
 from rhex.viewing.run_folder import RunFolder, read_run  # noqa: E402
 
 VIDEO_FILE = "video.mp4"
-CONTACT_RGBA = (0.1, 0.85, 0.2, 1.0)       # a toe on the ground (nothing else in the scene is this green)
 SPEED_WINDOW = 0.5                         # s: the overlay's speed is the mean over this long (a hop lasts ~0.2 s)
 CAMERA_DISTANCE = 0.9                      # m from the point looked at (the 0.4 m body fills a third of the width)
-CAMERA_ELEVATION = -10.0                   # deg: a little above the body, looking down
 CAMERA_SMOOTHING = 0.5                     # s: the camera's height follows the body's averaged over this long
 BAND = 0.1                                 # of the frame height: the overlay band at the top
 MAX_WIDTH, MAX_HEIGHT = 1280, 720          # the scene's offscreen buffer (rhex.model.scene)
 # Drawn in software here (Mesa's llvmpipe through EGL): no multisampling and a 1024-pixel shadow map, and no floor
 # reflection, take a 960x540 frame from 205 to 47 ms (chosen: a 10 s run renders in well under a minute)
-RENDER_QUALITY = (0, 1024)                 # (offsamples, shadowsize)
 
 
 def state_names(experiment: str) -> tuple[str, ...]:
@@ -235,26 +233,10 @@ def render(footage: Footage, path: Path, *, fps: float, width: int, height: int,
 
     robot = footage.robot
     model = robot.model
-    data = mujoco.MjData(model)
-    model.vis.quality.offsamples, model.vis.quality.shadowsize = RENDER_QUALITY
     try:
-        renderer = mujoco.Renderer(model, height=height, width=width)
-    except Exception as exc:      # MuJoCo's own FatalError, or the GL platform's import or runtime error
-        raise ExperimentFailed(f"cannot render offscreen ({type(exc).__name__}: {exc}); MuJoCo needs an OpenGL "
-                               f"context: MUJOCO_GL=egl (set before MuJoCo is first imported) with EGL's libraries "
-                               f"installed") from None
-    renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-    # Each leg is drawn from its hip to its toe (the model's own leg visual, group 2, is the link alone: a
-    # compressed spring would push it through the toe and the floor), in the model's leg colour and radius.
-    option = mujoco.MjvOption()
-    visual = int(np.flatnonzero(model.geom_group == 2)[0])
-    option.geomgroup[2] = False
-    leg_radius, leg_rgba = float(model.geom_size[visual, 0]), model.geom_rgba[visual].copy()
-    hips = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{leg}_leg") for leg in robot.leg_names]
-    toe_rgba = model.geom_rgba[robot.toe_geoms].copy()
-    camera = mujoco.MjvCamera()
-    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-    camera.azimuth, camera.elevation, camera.distance = 90.0, CAMERA_ELEVATION, CAMERA_DISTANCE
+        view = SideView(robot, width, height, CAMERA_DISTANCE)
+    except RuntimeError as exc:
+        raise ExperimentFailed(str(exc)) from None
     overlay = _Overlay(height)
     root = int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "root")]) \
         if not robot.kind.planar else None
@@ -264,15 +246,9 @@ def render(footage: Footage, path: Path, *, fps: float, width: int, height: int,
     writer.send(None)
     try:
         for k, t in enumerate(footage.times):
-            data.qpos[:] = footage.qpos[k]
-            mujoco.mj_kinematics(model, data)
-            mujoco.mj_camlight(model, data)
-            model.geom_rgba[robot.toe_geoms] = np.where(footage.contact[k][:, None], CONTACT_RGBA, toe_rgba)
-            camera.lookat[:] = (data.qpos[robot.kind.x_qpos], 0.0 if root is None else data.qpos[root + 1],
-                                footage.camera_z[k])
-            renderer.update_scene(data, camera, option)
-            _draw_legs(renderer.scene, data.xpos[hips], data.geom_xpos[robot.toe_geoms], leg_radius, leg_rgba)
-            frame = renderer.render()
+            data = view.pose(footage.qpos[k])
+            lookat = (data.qpos[robot.kind.x_qpos], 0.0 if root is None else data.qpos[root + 1], footage.camera_z[k])
+            frame = view.frame(footage.contact[k], lookat)
             overlay.draw(frame, (f"t = {t:5.2f} s    speed {footage.speed[k]:5.2f} m/s    {footage.title}",
                                  footage.states[k]), "toe on the ground")
             writer.send(frame)
@@ -280,18 +256,7 @@ def render(footage: Footage, path: Path, *, fps: float, width: int, height: int,
                 progress(k + 1, len(footage.times))
     finally:
         writer.close()
-        renderer.close()
-
-
-def _draw_legs(scene: mujoco.MjvScene, hips: np.ndarray, toes: np.ndarray, radius: float, rgba: np.ndarray) -> None:
-    """Add a capsule from each hip to its toe's centre to ``scene``."""
-    for hip, toe in zip(hips, toes):
-        if scene.ngeom >= scene.maxgeom:
-            return
-        geom = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.zeros(9), rgba)
-        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, hip, toe)
-        scene.ngeom += 1
+        view.close()
 
 
 @dataclass

@@ -1,0 +1,455 @@
+"""A resumable search over the pronk's parameters (the thesis tuned Table 7 by hand, §4.6), on one machine or a
+Ray cluster.
+
+The search space is the settings' own metadata: every field of the gait (both groups' Table 7 values), the
+servo gains and, for the closed loop, its speed gains that declares a ``search`` range
+(:func:`rhex.settings.setting`). A trial is judged on ``seeds`` seeded speed trials
+(:mod:`rhex.experiments.speed_trials`, run as one batch) of those settings:
+
+* ``efficiency``: minimise the mean specific resistance; feasible when every seed succeeds at a mean speed
+  of at least ``MIN_SPEED``;
+* ``speed``: maximise the mean speed; feasible when every seed succeeds;
+* ``robustness``: maximise the worst case of the robustness table (:mod:`rhex.experiments.robustness`, its
+  sagittal uncommanded cases, ``seeds`` runs each of ``ROBUSTNESS_S`` s).
+
+Every objective also needs the rated hip speed (Table 9's 31.76 rad/s) above both protraction speeds, and
+the drives' continuous current (§2.3's 10 A) above every motor's RMS current over the trials. An infeasible
+trial's objective is its penalty: ``PENALTY`` plus how far it missed (failed seeds, the speed short of
+``MIN_SPEED``), so that the samplers see a slope toward the feasible region.
+
+Samplers: Optuna's TPE or CMA-ES (``sampler``), seeded. The search runs in rounds of ``workers`` trials: it
+asks for a round, runs it in parallel, and tells the results in trial order, and each round's sampler is
+seeded by the study's seed and the number of trials finished, so a study with the same seed proposes the
+same trials, whatever runs them and however often it was interrupted. The first trial is Table 7 itself
+(and the closed loop's defaults).
+
+Durable: the study lives in an Optuna journal file (``study``), appended as each trial starts and ends. A
+process killed at any moment (kill -9) and run again with the same command resumes it: the finished trials
+stay, and a trial that was running is failed and asked again with the same parameters, so none is lost and
+none repeated.
+
+Distributed: the trials run as Ray tasks with ``--ray ADDRESS`` (or ``RAY_ADDRESS``; ``local`` starts a Ray
+instance here), otherwise on a local process pool of ``workers``. The same function runs a trial in both.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import multiprocessing
+import os
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rhex.control.closed_loop import ClosedLoopSettings
+from rhex.control.pronk import PronkGait, ServoGains
+from rhex.errors import InputError
+from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.speed_trials import CONTROLLERS, TABLE6, SpeedTrialSettings, speed_trials
+from rhex.params import RobotParams
+from rhex.settings import Namer, Settings, setting
+from rhex.tables import format_table
+
+OBJECTIVES = ("efficiency", "speed", "robustness")
+SAMPLERS = ("tpe", "cmaes")
+MIN_SPEED = 1.0           # m/s: the efficiency objective's speed floor (issue 17)
+PENALTY = 100.0           # an infeasible trial's objective, before how far it missed
+ROBUSTNESS_S = 15.0       # s: each robustness run of the robustness objective (chosen: some 70 hops)
+TRIAL_TIMEOUT = 8.0       # s: each speed trial's timeout (chosen: the 4 m course takes ~4.5 s at 1 m/s)
+TABLE7_REPRODUCTION = {"speed_mps": 0.99, "specific_resistance": 1.71}   # README: rhex speed-trials --runs 25
+
+
+@dataclass(frozen=True)
+class OptimizeSettings(Settings):
+    """What to optimise, on what, how many trials, and where the study lives."""
+
+    objective: str = setting("efficiency", "", "efficiency: least specific resistance at >= 1 m/s; speed: the "
+                             "highest speed; robustness: the best worst case of the robustness table",
+                             choices=OBJECTIVES)
+    controller: str = setting("table7", "", "the pronk whose settings are searched", choices=CONTROLLERS)
+    budget: int = setting(50, "", "trials in the study in all (a resumed study runs what is left)", low=1,
+                          low_open=False, high=100000, metavar="TRIALS")
+    seeds: int = setting(4, "", "seeded runs judging each trial, run as one batch", low=1, low_open=False, high=64)
+    study: Path = setting(Path("runs/optimize.journal"), "", "the study's journal file (created, or resumed)",
+                          metavar="PATH")
+    sampler: str = setting("tpe", "", "tpe: Optuna's tree-structured Parzen estimator; cmaes: CMA-ES",
+                           choices=SAMPLERS)
+    ray: str | None = setting(None, "", "run the trials as Ray tasks on this cluster (an address, or local to start "
+                              "one here; default: $RAY_ADDRESS, else a local process pool)", optional=True,
+                              metavar="ADDRESS")
+
+    def check(self, name: Namer) -> None:
+        if self.study.suffix != ".journal":
+            raise InputError(f"{name.of('study')} = {str(self.study)!r}: an Optuna journal file; allowed: a path "
+                             "ending in .journal")
+        if self.study.exists() and self.study.is_dir():
+            raise InputError(f"{name.of('study')} = {str(self.study)!r} is a folder; allowed: a journal file")
+        if self.study.is_file():                   # resuming: the study's own trial length and sampler
+            stored = _stored_attrs(self)
+            for key in ("seeds", "sampler"):
+                if key in stored and stored[key] != getattr(self, key):
+                    raise InputError(f"{name.of('study')} = {str(self.study)!r} holds a study made with {key} = "
+                                     f"{stored[key]}, not {getattr(self, key)}; give the same, or another study file")
+
+
+@dataclass(frozen=True)
+class Knob:
+    """One searched setting: its dotted name in the speed trials' settings, range (SI) and unit."""
+
+    name: str
+    low: float
+    high: float
+    unit: str
+
+
+def search_space(controller: str) -> list[Knob]:
+    """The fields with a ``search`` range: the gait's (both groups), the servo gains, the closed loop's."""
+    groups: list[tuple[str, type]] = [("gait.front", PronkGait().front), ("gait.back", PronkGait().back),
+                                      ("gains", ServoGains())]
+    if controller == "closed-loop":
+        groups.append(("closed_loop", ClosedLoopSettings()))
+    knobs = []
+    for prefix, values in groups:
+        for f in dataclasses.fields(values):
+            search = f.metadata.get("search")
+            if search is not None:
+                knobs.append(Knob(f"{prefix}.{f.name}", float(search[0]), float(search[1]), f.metadata["unit"]))
+    return knobs
+
+
+def baseline(controller: str) -> dict[str, float]:
+    """The defaults of the searched fields: Table 7 and the chosen gains."""
+    s = SpeedTrialSettings(controller=controller)
+    return {k.name: float(_get(s, k.name)) for k in search_space(controller)}
+
+
+def _get(settings: Settings, dotted: str) -> Any:
+    value: Any = settings
+    for part in dotted.split("."):
+        value = getattr(value, part)
+    return value
+
+
+def trial_settings(controller: str, values: dict[str, float], seeds: int) -> SpeedTrialSettings:
+    """The speed trials of one trial's values."""
+    return SpeedTrialSettings(runs=seeds, timeout=TRIAL_TIMEOUT, controller=controller).with_changes(values)
+
+
+def evaluate(params: RobotParams, objective: str, controller: str, values: dict[str, float], seeds: int,
+             seed: int) -> dict:
+    """One trial (module docstring): its measurements, constraints and objective (to minimise). Runs in a worker
+    process or a Ray task, on one thread."""
+    started = time.perf_counter()
+    settings = trial_settings(controller, values, seeds)
+    hip_limit = params.motor.max_hip_speed
+    fastest = max(values.get(f"gait.{g}.speed_{i}", _get(settings, f"gait.{g}.speed_{i}"))
+                  for g in ("front", "back") for i in (1, 2))
+    out: dict[str, Any] = {"hip_speed_ok": fastest <= hip_limit}
+    if not out["hip_speed_ok"]:
+        out.update(objective=PENALTY + 10.0 * (fastest / hip_limit - 1.0), feasible=False, successes=0, runs=seeds,
+                   wall_s=time.perf_counter() - started)
+        return out
+    trials = speed_trials(params, settings, seed=seed)
+    stats = trials.statistics
+    rms = _rms_current(trials)
+    out.update(successes=stats["successes"], runs=seeds, speed_mps=_finite(stats["speed_mps"]["mean"]),
+               specific_resistance=_finite(stats["specific_resistance"]["mean"]), rms_current_a=rms,
+               current_ok=rms <= params.drive.continuous_current)
+    all_good = stats["successes"] == seeds and out["current_ok"]
+    missed = (seeds - stats["successes"]) + (0.0 if out["current_ok"] else rms / params.drive.continuous_current)
+    speed = out["speed_mps"] if all_good else 0.0       # the successes' mean: only when every seed succeeded
+    if objective == "efficiency":
+        feasible = all_good and speed >= MIN_SPEED
+        out["objective"] = out["specific_resistance"] if feasible else PENALTY + missed + max(MIN_SPEED - speed, 0.0)
+    elif objective == "speed":
+        feasible = all_good
+        out["objective"] = -speed if feasible else PENALTY + missed
+    else:
+        worst, cases = _worst_case(params, controller, values, seeds, seed)
+        out["robustness_cases"] = cases
+        out["worst_case_rate"] = worst
+        feasible = out["hip_speed_ok"]
+        out["objective"] = -worst
+    out["feasible"] = bool(feasible)
+    out["wall_s"] = time.perf_counter() - started
+    return out
+
+
+def _finite(value: float | None) -> float | None:
+    """A statistic, or None where there was nothing to average (NaN)."""
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def _rms_current(trials) -> float:
+    """The largest motor RMS current (A) of the trials' timed runs, between the lines (0: none timed)."""
+    return max((row["rms_current_a"] for row in trials.trials if "rms_current_a" in row), default=0.0)
+
+
+def _worst_case(params: RobotParams, controller: str, values: dict[str, float], runs: int, seed: int
+                ) -> tuple[float, dict[str, float]]:
+    """The robustness objective: each sagittal uncommanded case's success rate over ``runs`` runs, and the worst."""
+    from rhex.experiments import robustness as table
+
+    settings = trial_settings(controller, values, runs)
+    rates = {}
+    for case in table.CASES:
+        if case.commanded or case.model != "sagittal":
+            continue
+        rows = table.case_outcomes(params, case, controller, runs, ROBUSTNESS_S, seed, make=settings.make_controller)
+        rates[case.name] = sum(o["success"] for o in rows) / runs
+    return min(rates.values()), rates
+
+
+class Runner:
+    """Runs a round of trials in parallel and returns their results in order: Ray tasks on a cluster, or a
+    local process pool (the same :func:`evaluate`)."""
+
+    def __init__(self, workers: int, ray_address: str | None):
+        self.workers = workers
+        self.ray = None
+        address = ray_address or os.environ.get("RAY_ADDRESS")
+        if address:
+            try:
+                import ray
+            except ImportError:
+                raise InputError("--ray needs Ray, an optional extra: pip install 'rhex[cluster]'") from None
+            if not ray.is_initialized():
+                ray.init(address=None if address == "local" else address, num_cpus=workers if address == "local"
+                         else None, include_dashboard=False, log_to_driver=False)
+            self.ray = ray
+            self._task = ray.remote(num_cpus=1)(evaluate)
+            self.where = "Ray " + ("(local)" if address == "local" else address)
+        else:
+            # spawned, not forked: the parent may hold threads (MuJoCo's batch, numba)
+            self.pool = (ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+                         if workers > 1 else None)
+            self.where = f"a local process pool of {workers}" if workers > 1 else "this process"
+
+    def map(self, calls: Sequence[tuple]) -> list[dict]:
+        if self.ray is not None:
+            return self.ray.get([self._task.remote(*c) for c in calls])
+        if self.pool is None:
+            return [evaluate(*c) for c in calls]
+        return list(self.pool.map(_call, calls))
+
+    def close(self) -> None:
+        if self.ray is None and self.pool is not None:
+            self.pool.shutdown()
+
+
+def _call(args: tuple) -> dict:
+    return evaluate(*args)
+
+
+def optimize(params: RobotParams, settings: OptimizeSettings = OptimizeSettings(), *, seed: int = 0,
+             progress: Progress | None = None, workers: int = 1) -> Optimization:
+    """Run (or resume) the study to ``settings.budget`` trials (module docstring)."""
+    import optuna
+    from optuna.trial import TrialState
+
+    settings.study.parent.mkdir(parents=True, exist_ok=True)
+    study = _open_study(settings)
+    storage = study._storage
+    _same_study(study, settings, seed)
+    knobs = search_space(settings.controller)
+    for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
+        if stale.state == TrialState.RUNNING:         # killed mid-trial: fail it and ask it again
+            storage.set_trial_state_values(stale._trial_id, TrialState.FAIL)
+            study.enqueue_trial(stale.params, skip_if_exists=False)
+    if not study.trials:
+        study.enqueue_trial(baseline(settings.controller))
+    runner = Runner(workers, settings.ray)
+    try:
+        while (done := len(_finished(study))) < settings.budget:
+            size = min(workers, settings.budget - done)
+            study.sampler = _sampler(settings.sampler, seed, done)
+            asked = [study.ask({k.name: optuna.distributions.FloatDistribution(k.low, k.high) for k in knobs})
+                     for _ in range(size)]
+            calls = [(params, settings.objective, settings.controller, dict(t.params), settings.seeds, seed)
+                     for t in asked]
+            for trial, result in zip(asked, runner.map(calls)):
+                for key, value in result.items():
+                    trial.set_user_attr(key, value)
+                study.tell(trial, result["objective"])
+            if progress is not None:
+                progress(len(_finished(study)), settings.budget)
+    finally:
+        runner.close()
+    return Optimization(_table(study, knobs), knobs, settings, seed, runner.where)
+
+
+def _stored_attrs(settings: OptimizeSettings) -> dict:
+    """The attributes of the study already in the journal file, or {} (none of this objective and controller)."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    try:
+        study = optuna.load_study(study_name=f"{settings.objective}-{settings.controller}",
+                                  storage=JournalStorage(JournalFileBackend(str(settings.study))))
+    except KeyError:
+        return {}
+    return study.user_attrs
+
+
+def _open_study(settings: OptimizeSettings):
+    """The study of ``settings.objective`` and ``controller`` in the journal file (made if new)."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = JournalStorage(JournalFileBackend(str(settings.study)))
+    return optuna.create_study(study_name=f"{settings.objective}-{settings.controller}", storage=storage,
+                               direction="minimize", load_if_exists=True)
+
+
+def _same_study(study, settings: OptimizeSettings, seed: int) -> None:
+    """A journal holds one study of one seed, space and trial length: resuming with others is refused."""
+    mine = {"seed": seed, "seeds": settings.seeds, "sampler": settings.sampler}
+    stored = study.user_attrs
+    if not stored:
+        for key, value in mine.items():
+            study.set_user_attr(key, value)
+        return
+    for key, value in mine.items():
+        if stored.get(key) != value:
+            raise InputError(f"{settings.study}: its study was made with {key} = {stored.get(key)}, not {value}; "
+                             "give the same, or another --study file")
+
+
+def _finished(study) -> list:
+    from optuna.trial import TrialState
+
+    return study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+
+
+def _sampler(kind: str, seed: int, done: int):
+    """This round's sampler, seeded by the study's seed and the trials finished (module docstring)."""
+    import optuna
+
+    round_seed = int(np.random.SeedSequence([seed, done]).generate_state(1)[0])
+    if kind == "cmaes":
+        return optuna.samplers.CmaEsSampler(seed=round_seed, warn_independent_sampling=False)
+    return optuna.samplers.TPESampler(seed=round_seed, n_startup_trials=10)
+
+
+def _table(study, knobs: list[Knob]) -> list[dict]:
+    rows = []
+    for t in study.get_trials(deepcopy=False):
+        row = {"number": t.number, "state": t.state.name.lower(), "objective": t.value, "params": dict(t.params)}
+        row.update({k: v for k, v in t.user_attrs.items() if k != "objective"})
+        rows.append(row)
+    return rows
+
+
+@dataclass
+class Optimization(Result):
+    """The study's trials (``trials``: number, state, objective, params, measurements) and its best feasible one."""
+
+    trials: list[dict]
+    knobs: list[Knob]
+    settings: OptimizeSettings
+    seed: int
+    where: str
+
+    stem = "optimize"
+    columns = ("number", "state", "objective", "feasible", "successes", "runs", "speed_mps", "specific_resistance",
+               "rms_current_a", "wall_s")
+
+    @property
+    def title(self) -> str:
+        s = self.settings
+        return f"rhex optimize: {s.objective} of the {s.controller} pronk, {len(self.finished)} trials on {self.where}"
+
+    @property
+    def finished(self) -> list[dict]:
+        return [t for t in self.trials if t["state"] == "complete"]
+
+    @property
+    def best(self) -> dict | None:
+        feasible = [t for t in self.finished if t.get("feasible")]
+        return min(feasible, key=lambda t: t["objective"]) if feasible else None
+
+    def best_settings(self) -> dict:
+        """The best trial's settings as the nested dict a ``--settings`` TOML file holds."""
+        best = self.best
+        nested: dict = {"controller": self.settings.controller}
+        for name, value in ({} if best is None else best["params"]).items():
+            node = nested
+            *groups, last = name.split(".")
+            for g in groups:
+                node = node.setdefault(g, {})
+            node[last] = value
+        return nested
+
+    def to_json(self) -> dict:
+        best = self.best
+        constraints = ("successes", "runs", "hip_speed_ok", "current_ok", "rms_current_a", "feasible")
+        return {"best": None if best is None else {
+                    "params": best["params"], "objective": best["objective"],
+                    "constraints": {k: best.get(k) for k in constraints},
+                    "speed_mps": best.get("speed_mps"), "specific_resistance": best.get("specific_resistance")},
+                "trials": [{"number": t["number"], "state": t["state"], "objective": t["objective"],
+                            "params": t["params"]} for t in self.trials],
+                "settings": {"objective": self.settings.objective, "controller": self.settings.controller,
+                             "budget": self.settings.budget, "seeds": self.settings.seeds,
+                             "sampler": self.settings.sampler, "seed": self.seed, "study": str(self.settings.study)},
+                "thesis_table6": TABLE6, "table7_reproduction": TABLE7_REPRODUCTION}
+
+    def rows(self) -> list[dict]:
+        return [{**{k: t.get(k) for k in self.columns}, **{f"param {k}": v for k, v in t["params"].items()}}
+                for t in self.trials]
+
+    def report(self) -> str:
+        best = self.best
+        lines = [format_table([{k: t.get(k) for k in self.columns} for t in self.trials], list(self.columns),
+                              title=self.title)]
+        if best is None:
+            lines.append("no feasible trial yet")
+        else:
+            lines.append(f"best: trial {best['number']}, {best.get('speed_mps', 0):.3f} m/s, specific resistance "
+                         f"{best.get('specific_resistance', 0):.3f}, {best['successes']} / {best['runs']} seeds")
+            lines += [f"  {k} = {v:.6g}" for k, v in best["params"].items()]
+        return "\n".join(lines)
+
+    def write(self, out: Path | None) -> list[Path]:
+        paths = super().write(out)
+        if out is None:
+            return paths
+        import tomli_w
+
+        from rhex import files
+
+        path = out / "best.toml"
+        files.write_text(path, tomli_w.dumps(self.best_settings()))
+        return [*paths, path]
+
+    def figures(self, out: Path | None) -> list[Path]:
+        if out is None:
+            return []
+        from rhex.plotting.optimize import convergence, pareto
+
+        paths = [out / "convergence.png", out / "pareto.png"]
+        convergence(self.finished, paths[0], self.settings.objective)
+        pareto(self.finished, paths[1], table6=TABLE6, table7=TABLE7_REPRODUCTION)
+        return paths
+
+
+EXPERIMENT = register(Experiment(
+    name="optimize",
+    description="A resumable search (Optuna: TPE or CMA-ES, seeded) over the pronk's gait, servo gains and, for the\n"
+                "closed loop, its gains (the fields whose settings declare a search range), each trial judged on\n"
+                "--seeds seeded speed trials as one batch; the study lives in --study (an Optuna journal: kill the\n"
+                "command at any time and run it again to resume). Trials run on a local process pool of --workers,\n"
+                "or as Ray tasks with --ray ADDRESS (or $RAY_ADDRESS; --ray local starts one here). Writes the\n"
+                "trials table, best.toml (for --settings of rhex pronk and rhex speed-trials), the convergence\n"
+                "and speed-versus-specific-resistance figures.",
+    settings=OptimizeSettings, run=optimize, legs="four-bar", out="runs/optimize", progress="trial", batched=True))

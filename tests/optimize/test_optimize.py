@@ -1,0 +1,118 @@
+"""rhex optimize: the search space from the settings' metadata, a study that survives kill -9, the same trials on
+a process pool and on Ray, and best settings that the run commands take."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import tomli_w
+
+from rhex.cli.main import main
+from rhex.experiments.optimize import (Optimization, OptimizeSettings, baseline, optimize, search_space,
+                                       trial_settings)
+from rhex.experiments.pronk import PronkSettings
+from rhex.experiments.speed_trials import SpeedTrialSettings
+from rhex.params import load_params
+
+PARAMS = load_params(legs="four-bar")
+
+
+def _trials(study: Path, name: str = "efficiency-table7") -> list:
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    return optuna.load_study(study_name=name, storage=JournalStorage(JournalFileBackend(str(study)))).trials
+
+
+def _complete(study: Path) -> list:
+    return [t for t in _trials(study) if t.state.name == "COMPLETE"]
+
+
+def test_the_search_space_is_the_settings_own_and_inside_their_allowed_ranges():
+    knobs = {k.name: k for k in search_space("closed-loop")}
+    table7 = {f"gait.{g}.{f}" for g in ("front", "back")
+              for f in ("touchdown_angle", "speed_1", "speed_2", "split", "sweep_time")}
+    gains = {f"gains.{f}" for f in ("stance_kp", "stance_kd", "flight_kp", "flight_kd")}
+    loop = {f"closed_loop.{f}" for f in ("speed_kp", "speed_ki", "speed_filter")}
+    assert set(knobs) == table7 | gains | loop and set(k.name for k in search_space("table7")) == table7 | gains
+    defaults = baseline("closed-loop")
+    for name, knob in knobs.items():
+        assert knob.low < defaults[name] < knob.high, name       # Table 7 and the chosen gains lie inside
+        for value in (knob.low, knob.high):                      # and the range is allowed by the field itself
+            trial_settings("closed-loop", {**defaults, name: value}, 1).validate()
+    assert knobs["gait.front.speed_1"].high < PARAMS.motor.max_hip_speed     # the rated hip speed (Table 9)
+
+
+def test_a_study_killed_mid_trial_resumes_without_losing_or_repeating_a_trial(tmp_path):
+    """kill -9 while a trial runs, then the same command again: the finished trials stay as they were, the one
+    killed is asked again, and the study ends as an uninterrupted one with the same seed does."""
+    study, out = tmp_path / "killed.journal", tmp_path / "out"
+    command = [sys.executable, "-m", "rhex", "optimize", "--budget", "5", "--seeds", "1", "--workers", "1",
+               "--study", str(study), "--out", str(out), "--json"]
+    child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if study.exists() and len(_complete(study)) >= 2 and any(t.state.name == "RUNNING" for t in _trials(study)):
+            break
+        time.sleep(0.05)
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    before = {t.number: (t.params, t.value) for t in _complete(study)}
+    assert 2 <= len(before) < 5
+    assert subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode == 0
+    after = _complete(study)
+    assert len(after) == 5
+    assert all(before[t.number] == (t.params, t.value) for t in after if t.number in before)
+    killed = [t for t in _trials(study) if t.state.name == "FAIL"]
+    assert len(killed) == 1 and killed[0].params in [t.params for t in after]
+    whole = tmp_path / "whole.journal"
+    optimize(PARAMS, OptimizeSettings(budget=5, seeds=1, study=whole), seed=0)
+    assert [(t.params, t.value) for t in after] == [(t.params, t.value) for t in _complete(whole)]
+
+
+def test_ray_and_the_process_pool_run_the_same_trials(tmp_path):
+    pytest.importorskip("ray")
+    import ray
+
+    pool = optimize(PARAMS, OptimizeSettings(budget=4, seeds=1, study=tmp_path / "pool.journal"), seed=3, workers=2)
+    try:
+        on_ray = optimize(PARAMS, OptimizeSettings(budget=4, seeds=1, study=tmp_path / "ray.journal", ray="local"),
+                          seed=3, workers=2)
+    finally:
+        ray.shutdown()
+    assert "Ray" in on_ray.where and "pool" in pool.where
+    assert [(t["params"], t["objective"]) for t in on_ray.trials] == [(t["params"], t["objective"]) for t in pool.trials]
+    assert len({str(t["params"]) for t in pool.trials}) == 4           # four different trials
+
+
+def test_the_best_settings_file_is_taken_by_pronk_and_the_speed_trials(tmp_path):
+    values = {**baseline("table7"), "gait.front.touchdown_angle": math.radians(20), "gains.stance_kp": 4.5}
+    trial = {"number": 0, "state": "complete", "objective": 1.5, "params": values, "feasible": True,
+             "successes": 1, "runs": 1, "speed_mps": 1.02, "specific_resistance": 1.5}
+    result = Optimization([trial], search_space("table7"), OptimizeSettings(), 0, "this process")
+    path = tmp_path / "best.toml"
+    path.write_text(tomli_w.dumps(result.best_settings()))
+    for settings_class in (PronkSettings, SpeedTrialSettings):
+        settings = settings_class.from_toml(path)
+        assert settings.gait.front.touchdown_angle == math.radians(20) and settings.gains.stance_kp == 4.5
+        assert dataclasses.replace(settings.gait.back) == SpeedTrialSettings().gait.back
+
+
+def test_bad_studies_are_refused(tmp_path, capsys):
+    assert main(["optimize", "--study", str(tmp_path / "study.db"), "--budget", "1"]) == 2
+    assert "journal" in capsys.readouterr().err
+    assert main(["optimize", "--budget", "0", "--study", str(tmp_path / "a.journal")]) == 2
+    assert "--budget" in capsys.readouterr().err
+    study = tmp_path / "b.journal"
+    optimize(PARAMS, OptimizeSettings(budget=1, seeds=1, study=study), seed=0)
+    assert main(["optimize", "--budget", "2", "--seeds", "2", "--study", str(study), "--out", str(tmp_path / "o")]) == 2
+    assert "seeds = 1, not 2" in capsys.readouterr().err and not (tmp_path / "o").exists()
