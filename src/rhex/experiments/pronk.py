@@ -23,11 +23,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rhex.control.closed_loop import MIN_REST, ClosedLoopPronk, ClosedLoopSettings
-from rhex.control.pronk import STATES, PronkController, PronkGait, ServoGains
+from rhex.control.pronk import STATES, TABLE7_FRONT, PronkController, PronkGait, ServoGains
 from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
 from rhex.experiments.contract import Experiment, Progress, SimulationRun, register
 from rhex.experiments.gait import MIN_FLIGHT, SETTLE_HOPS, StartUp, gait_summary
+from rhex.experiments.speed_trials import TABLE6
 from rhex.experiments.stance_energy import stance_energy
 from rhex.experiments.touchdown_eval import touchdown_performance
 from rhex.model import MODEL_KINDS
@@ -41,6 +42,10 @@ from rhex.tables import format_table
 
 CONTROLLERS = ("table7", "closed-loop")
 GYRO = "vg941-3d"   # the closed loop's gyro (§3.5)
+FIGURE_SPAN = 1.0      # s of steady gait in Fig. 40's redraw (about five hops: single stances can be told apart)
+FIG41_SPAN = 2.0       # s in Fig. 41's redraw (the thesis's 2 m trial at ~1 m/s)
+FIG45_PLATEAU = -0.57  # m/s: Fig. 45's stance plateau "of constant velocity near -0.57 m/s" (§4.9)
+SWEEP_END_FIG37 = math.radians(-18 + 39.7)   # rad: Fig. 37's sweep, 39.7 deg from -theta_td (control.pronk docstring)
 SETTLE_S = 2.5   # s: the longest start-up (gait.StartUp; chosen: a dozen hops; they settle 1.2-2.0 s after the start)
 MEASURE_S = 1.0  # s of pronking at least to measure (chosen: about five hops)
 
@@ -143,10 +148,15 @@ class PronkRun(SimulationRun):
         paths = [out / name for name in ("leg1_trajectory.png", "electrical.png", "vertical_orbit.png",
                                          "horizontal_motion.png", "contact_diagram.png")]
         settled = self.summary["startup"]["end_s"]
-        figures.leg_trajectory(self.log, paths[0], leg=1, state_names=STATES)
-        figures.electrical(self.log, paths[1])
-        figures.vertical_orbit(self.log, paths[2], start=settled)
-        figures.horizontal_motion(self.log, paths[3])
+        angles = {"Table 7: touchdown, -theta_td": -TABLE7_FRONT.touchdown_angle, "Fig. 37: sweep's end": SWEEP_END_FIG37}
+        if self.settings.gait.front.touchdown_angle != TABLE7_FRONT.touchdown_angle:
+            angles["this run's -theta_td"] = -self.settings.gait.front.touchdown_angle
+        figures.leg_trajectory(self.log, paths[0], leg=1, state_names=STATES, start=settled, span=FIGURE_SPAN,
+                               thesis_angles=angles, reproduces="Fig. 40")
+        figures.electrical(self.log, paths[1], start=settled, span=FIG41_SPAN, thesis_power=TABLE6["power_w"],
+                           reproduces="Fig. 41")
+        figures.vertical_orbit(self.log, paths[2], start=settled, thesis_plateau=FIG45_PLATEAU)
+        figures.horizontal_motion(self.log, paths[3], thesis_speed=TABLE6["speed_mps"])
         contact_diagram(self.log.time, self.log.contact(), self.log.robot.kind, paths[4], min_gap=MIN_FLIGHT,
                         start=settled)
         return paths
