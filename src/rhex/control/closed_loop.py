@@ -146,9 +146,7 @@ class ClosedLoopPronk(PronkController):
     flight_time_estimate = property(lambda self: self._estimate(5), doc="the front group's last flight, s")
 
     def stacks_with(self, first: PronkController) -> bool:
-        return (type(self) is type(first) and self.period == first.period
-                and np.array_equal(self.estimator, first.estimator) and self.back_emf == first.back_emf
-                and self.detector_settings == first.detector_settings)
+        return type(self) is type(first) and self.same_constants(first)
 
     def set_turn(self, turn: float) -> None:
         raise InputError("the closed-loop pronk steers itself toward its commanded yaw rate")

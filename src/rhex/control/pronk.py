@@ -224,7 +224,11 @@ class PronkController(RowController):
     def stacks_with(self, first: RowController) -> bool:
         """Plain pronks (no hook, no turn) with the same plant constants and touchdown thresholds."""
         return (type(self) is PronkController and self.pitch is None and self.turn == 0.0 and first.pitch is None
-                and self.period == first.period and np.array_equal(self.estimator, first.estimator)
+                and self.same_constants(first))
+
+    def same_constants(self, first: PronkController) -> bool:
+        """The compiled step's constants (period, Eq. 10's plant constants, detector thresholds) equal ``first``'s."""
+        return (self.period == first.period and np.array_equal(self.estimator, first.estimator)
                 and self.back_emf == first.back_emf and self.detector_settings == first.detector_settings)
 
     @classmethod

@@ -91,11 +91,7 @@ class OptimizeSettings(Settings):
         if self.study.exists() and self.study.is_dir():
             raise InputError(f"{name.of('study')} = {str(self.study)!r} is a folder; allowed: a journal file")
         if self.study.is_file():                   # resuming: the study's own trial length and sampler
-            stored = _stored_attrs(self)
-            for key in ("seeds", "sampler"):
-                if key in stored and stored[key] != getattr(self, key):
-                    raise InputError(f"{name.of('study')} = {str(self.study)!r} holds a study made with {key} = "
-                                     f"{stored[key]}, not {getattr(self, key)}; give the same, or another study file")
+            _refuse_another(_stored_attrs(self), self, seed=None)
 
 
 @dataclass(frozen=True)
@@ -148,8 +144,7 @@ def evaluate(params: RobotParams, objective: str, controller: str, values: dict[
     started = time.perf_counter()
     settings = trial_settings(controller, values, seeds)
     hip_limit = params.motor.max_hip_speed
-    fastest = max(values.get(f"gait.{g}.speed_{i}", _get(settings, f"gait.{g}.speed_{i}"))
-                  for g in ("front", "back") for i in (1, 2))
+    fastest = max(_get(settings, f"gait.{g}.speed_{i}") for g in ("front", "back") for i in (1, 2))
     out: dict[str, Any] = {"hip_speed_ok": fastest <= hip_limit}
     if not out["hip_speed_ok"]:
         out.update(objective=PENALTY + 10.0 * (fastest / hip_limit - 1.0), feasible=False, successes=0, runs=seeds,
@@ -211,7 +206,6 @@ class Runner:
     local process pool (the same :func:`evaluate`)."""
 
     def __init__(self, workers: int, ray_address: str | None):
-        self.workers = workers
         self.ray = None
         address = ray_address or os.environ.get("RAY_ADDRESS")
         if address:
@@ -236,15 +230,11 @@ class Runner:
             return self.ray.get([self._task.remote(*c) for c in calls])
         if self.pool is None:
             return [evaluate(*c) for c in calls]
-        return list(self.pool.map(_call, calls))
+        return list(self.pool.map(evaluate, *zip(*calls)))
 
     def close(self) -> None:
         if self.ray is None and self.pool is not None:
             self.pool.shutdown()
-
-
-def _call(args: tuple) -> dict:
-    return evaluate(*args)
 
 
 def optimize(params: RobotParams, settings: OptimizeSettings = OptimizeSettings(), *, seed: int = 0,
@@ -312,17 +302,21 @@ def _open_study(settings: OptimizeSettings):
 
 
 def _same_study(study, settings: OptimizeSettings, seed: int) -> None:
-    """A journal holds one study of one seed, space and trial length: resuming with others is refused."""
-    mine = {"seed": seed, "seeds": settings.seeds, "sampler": settings.sampler}
-    stored = study.user_attrs
-    if not stored:
-        for key, value in mine.items():
+    """A journal holds one study of one seed, sampler and trial length: a new study records them, a resumed one
+    must have them (:func:`_refuse_another`)."""
+    if not study.user_attrs:
+        for key, value in {"seed": seed, "seeds": settings.seeds, "sampler": settings.sampler}.items():
             study.set_user_attr(key, value)
-        return
-    for key, value in mine.items():
-        if stored.get(key) != value:
-            raise InputError(f"{settings.study}: its study was made with {key} = {stored.get(key)}, not {value}; "
-                             "give the same, or another --study file")
+    _refuse_another(study.user_attrs, settings, seed)
+
+
+def _refuse_another(stored: dict, settings: OptimizeSettings, seed: int | None) -> None:
+    """An error naming the first of seed (when given), seeds and sampler that differs from the stored study's."""
+    wanted = {"seeds": settings.seeds, "sampler": settings.sampler, **({} if seed is None else {"seed": seed})}
+    for key, value in wanted.items():
+        if key in stored and stored[key] != value:
+            raise InputError(f"--study = {str(settings.study)!r} holds a study made with {key} = {stored[key]}, "
+                             f"not {value}; give the same, or another study file")
 
 
 def _finished(study) -> list:

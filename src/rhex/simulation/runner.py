@@ -451,7 +451,7 @@ class Stepper:
         if robots < 1 or horizon < 1:
             raise ValueError(f"a stepper needs robots >= 1 and horizon >= 1, got {robots} and {horizon}")
         params = robot.params
-        self.robot, self.params, self.gyro, self.robots, self.horizon = robot, params, gyro, robots, horizon
+        self.robot, self.params, self.gyro, self.horizon = robot, params, gyro, horizon
         self.period = 1.0 / params.sim.control_rate
         self.substeps = round(self.period / params.sim.timestep)
         ph = self.physics = _Physics(robot, [InitialState()] * robots, None, workers)
@@ -663,10 +663,7 @@ def _read_stepped(ids, steps, noise_from, horizon, qpos, hip_q, counts_per_rad, 
             return r
     for r in ids:
         k = steps[r]
-        per_s = rate if k > 0 else 0.0
-        for i in range(hip_q.size):
-            new = np.floor(qpos[r, hip_q[i]] * counts_per_rad) / counts_per_rad
-            speed[r, i] = (new - angle[r, i]) * per_s
-            angle[r, i] = new
+        quantise_encoders(qpos[r:r + 1], hip_q, counts_per_rad, rate if k > 0 else 0.0, angle[r:r + 1],
+                          speed[r:r + 1])
         measured[r] = adc_reading(bus[r, 0], noise[r, k - noise_from[r]], step_v)
     return -1

@@ -58,15 +58,15 @@ def is_run_folder(path: Path) -> bool:
     return (Path(path) / RUN_FILE).is_file()
 
 
-def read_run(path: Path, name: str = "RUN_DIR") -> RunFolder:
-    """The run in folder ``path``, or InputError (naming it as ``name``) saying why it is not one."""
+def read_run(path: Path) -> RunFolder:
+    """The run in folder ``path`` (RUN_DIR), or InputError saying why it is not one."""
     path = Path(path)
     if not path.exists():
-        raise InputError(f"{name} {path} does not exist; give a run's folder (rhex simulate, pronk or walk --out)")
+        raise InputError(f"RUN_DIR {path} does not exist; give a run's folder (rhex simulate, pronk or walk --out)")
     if not path.is_dir():
-        raise InputError(f"{name} {path} is a file; give a run's folder (rhex simulate, pronk or walk --out)")
+        raise InputError(f"RUN_DIR {path} is a file; give a run's folder (rhex simulate, pronk or walk --out)")
     if not is_run_folder(path):
-        raise InputError(f"{name} {path} has no {RUN_FILE}: not a run's folder (rhex simulate, pronk and walk write "
+        raise InputError(f"RUN_DIR {path} has no {RUN_FILE}: not a run's folder (rhex simulate, pronk and walk write "
                          f"{RUN_FILE} and the log beside it)")
     try:
         record = json.loads((path / RUN_FILE).read_text(encoding="utf-8"))
@@ -74,16 +74,16 @@ def read_run(path: Path, name: str = "RUN_DIR") -> RunFolder:
         RobotParams.from_dict(record["params"])
         model_kind(kind)
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
-        raise InputError(f"{name} {path}: its {RUN_FILE} cannot be read as a run's record ({exc})") from None
+        raise InputError(f"RUN_DIR {path}: its {RUN_FILE} cannot be read as a run's record ({exc})") from None
     log_file = path / Path(log_name).name
     if not log_file.is_file():
-        raise InputError(f"{name} {path}: {RUN_FILE} names the log {log_file.name}, which is not there")
+        raise InputError(f"RUN_DIR {path}: {RUN_FILE} names the log {log_file.name}, which is not there")
     try:
         columns = read_log_table(log_file)
     except InputError:
         raise
     except Exception as exc:     # pyarrow's and numpy's parse errors have no common base
-        raise InputError(f"{name} {path}: the log {log_file.name} cannot be read ({exc})") from None
+        raise InputError(f"RUN_DIR {path}: the log {log_file.name} cannot be read ({exc})") from None
     if "time_s" not in columns or len(columns["time_s"]) == 0:
-        raise InputError(f"{name} {path}: the log {log_file.name} has no rows")
+        raise InputError(f"RUN_DIR {path}: the log {log_file.name} has no rows")
     return RunFolder(path, record, log_file, columns)
