@@ -72,8 +72,8 @@ def test_a_study_killed_mid_trial_resumes_without_losing_or_repeating_a_trial(tm
     after = _complete(study)
     assert len(after) == 5
     assert all(before[t.number] == (t.params, t.value) for t in after if t.number in before)
-    killed = [t for t in _trials(study) if t.state.name == "FAIL"]
-    assert len(killed) == 1 and killed[0].params in [t.params for t in after]
+    killed = [t for t in _trials(study) if t.state.name == "FAIL"]        # all its parameters, or those proposed
+    assert len(killed) == 1 and any(all(t.params[k] == v for k, v in killed[0].params.items()) for t in after)
     whole = tmp_path / "whole.journal"
     optimize(PARAMS, OptimizeSettings(budget=5, seeds=1, study=whole), seed=0)
     assert [(t.params, t.value) for t in after] == [(t.params, t.value) for t in _complete(whole)]

@@ -25,8 +25,8 @@ same trials, whatever runs them and however often it was interrupted. The first 
 
 Durable: the study lives in an Optuna journal file (``study``), appended as each trial starts and ends. A
 process killed at any moment (kill -9) and run again with the same command resumes it: the finished trials
-stay, and a trial that was running is failed and asked again with the same parameters, so none is lost and
-none repeated.
+stay, and a trial that was running is failed and asked again with the same parameters (or, killed while they
+were being proposed, proposed again by the round's seeded sampler), so none is lost and none repeated.
 
 Distributed: the trials run as Ray tasks with ``--ray ADDRESS`` (or ``RAY_ADDRESS``; ``local`` starts a Ray
 instance here), otherwise on a local process pool of ``workers``. The same function runs a trial in both.
@@ -248,9 +248,11 @@ def optimize(params: RobotParams, settings: OptimizeSettings = OptimizeSettings(
     storage = study._storage
     _same_study(study, settings, seed)
     knobs = search_space(settings.controller)
-    for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
-        if stale.state == TrialState.RUNNING:         # killed mid-trial: fail it and ask it again
-            storage.set_trial_state_values(stale._trial_id, TrialState.FAIL)
+    for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        # killed mid-trial: fail it and ask it again; killed while its parameters were being proposed (some
+        # missing), the round's seeded sampler proposes them afresh, as it did (module docstring)
+        storage.set_trial_state_values(stale._trial_id, TrialState.FAIL)
+        if len(stale.params) == len(knobs):
             study.enqueue_trial(stale.params, skip_if_exists=False)
     if not study.trials:
         study.enqueue_trial(baseline(settings.controller))
