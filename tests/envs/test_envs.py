@@ -35,8 +35,9 @@ def rollout(env, actions, seed):
 
 
 @pytest.mark.parametrize("env_id, kwargs", [("rhex/Pronk-v0", {}), ("rhex/Pronk3D-v0", {}),
-                                            ("rhex/Pronk-v0", {"action_mode": "duty", "privileged": True})],
-                         ids=["sagittal-gait", "3d-gait", "sagittal-duty"])
+                                            ("rhex/Pronk-v0", {"action_mode": "duty", "privileged": True}),
+                                            ("rhex/Pronk-v0", {"controller": "closed-loop"})],
+                         ids=["sagittal-gait", "3d-gait", "sagittal-duty", "sagittal-closed-loop"])
 def test_the_gymnasium_checker_passes_render_included(env_id, kwargs):
     env = gym.make(env_id, render_mode="rgb_array", **kwargs)
     with warnings.catch_warnings(record=True) as caught:

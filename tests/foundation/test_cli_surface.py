@@ -78,6 +78,8 @@ RUNS: dict[str, dict] = {
                                  "--duration-long", "1", "--controller", "stand", "--json", "--out", "{out}"]},
     "pitch-pronk": {"argv": ["pitch-pronk", "--runs", "1", "--methods", "none,kinematic", "--timeout", "3", "--json",
                              "--out", "{out}"]},
+    "stability": {"argv": ["stability", "--warm-up", "3", "--newton", "0", "--grid", "3", "--basin-time", "1",
+                           "--rough-runs", "1", "--rough-duration", "5", "--json", "--out", "{out}"]},
     "robustness": {"argv": ["robustness", "--runs", "1", "--duration", "12.5", "--json", "--out", "{out}"]},
     "optimize": {"argv": ["optimize", "--budget", "2", "--seeds", "1", "--workers", "1", "--study", "{out}/s.journal",
                           "--json", "--out", "{out}"]},

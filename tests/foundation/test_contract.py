@@ -152,7 +152,7 @@ def test_a_built_in_experiment_takes_its_help_line_from_the_table():
 
 # settings numbers that are counts or ratios, not quantities with a unit
 UNITLESS = {"drops", "runs", "trials", "long_trials", "samples", "split", "duty", "gain_scale", "unit_seed",
-            "log_every", "budget", "seeds"}
+            "log_every", "budget", "seeds", "newton", "grid", "rough_runs"}
 
 
 @pytest.mark.parametrize("name", contract.names())

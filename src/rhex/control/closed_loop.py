@@ -104,6 +104,12 @@ class ClosedLoopPronk(PronkController):
 
     name = "pronk-closed-loop"
     ROW_ARRAYS = PronkController.ROW_ARRAYS + LOOP_ARRAYS
+    # carried from stride to stride: the filtered speed estimate m/s, the speed law's integral, the gyro's pitch
+    # estimate rad, and each group's theta_dot_1 rad/s as it took it at its liftoff
+    CARRIED_AT = {"speed_estimate": ("estimate", (3,)), "speed_integral": ("loop_state", (0,)),
+                  "pitch_estimate": ("estimate", (0,)), "front_speed_1": ("gait", (0, 1)),
+                  "back_speed_1": ("gait", (1, 1))}
+    CARRIED = tuple(CARRIED_AT)
 
     def __init__(self, params: RobotParams, settings: ClosedLoopSettings = ClosedLoopSettings(), *,
                  front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, start_time: float = 0.2,

@@ -53,6 +53,7 @@ class Controller:
 
     name = "controller"
     state_names: tuple[str, ...] = ("run",)
+    CARRIED: tuple[str, ...] = ()     # the state it carries from stride to stride (its stride map's, a kick's)
 
     def __init__(self, robots: int | None = None) -> None:
         self.robots = robots
@@ -70,6 +71,16 @@ class Controller:
 
     def finish(self, robots: np.ndarray) -> None:
         """The runs of the robots numbered ``robots`` (of this controller's) ended: they are not driven again."""
+
+    def carried(self) -> np.ndarray:
+        """(len(CARRIED),) this one robot's carried state now, in ``CARRIED``'s order (SI)."""
+        return np.zeros(0)
+
+    def kick(self, robot: int, changes: Sequence[tuple[str, float]]) -> None:
+        """Add ``changes`` (a ``CARRIED`` name, an amount in SI) to robot ``robot``'s carried state."""
+        for name, _ in changes:
+            raise ValueError(f"a kick of {name!r}: the {self.name} controller carries no such state; allowed: "
+                             f"{', '.join(self.CARRIED) or 'none'}")
 
     def step(self, sensors: Sensors) -> np.ndarray:
         """Return the duty commands (6,) for the coming control period."""
@@ -93,6 +104,9 @@ class PerRobot(Controller):
     def reset(self, sensors: Sensors) -> None:
         for i, c in self.driving:
             c.reset(sensors.row(i))
+
+    def kick(self, robot: int, changes: Sequence[tuple[str, float]]) -> None:
+        self.controllers[robot].kick(0, changes)
 
     def finish(self, robots: np.ndarray) -> None:
         ended = set(robots.tolist())

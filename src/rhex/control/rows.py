@@ -26,6 +26,7 @@ class RowController(Controller):
     """Per-robot state in ``rows``; ``driving`` the robots (of its own) still driven."""
 
     ROW_ARRAYS: tuple[str, ...] = ()
+    CARRIED_AT: dict[str, tuple[str, tuple[int, ...]]] = {}   # a carried state's row array and index in its row
     leg_state = row_view("leg_state", "per leg: the controller's state, an index of ``state_names`` (logged)")
 
     @leg_state.setter
@@ -64,6 +65,16 @@ class RowController(Controller):
         for i, c in enumerate(controllers):
             c.rows = {name: rows[i:i + 1] for name, rows in stacked.rows.items()}
         return stacked
+
+    def carried(self) -> np.ndarray:
+        return np.array([self.rows[array][(0, *at)] for array, at in self.CARRIED_AT.values()])
+
+    def kick(self, robot: int, changes: Sequence[tuple[str, float]]) -> None:
+        for name, change in changes:
+            if name not in self.CARRIED_AT:
+                super().kick(robot, [(name, change)])
+            array, at = self.CARRIED_AT[name]
+            self.rows[array][(robot, *at)] += change
 
     def finish(self, robots: np.ndarray) -> None:
         self.driving = np.setdiff1d(self.driving, robots)

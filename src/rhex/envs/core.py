@@ -21,6 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
+from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
 from rhex.control.pronk import FLIGHT, STANCE_1, STANCE_2, PronkController
 from rhex.control.touchdown import ARMED, BLANKED, TouchdownDetector, advance_detectors
 from rhex.envs.settings import EnvSettings, gait_values, residual_limits
@@ -56,6 +57,7 @@ class Robots:
     def __init__(self, settings: EnvSettings, params: RobotParams, n: int, *, workers: int = 1):
         self.settings, self.params, self.n = settings, params, n
         self.gait_mode = settings.action_mode == "gait"
+        self.closed = settings.controller == "closed-loop"
         self.robot = build_model(params, settings.model)
         gyro = None if settings.gyro is None else gyro_preset(settings.gyro)
         self.stepper = st = Stepper(self.robot, n, gyro=gyro, workers=workers, horizon=NOISE_BLOCK)
@@ -99,6 +101,9 @@ class Robots:
 
     def _pronk(self) -> PronkController:
         s = self.settings
+        if self.closed:
+            return ClosedLoopPronk(self.params, ClosedLoopSettings(speed=s.target_speed), front=s.gait.front,
+                                   back=s.gait.back, gains=s.gains, touchdown=s.touchdown, start_time=s.start_time)
         return PronkController(self.params, s.gait.front, s.gait.back, gains=s.gains, touchdown=s.touchdown,
                                start_time=s.start_time)
 
@@ -138,7 +143,15 @@ class Robots:
             self._begin(i, 0.0)
         elif self.gait_mode:
             values = self.base + np.clip(action, -self.limit, self.limit)
-            gait = self.pronk.rows["gait"]
+            rows = self.pronk.rows
+            gait = rows["gait"]
+            if self.closed:     # theta_dot_1's residual on the base its speed law scales; each group keeps its scale
+                base = rows["base_speed"][i]
+                ratio = values[[1, 6]] / base
+                base[:] = values[[1, 6]]
+                values[1] = gait[i, 0, 1] * ratio[0]             # as the front group took it at this liftoff
+                values[6] = rows["pending"][i, 0] * base[1] if self.state[i, 1] in (STANCE_1, STANCE_2) else \
+                    gait[i, 1, 1] * ratio[1]                      # the scale it takes at its liftoff, or took
             gait[i, 0] = values[:5]                            # the front group, from its flight on
             if self.state[i, 1] in (STANCE_1, STANCE_2):       # the back group, at its liftoff
                 self.staged[i], self.pending[i] = values[5:], True
@@ -192,8 +205,8 @@ class Robots:
                 sensors.time = float(st.steps[group[0]] * self.period)
                 self.pronk.driving = group
                 self.pronk.step(sensors)
-            _liftoffs(active, self.state, self.was, self.pending, self.staged, self.pronk.rows["gait"], self.fired,
-                      self.flags, self.ended)
+            stride_liftoffs(active, self.state, self.was, self.pending, self.staged, self.pronk.rows["gait"],
+                            self.fired, self.flags, self.ended)
         else:
             current = self.estimator(sensors.duty, sensors.bus_voltage[:, None], sensors.leg_speed)
             d = self.detector
@@ -313,7 +326,7 @@ def _falls(ids, qpos, planar, probes, max_tilt, terrain, points, fall):  # pragm
 
 
 @njit(cache=True, nogil=True)
-def _liftoffs(ids, state, was, pending, staged, gait, fired, flags, ended):  # pragma: no cover - compiled
+def stride_liftoffs(ids, state, was, pending, staged, gait, fired, flags, ended):  # pragma: no cover - compiled
     """Gait mode, after the pronk's period of the robots ``ids``: a front group that lifted off (STANCE_2 to
     FLIGHT) ends the stride; a back group that did takes its ``staged`` values; the touchdowns fired join the
     step's ``flags``."""

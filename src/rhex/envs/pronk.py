@@ -54,7 +54,10 @@ class PronkEnv(gym.Env):
 
     The front group's values hold from the stride's flight on (its retraction to -theta_td and its next stance);
     the back group's from its own next liftoff, or at once if it is in flight. The pronk's PD servo, touchdown
-    detectors and state machine (``rhex.control.pronk``) run at 1 kHz underneath.
+    detectors and state machine (``rhex.control.pronk``) run at 1 kHz underneath. With
+    ``controller="closed-loop"`` the closed loop of ``rhex.control.closed_loop`` runs there instead, commanded
+    ``target_speed``: the residual then acts on its set-points, theta_dot_1's on the base value its speed law
+    scales (each group's theta_dot_1 is that times the stride's scale).
 
     ``action_mode="duty"``: six PWM duties in [-1, 1] (``Box(-1, 1, (6,), float32)``, motors 1-6 as legs 1-6),
     each held for ``1 / control_rate`` s (default 100 Hz: ten 1 kHz periods) through the same drives and motors.
@@ -120,6 +123,7 @@ class PronkEnv(gym.Env):
     |-----------|------|---------|-------------|
     | `model` | **str** | `"sagittal"` | `"sagittal"` or `"3d"` (`rhex/Pronk3D-v0` sets it) |
     | `action_mode` | **str** | `"gait"` | `"gait"` (a residual on Table 7 per stride) or `"duty"` (six duties) |
+    | `controller` | **str** | `"table7"` | gait mode: the pronk underneath, `"table7"` (the thesis's open loop) or `"closed-loop"` (commanded `target_speed`; needs `gyro`, `start_time` >= 0.1 s) |
     | `control_rate` | **float** | `100.0` | duty mode: actions per second, dividing the 1 kHz loop (Hz) |
     | `legs` | **str** | `"four-bar"` | the leg set (`rhex.params.LEG_SETS`: `"four-bar"`, RHex's pronking legs, or `"radial"`) |
     | `surface` | **str** | `"linoleum"` | the floor (§4.7): `"linoleum"`, `"tile"`, `"carpet"`, `"snow"` |
@@ -152,6 +156,7 @@ class PronkEnv(gym.Env):
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": round(1 / STRIDE)}
 
     def __init__(self, *, model: str = DEFAULTS.model, action_mode: str = DEFAULTS.action_mode,
+                 controller: str = DEFAULTS.controller,
                  control_rate: float = DEFAULTS.control_rate, legs: str = DEFAULTS.legs,
                  surface: str = DEFAULTS.surface, terrain: str = DEFAULTS.terrain,
                  pushes: Sequence[str] = DEFAULTS.pushes, params: RobotParams | None = None,

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from rhex.control.closed_loop import MIN_REST
 from rhex.control.pronk import PronkGait, ServoGains
 from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
@@ -24,6 +25,7 @@ from rhex.settings import Namer, Settings, setting
 from rhex.simulation.pushes import pushes_of
 
 ACTION_MODES = ("gait", "duty")
+CONTROLLERS = ("table7", "closed-loop")
 GAIT_VALUES = ("touchdown_angle", "speed_1", "speed_2", "split", "sweep_time")     # Table 7's, in the pronk's order
 GROUPS = ("front", "back")
 
@@ -50,6 +52,9 @@ class EnvSettings(Settings):
     model: str = setting("sagittal", "", "sagittal-plane (§4.9) or full 3D model", choices=MODEL_KINDS)
     action_mode: str = setting("gait", "", "gait: a residual on Table 7 once per stride; duty: six duties",
                                choices=ACTION_MODES)
+    controller: str = setting("table7", "", "gait mode: the pronk the residual acts on: table7, the thesis's open "
+                              "loop, or closed-loop (rhex.control.closed_loop, commanded target_speed; needs the "
+                              "gyro)", choices=CONTROLLERS)
     control_rate: float = setting(100.0, "Hz", "duty mode: actions per second (the 1 kHz loop holds each)",
                                   high=1000.0)
     legs: str = setting("four-bar", "", "the leg set (rhex.params.LEG_SETS; four-bar: the pronking legs)",
@@ -67,7 +72,8 @@ class EnvSettings(Settings):
     gyro: str | None = setting("vg941-3d", "", "the gyro fitted (a Table 4 preset), or none", choices=tuple(PRESETS),
                                optional=True)
     privileged: bool = setting(False, "", "add the body's true state to the observation")
-    target_speed: float = setting(0.97, "m/s", "forward speed the progress term rewards up to (Table 6)", low=0.0,
+    target_speed: float = setting(0.97, "m/s", "forward speed the progress term rewards up to (Table 6), and the "
+                                  "closed loop's command", low=0.0,
                                   low_open=False, high=5.0)
     forward_weight: float = setting(1.0, "1/m", "weight of the forward progress term", low=None)
     energy_weight: float = setting(1e-3, "1/J", "weight of the battery energy term", low=None)
@@ -82,6 +88,16 @@ class EnvSettings(Settings):
 
     def check(self, name: Namer) -> None:
         parse_terrain(self.terrain, name.of("terrain"))
+        if self.controller == "closed-loop":
+            if self.action_mode != "gait":
+                raise InputError(f"{name.of('controller')} = 'closed-loop' runs under gait mode's residual; allowed "
+                                 f"with {name.of('action_mode')} = 'gait'")
+            if self.gyro is None:
+                raise InputError(f"{name.of('controller')} = 'closed-loop' reads the gyro; allowed with a "
+                                 f"{name.of('gyro')} fitted (e.g. 'vg941-3d')")
+            if self.start_time < MIN_REST:
+                raise InputError(f"{name.of('start_time')} = {self.start_time:g} s: the closed loop averages its "
+                                 f"gyro's bias standing; allowed: {MIN_REST:g} s or more")
         pushes = pushes_of(self.pushes, name.of("pushes"), planar=self.model == "sagittal")
         for text, push in zip(self.pushes, pushes):
             if push.time is None:

@@ -532,8 +532,9 @@ class AttitudeTrials(Result):
 
         path = out / "error_growth.png"
         plot_error_growth(self.curves, path, variants=VARIANTS, axis_names=AXES, spec_deg=SPEC_DEG_PER_MINUTE,
-                          envelope_s=ENVELOPE_S, title=f"Attitude error growth, {self.settings.controller}, "
-                                                     f"{self.settings.duration_long:g} s trial (dashed: §3.7's 3°)")
+                          envelope_s=ENVELOPE_S, table5=TABLE5,
+                          title=f"cf. Table 5: attitude error growth, {self.settings.controller}, "
+                                f"{self.settings.duration_long:g} s trial")
         return [path]
 
 

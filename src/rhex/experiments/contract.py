@@ -174,6 +174,8 @@ MODULES = {
                    "one pronking stance from a chosen touchdown per leg damping and spring tilt: liftoff state and "
                    "vertical restitution"),
     "speed-trials": ("rhex.experiments.speed_trials", "time pronking runs across two lines 2 m apart (Table 6)"),
+    "stability": ("rhex.experiments.stability",
+                  "the pronk's stride map: fixed point, Floquet multipliers, basin, hops to failure, step recovery"),
     "surfaces": ("rhex.experiments.surfaces", "the same pronking gait on linoleum, tile, carpet and snow (§4.7)"),
     "gyro calibrate": ("rhex.experiments.gyro_tools",
                        "sweep a simulated gyro on the rotary stage and fit its error polynomials (§3.6)"),

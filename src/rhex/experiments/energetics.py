@@ -28,7 +28,8 @@ from rhex.control.tripod import WalkGains
 from rhex.errors import InputError
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import gait_summary
-from rhex.experiments.walking import WalkSettings
+from rhex.experiments.speed_trials import TABLE6
+from rhex.experiments.walking import THESIS_SPEED_MPS, WalkSettings
 from rhex.experiments.walking import walks as walk_runs
 from rhex.params import RobotParams, on_leg_set
 from rhex.settings import Namer, Settings, setting
@@ -37,6 +38,9 @@ from rhex.simulation import Run, run_batch
 WALK_PERIODS = (0.35, 0.45, 0.6, 0.8)            # s, duty 0.5, sweep 45 deg, offset 0
 PRONK_ANGLE_SHIFTS = (-4.0, -2.0, 0.0, 2.0, 4.0)  # deg added to Table 7's touchdown angles
 THESIS_PRONK_EPSILON = 1.85                      # Table 6 mean (§4.6)
+# Table 6 prints 15 of its 20 trials; their slowest and fastest speed (m/s) and lowest and highest ε
+TABLE6_SPANS = ((0.82078, 1.1009), (1.6102, 2.1912))
+THESIS_EPSILON_BOUND = 2.0    # §4.8: the pronk is one of two gaits "to achieve a specific resistance less than 2.0"
 MIN_SETTLE_S = 0.5                               # s, the shortest settling time (chosen)
 MIN_MEASURED_S = 1.0                             # s, the shortest measurement (chosen)
 
@@ -138,7 +142,9 @@ class Energetics(Result):
     def figures(self, out: Path | None) -> list[Path]:
         from rhex.plotting.energetics import energetics_figure
 
-        energetics_figure(self, out / "energetics.png", thesis_pronk_epsilon=THESIS_PRONK_EPSILON)
+        energetics_figure(self, out / "energetics.png", thesis_pronk=(TABLE6["speed_mps"], THESIS_PRONK_EPSILON),
+                          thesis_pronk_ranges=TABLE6_SPANS, thesis_epsilon_bound=THESIS_EPSILON_BOUND,
+                          thesis_walk_speed=THESIS_SPEED_MPS)
         return [out / "energetics.png"]
 
 

@@ -46,6 +46,10 @@ PRESET_COLUMNS = (
     "scale err (%)", "nonlin (% FS)", "misalign (°)", "bandwidth (Hz)", "update (Hz)", "latency (ms)", "step (°/s)",
 )
 METHODS = {"quaternion": "quaternions (Eq. 17-19)", "dcm": "direction cosines (Eq. 14-16)"}
+FIG34_GYRO = "vg941-3d"                # §3.5-3.6: the gyro calibrated for Fig. 34 is the Fizoptika VG941-3D
+FIG34_SWEPT_RATE = 500.0 * DEG         # rad/s, §3.6: "varied from roughly -500 degree/s to 500 degrees/s"
+# rad/s, §3.6: "rotated at 400 deg/s for one second, more than 40 degrees of error will be accumulated"
+FIG34_ERROR_AT_RATE = (400.0 * DEG, 40.0 * DEG)
 
 
 # ---- rhex gyro calibrate -------------------------------------------------------------------------------------
@@ -139,8 +143,12 @@ class CalibrationResult(Result):
             return []
         from rhex.plotting.gyro import plot_calibration_residuals
 
+        thesis = self.spec.slug == FIG34_GYRO
+        cited = "Fig. 34 (redrawn)" if thesis else f"cf. Fig. 34 (the thesis's is the {gyro_preset(FIG34_GYRO).name})"
         plot_calibration_residuals(self.residuals, self.figure,
-                                   title=f"{self.spec.name} (unit {self.unit_seed}): rate error vs rate, §3.6 / Fig. 34")
+                                   title=f"{cited}: {self.spec.name} (unit {self.unit_seed}), rate error against rate",
+                                   swept_rate=FIG34_SWEPT_RATE if thesis else None,
+                                   error_at_rate=FIG34_ERROR_AT_RATE if thesis else None)
         return [self.figure]
 
 

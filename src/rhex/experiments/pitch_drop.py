@@ -66,6 +66,12 @@ THESIS_MIDDLE_ANGLE = math.radians(15.0)     # rad (§5.4)
 # rhex.control.pitch_control); chosen: +-1 deg, the largest whole degrees inside that reach.
 REACHABLE_PLANES = (math.radians(-1.0), 0.0, math.radians(1.0))
 MAX_COMMANDS = 20
+THESIS_ANGLE = {"kinematic": THESIS_TOUCHDOWN_ANGLE, "plane": THESIS_MIDDLE_ANGLE}   # rad, each method's posture
+# §5.4's figure of each (method, command in the thesis's sign: N*m nose up, or plane deg). Fig. 53-55 are
+# +100, -100, 0 N*m (captions); of Fig. 56-58 only 57's caption survives (-2 deg), so 56 and 58 are taken in
+# the order the text lists the planes, "+-2 degrees and zero", which Fig. 53-55 follow too.
+THESIS_FIGURES = {("kinematic", 100.0): "Fig. 53", ("kinematic", -100.0): "Fig. 54", ("kinematic", 0.0): "Fig. 55",
+                  ("plane", 2.0): "Fig. 56", ("plane", -2.0): "Fig. 57", ("plane", 0.0): "Fig. 58"}
 # The settings of each method; those of the other method must stay unset.
 METHOD_SETTINGS = {"kinematic": ("moments", "touchdown_angle"), "plane": ("planes", "middle_angle")}
 
@@ -358,8 +364,11 @@ class PitchDropResult(Result):
         from rhex.plotting.pitch import plot_overlay, plot_trial
 
         paths = []
+        posture = math.isclose(self.settings.angle, THESIS_ANGLE[self.settings.method])
         for trial in self.trials:
-            plot_trial(trial, out / f"{label(trial)}.png")
+            thesis_command = -trial.command if trial.method == "kinematic" else math.degrees(trial.command)
+            reproduces = THESIS_FIGURES.get((trial.method, round(thesis_command, 9))) if posture else None
+            plot_trial(trial, out / f"{label(trial)}.png", reproduces=reproduces)
             paths.append(out / f"{label(trial)}.png")
         plot_overlay(self.trials, out / "pitch_drop_all.png")
         return [*paths, out / "pitch_drop_all.png"]

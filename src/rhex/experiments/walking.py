@@ -64,6 +64,7 @@ START_S = 0.2                     # s standing before the walk starts (chosen)
 SETTLE_S = 1.0                    # s after the clock starts before measuring (chosen: the first steps from standing)
 MAX_DURATION_S = 3600.0           # s, the longest walk
 MAX_GRID = 400                    # walks in one sweep (chosen: a bound on a sweep's run time)
+FIG3_CYCLES = 2                   # clock periods on Fig. 3 redrawn (chosen: each tripod's stance and flight twice)
 
 
 def walk_time(period: float, settle: float) -> float:
@@ -143,10 +144,12 @@ class WalkRun(SimulationRun):
 
     def figures(self, out: Path | None) -> list[Path]:
         from rhex.plotting import gait as figures
+        from rhex.plotting.walking import tripod_clock
 
         paths = [out / name for name in ("leg_angles.png", "leg1_trajectory.png", "body_motion.png",
                                          "horizontal_motion.png", "electrical.png")]
-        figures.leg_angles(self.log, paths[0])
+        tripod_clock(self.log, paths[0], gait=self.settings.gait, walking_state=STATES.index("walk"),
+                     settle=self.settings.settle, cycles=FIG3_CYCLES)
         figures.leg_trajectory(self.log, paths[1], leg=1, state_names=STATES)
         figures.body_motion(self.log, paths[2])
         figures.horizontal_motion(self.log, paths[3])

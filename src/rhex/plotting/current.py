@@ -1,4 +1,4 @@
-"""§2.3's current-estimate figures (PNG; like Fig. 8-12)."""
+"""§2.3's current-estimate figures (PNG), Fig. 8-12 redrawn with the thesis's numbers beside ours."""
 
 from __future__ import annotations
 
@@ -14,6 +14,9 @@ if TYPE_CHECKING:
     from rhex.experiments.current_validation import RunAnalysis
 
 FIGURE_WINDOW = 1.0      # s of leg 1 on the time plots (chosen: a few strides, like Fig. 8-11)
+# §2.3: "Figure 8 and Figure 9" show walking and pronking, "Figure 10 and Figure 11" the same data corrected
+# (Fig. 9's caption: "During Pronking"); each run's (uncorrected, corrected) figure
+THESIS_FIGURES = {"walking": ("Fig. 8", "Fig. 10"), "pronking": ("Fig. 9", "Fig. 11")}
 
 
 def write_figures(analyses: dict[str, RunAnalysis], out: Path, seed: int) -> list[Path]:
@@ -34,20 +37,38 @@ def _window(a: RunAnalysis) -> slice:
     return slice(0, int(np.searchsorted(a.time, a.time[0] + FIGURE_WINDOW))) if a.time.size else slice(0, 0)
 
 
+def _legend_below(ax, ncol: int, below: float = 0.2) -> None:
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -below), ncol=ncol, fontsize="small", frameon=False)
+
+
+def _reproduces(a: RunAnalysis, corrected: bool) -> str:
+    return f"{THESIS_FIGURES[a.name][corrected]} (redrawn)"
+
+
 def _currents_figure(a: RunAnalysis, path: Path) -> None:
-    """Fig. 8/9: leg 1's measured current and Eq. 10's estimate against time."""
+    """Fig. 8/9: leg 1's measured current and Eq. 10's estimate against time, and their difference with the
+    RMS error, ours (all legs) and §2.3's."""
     plt = pyplot()
     k = _window(a)
-    fig, ax = plt.subplots(figsize=(9, 4))
-    ax.plot(a.time[k], a.true[k, 0], color="0.7", lw=2.5, label="plant (true mean)")
-    ax.plot(a.time[k], a.measured[k, 0], lw=0.8, label="Hall sensor (measured)")
-    ax.plot(a.time[k], a.estimate[k, 0], lw=1.0, label="Eq. 10 estimate")
-    s = a.summary
-    ax.set_title(f"{a.name}, leg 1: RMS error {s['rms_error_a']:.2f} A = {s['rms_error_pct_fs']:.1f} % FS "
-                 f"(all legs; thesis {s['thesis']['rms_error_pct_fs']} %), cf. Fig. {8 if a.name == 'walking' else 9}")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("motor current (A)")
-    ax.legend(fontsize="small")
+    s, thesis = a.summary, a.summary["thesis"]
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(9, 6), gridspec_kw={"height_ratios": [2, 1]})
+    ax1.plot(a.time[k], a.true[k, 0], color="0.7", lw=2.5, label="plant (true mean)")
+    ax1.plot(a.time[k], a.measured[k, 0], lw=0.8, label="Hall sensor (measured)")
+    ax1.plot(a.time[k], a.estimate[k, 0], lw=1.0, label="Eq. 10 estimate")
+    ax1.set_ylabel("leg 1 motor current (A)")
+    ax1.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3, fontsize="small", frameon=False)
+    ax2.plot(a.time[k], a.estimate[k, 0] - a.measured[k, 0], color="C2", lw=0.8, label="estimate - measured")
+    for sign in (1, -1):
+        ax2.axhline(sign * s["rms_error_a"], color="C2", ls=":", lw=1,
+                    label=f"our RMS error {s['rms_error_a']:.2f} A (all legs)" if sign > 0 else None)
+        ax2.axhline(sign * thesis["rms_error_a"], color="k", ls="--", lw=1,
+                    label=f"§2.3: RMS error {thesis['rms_error_a']:g} A = {thesis['rms_error_pct_fs']:g} % FS"
+                    if sign > 0 else None)
+    ax2.set_ylabel("error (A)")
+    ax2.set_xlabel("time (s)")
+    _legend_below(ax2, ncol=3, below=0.45)
+    fig.suptitle(f"{_reproduces(a, False)}: motor model validation, {a.name}; ours: RMS error "
+                 f"{s['rms_error_pct_fs']:.1f} % FS (§2.3: {thesis['rms_error_pct_fs']:g} %)")
     save_figure(fig, path)
 
 
@@ -72,44 +93,53 @@ def _error_figure(a: RunAnalysis, path: Path) -> None:
 
 
 def _corrected_figure(a: RunAnalysis, path: Path) -> None:
-    """Fig. 10/11: measured against estimate with the fitted coefficient, and leg 1 before and after correction."""
+    """Fig. 10/11: measured against estimate with our fitted coefficient and §2.3's range of it, and leg 1
+    before and after the correction."""
     plt = pyplot()
-    s = a.summary
+    s, thesis = a.summary, a.summary["thesis"]
     coef = s["regression_coefficient"]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [1, 1.6]})
+    low, high = thesis["regression_coefficient"]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5), gridspec_kw={"width_ratios": [1, 1.6]})
     e, m = a.estimate.ravel(), a.measured.ravel()
     ax1.plot(e, m, ".", ms=1.5, alpha=0.3, rasterized=True)
     if e.size:
         line = np.array([e.min(), e.max()])
-        ax1.plot(line, line, "k--", lw=0.8, label="measured = estimate")
-        ax1.plot(line, coef * line, "r-", lw=1.0, label=f"measured = {coef:.3f} x estimate")
-        ax1.legend(fontsize="small")
+        ax1.plot(line, line, "k:", lw=0.8, label="measured = estimate")
+        ax1.fill_between(line, low * line, high * line, color="k", alpha=0.25, lw=0,
+                         label=f"§2.3: a = {low:g}-{high:g}")
+        ax1.plot(line, coef * line, "r-", lw=1.0, label=f"ours: a = {coef:.3f}")
     ax1.set_xlabel("Eq. 10 estimate (A)")
     ax1.set_ylabel("measured (A)")
+    _legend_below(ax1, ncol=2, below=0.14)
     k = _window(a)
     ax2.plot(a.time[k], a.measured[k, 0], lw=0.8, label="measured")
     ax2.plot(a.time[k], coef * a.estimate[k, 0], lw=1.0, label=f"{coef:.3f} x estimate")
     ax2.set_xlabel("time (s)")
     ax2.set_ylabel("leg 1 motor current (A)")
-    ax2.legend(fontsize="small")
-    fig.suptitle(f"{a.name}: RMS error {s['rms_error_pct_fs']:.1f} % FS before, {s['rms_error_corrected_pct_fs']:.1f} % "
-                 f"after correction (thesis {s['thesis']['rms_error_pct_fs']} / "
-                 f"{s['thesis']['rms_error_corrected_pct_fs']} %), cf. Fig. {10 if a.name == 'walking' else 11}")
+    _legend_below(ax2, ncol=2, below=0.14)
+    fig.suptitle(f"{_reproduces(a, True)}: fit improved by linear regression, {a.name}; ours: RMS error "
+                 f"{s['rms_error_pct_fs']:.1f} -> {s['rms_error_corrected_pct_fs']:.1f} % FS (§2.3: "
+                 f"{thesis['rms_error_pct_fs']:g} -> {thesis['rms_error_corrected_pct_fs']:g} %)")
     save_figure(fig, path)
 
 
 def _sensor_figure(path: Path, rng: np.random.Generator, spec: HallSensorSpec = HallSensorSpec()) -> None:
-    """Fig. 12: one second of the sensor measuring a constant 5.0 A."""
+    """Fig. 12: one second of the sensor measuring a constant 5.0 A, with its RMS error and §2.3's."""
     plt = pyplot()
     t = np.arange(1000) * 1e-3
-    reading = HallCurrentSensor(spec, rng=rng).measure(np.full(t.size, spec.reference_current))
-    noise = np.sqrt(np.mean(np.square(reading - spec.reference_current)))
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(t, reading, lw=0.6, label="sensor reading")
-    ax.axhline(spec.reference_current, color="k", lw=1.0, label=f"{spec.reference_current:.1f} A source")
+    source = spec.reference_current
+    reading = HallCurrentSensor(spec, rng=rng).measure(np.full(t.size, source))
+    noise = np.sqrt(np.mean(np.square(reading - source)))
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(t, reading, lw=0.6, label="sensor reading (ours)")
+    ax.axhline(source, color="k", lw=1.0, label=f"{source:.1f} A source")
+    for sign in (1, -1):
+        ax.axhline(source + sign * noise, color="C1", ls=":", lw=1.5,
+                   label=f"ours: ±{noise:.3f} A RMS" if sign > 0 else None)
+        ax.axhline(source + sign * spec.noise_at_reference, color="k", ls="--", lw=1,
+                   label=f"§2.3: up to {spec.noise_at_reference:g} A RMS" if sign > 0 else None)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("measured current (A)")
-    ax.set_title(f"Hall sensor at a constant {spec.reference_current:.1f} A: {noise:.3f} A RMS "
-                 f"(thesis up to {spec.noise_at_reference} A, Fig. 12)")
-    ax.legend(fontsize="small")
+    ax.set_title(f"Fig. 12 (redrawn): Hall sensor measuring a constant {source:.1f} A source")
+    _legend_below(ax, ncol=4)
     save_figure(fig, path)

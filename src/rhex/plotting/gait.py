@@ -33,7 +33,7 @@ def leg_angles(log: RunLog, path: Path) -> None:
         ax.plot(log.time, np.degrees(cols[f"leg{i + 1}_angle_rad"]), label=f"leg {i + 1}")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("hip angle (deg, 0 = down)")
-    ax.legend(ncol=6, fontsize="small")
+    _legend_below(ax, ncol=6)
     save_figure(fig, path)
 
 
@@ -131,7 +131,8 @@ def vertical_orbit(log: RunLog, path: Path, *, start: float = 1.0, thesis_platea
 
 
 def horizontal_motion(log: RunLog, path: Path, *, thesis_speed: float | None = None) -> None:
-    """Fig. 46: horizontal position and speed against time; given, the thesis's mean speed (Table 6)."""
+    """Horizontal position and speed against time; given the thesis's mean pronking speed (Table 6), as the
+    redraw of Fig. 46 (a pronk's)."""
     plt = pyplot()
     pose = log.body_pose()
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5.4))
@@ -143,7 +144,8 @@ def horizontal_motion(log: RunLog, path: Path, *, thesis_speed: float | None = N
         _legend_below(ax2, ncol=2, below=0.3)
     ax2.set_ylabel("forward speed (m/s)")
     ax2.set_xlabel("time (s)")
-    fig.suptitle("Fig. 46 (thesis): horizontal position and speed; ours")
+    fig.suptitle("Fig. 46 (redrawn): horizontal position and speed" if thesis_speed is not None else
+                 f"Horizontal position and speed ({log.robot.kind} model)")
     save_figure(fig, path)
 
 

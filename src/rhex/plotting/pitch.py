@@ -21,12 +21,13 @@ def _legend(trial: Trial) -> str:
     return f"plane {math.degrees(trial.command):+g} deg"
 
 
-def plot_trial(trial: Trial, path: Path) -> None:
-    """Fig. 53-58 style: pitch and pitch rate (deg, deg/s; + nose down) against time after touchdown, the
-    stance (true contact) shaded, the kinematic method's torque window marked."""
+def plot_trial(trial: Trial, path: Path, *, reproduces: str | None = None) -> None:
+    """Fig. 53-58: pitch and pitch rate (deg, deg/s; + nose down) against time after touchdown, the stance
+    (true contact) shaded, the kinematic method's torque window marked; ``reproduces``: the thesis figure of
+    this command, for the title (none: the method's figures are cited)."""
     plt = pyplot()
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
-    _draw(axes, trial, "k")
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5.6))
+    _draw(axes, trial, "k", name="ours")
     log = trial.log
     on = log.contact().any(axis=1)
     t = log.time - trial.touchdown
@@ -36,29 +37,41 @@ def plot_trial(trial: Trial, path: Path) -> None:
             start = trial.controller.stance_start - trial.touchdown
             ax.axvspan(start, start + trial.controller.window, fill=False, hatch="//", ec="tab:orange", lw=0,
                        label="torque window")
-    axes[0].legend(fontsize="small", loc="best")
-    method = "Kinematic pitch control" if trial.method == "kinematic" else "Touchdown plane control"
-    fig.suptitle(f"{method}, {_legend(trial)} (cf. Fig. {'53-55' if trial.method == 'kinematic' else '56-58'})")
+    _legend_below(axes[1], ncol=3)
+    cited = f"{reproduces} (redrawn)" if reproduces else _cited(trial.method)
+    fig.suptitle(f"{cited}: {_method(trial.method)}, {_legend(trial)}")
     save_figure(fig, path)
 
 
 def plot_overlay(trials: Sequence[Trial], path: Path) -> None:
-    """Every command's pitch and pitch rate on one pair of axes, aligned at touchdown."""
+    """Every command's pitch and pitch rate on one pair of axes, aligned at touchdown (cf. Fig. 53-58)."""
     plt = pyplot()
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5.6))
     for i, trial in enumerate(trials):
         _draw(axes, trial, f"C{i}", name=_legend(trial))
-    axes[0].legend(fontsize="small", loc="best")
-    method = "Kinematic pitch control" if trials[0].method == "kinematic" else "Touchdown plane control"
-    fig.suptitle(f"{method}: every command (cf. Fig. {'53-55' if trials[0].method == 'kinematic' else '56-58'})")
+    _legend_below(axes[1], ncol=min(len(trials), 3))
+    fig.suptitle(f"{_cited(trials[0].method)}: {_method(trials[0].method)}, every command")
     save_figure(fig, path)
+
+
+def _method(method: str) -> str:
+    return "kinematic pitch control" if method == "kinematic" else "touchdown plane control"
+
+
+def _cited(method: str) -> str:
+    """The thesis figures of ``method`` (§5.4): Fig. 53-55 kinematic, Fig. 56-58 touchdown plane."""
+    return f"cf. Fig. {'53-55' if method == 'kinematic' else '56-58'}"
+
+
+def _legend_below(ax, ncol: int) -> None:
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.32), ncol=ncol, fontsize="small", frameon=False)
 
 
 def _draw(axes, trial: Trial, colour: str, name: str | None = None) -> None:
     pose = trial.log.body_pose()
     t = trial.log.time - trial.touchdown
     axes[0].plot(t, np.degrees(pose["pitch_rad"]), color=colour, label=name)
-    axes[1].plot(t, np.degrees(pose["pitch_rate_radps"]), color=colour)
+    axes[1].plot(t, np.degrees(pose["pitch_rate_radps"]), color=colour, label=name)
     if trial.liftoff is not None:
         for ax in axes:
             ax.axvline(trial.liftoff - trial.touchdown, color=colour, ls=":", lw=0.8)

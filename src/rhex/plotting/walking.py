@@ -1,4 +1,4 @@
-"""The tripod-walk sweep's speed map (PNG)."""
+"""The tripod walk's figures (PNG): Fig. 3 redrawn, and the sweep's speed map."""
 
 from __future__ import annotations
 
@@ -8,10 +8,56 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from rhex.control.legs import TRIPOD_A
+from rhex.control.tripod import TripodGait
 from rhex.plotting import pyplot, save_figure
+from rhex.simulation import RunLog
 
 if TYPE_CHECKING:
     from rhex.experiments.walking import WalkSweep
+
+CLOCK_LEGS = (1, 4)   # one leg of each tripod (1-3-5 and 4-6-2), both front legs
+
+
+def tripod_clock(log: RunLog, path: Path, *, gait: TripodGait, walking_state: int, settle: float,
+                 cycles: float) -> None:
+    """Fig. 3 redrawn: the Buehler clock's desired hip angle of each tripod (dashed) and the measured angle of a
+    leg of each (solid), wrapped to +-180 deg, over ``cycles`` clock periods from ``settle`` s after the clock
+    started (the first row whose leg state is ``walking_state``), the commanded stance sweep shaded."""
+    plt = pyplot()
+    walking = np.flatnonzero(log.leg_state[: log.n, 0] == walking_state)
+    clock_start = float(log.time[walking[0]]) if walking.size else None
+    a = 0 if clock_start is None else min(int(round((clock_start + settle) / log.period)), max(log.n - 2, 0))
+    w = slice(a, min(log.n, a + int(round(cycles * gait.period / log.period)) + 1))
+    t = log.time[w]
+    fig, ax = plt.subplots(figsize=(9, 4.8))
+    stance = np.degrees([gait.offset - gait.sweep / 2, gait.offset + gait.sweep / 2])
+    ax.axhspan(*stance, color="0.9", lw=0,
+               label=f"commanded stance sweep, {stance[0]:.0f} to {stance[1]:.0f} deg")
+    for colour, leg in enumerate(CLOCK_LEGS):
+        tripod = "1-3-5" if TRIPOD_A[leg - 1] else "4-6-2"
+        ax.plot(t, _wrapped_deg(log.hip_angle[w, leg - 1]), color=f"C{colour}", lw=1.2,
+                label=f"leg {leg} (tripod {tripod}), measured")
+        if clock_start is not None:
+            phase0 = 1.0 if TRIPOD_A[leg - 1] else 0.5     # rhex.control.tripod: tripod 1-3-5 starts straight up
+            desired = gait.angle(phase0 + (t - clock_start) / gait.period)
+            ax.plot(t, _wrapped_deg(desired), color=f"C{colour}", ls="--", lw=1,
+                    label=f"tripod {tripod}, desired (Buehler clock)")
+    ax.set_ylim(-180, 180)
+    ax.set_yticks(range(-180, 181, 60))
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("hip angle (deg, 0 = down, + = toe behind)")
+    ax.set_title(f"Fig. 3 (redrawn): leg angles against time, tripod walk (period {gait.period:g} s, duty "
+                 f"{gait.duty:g}); ours", fontsize="medium")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, fontsize="small", frameon=False)
+    save_figure(fig, path)
+
+
+def _wrapped_deg(angle: np.ndarray) -> np.ndarray:
+    """``angle`` (rad) in degrees wrapped to [-180, 180), with a gap where it wraps so no line crosses the plot."""
+    deg = np.degrees((np.asarray(angle, dtype=float) + np.pi) % (2 * np.pi) - np.pi)
+    deg[1:][np.abs(np.diff(deg)) > 180] = np.nan
+    return deg
 
 
 def speed_map(result: WalkSweep, path: Path) -> None:

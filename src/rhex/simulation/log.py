@@ -255,6 +255,13 @@ class RunLog:
                 "vx_mps": v[:, 0], "vy_mps": v[:, 1], "vz_mps": v[:, 2],
                 "roll_rate_radps": v[:, 3], "pitch_rate_radps": v[:, 4], "yaw_rate_radps": v[:, 5]}
 
+    def body_coordinates(self) -> np.ndarray:
+        """(n, d) the body's coordinates of :mod:`rhex.simulation.kicks` (height above the ground, forward speed,
+        pitch, pitch rate; in 3D also lateral speed, roll and the roll and yaw rates), SI."""
+        from rhex.simulation.kicks import body_coordinates
+
+        return body_coordinates(self.robot, self.qpos[: self.n], self.qvel[: self.n])
+
     def columns(self) -> dict[str, np.ndarray]:
         """Every logged quantity as a named column of length n."""
         n, rob = self.n, self.robot

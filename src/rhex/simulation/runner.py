@@ -46,6 +46,7 @@ from rhex.sensing.gyro import GyroSpec
 from rhex.sensing.gyro_stream import StreamingGyro
 from rhex.sensing.onboard import BusVoltmeter, Encoders, adc_reading, quantise_encoders
 from rhex.simulation.log import BatchLog, RunLog
+from rhex.simulation.kicks import Kick, check_kick, kick_body
 from rhex.simulation.pushes import Push
 
 
@@ -82,6 +83,10 @@ class BodyState:
             return self._terrain.sphere_clearance(toes, self._toe_radius)
         return toes[:, 2] - self._toe_radius - self._terrain.height(toes[:, 0], toes[:, 1])
 
+    def snapshot(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the robot's ``qpos`` and ``qvel`` now."""
+        return self._qpos.copy(), self._qvel.copy()
+
     @property
     def x(self) -> float:
         """Body centre's forward position, m."""
@@ -116,8 +121,8 @@ mujoco.set_mju_user_warning(lambda message: None)
 class Run:
     """One robot's run in a batch: its controller (of one robot), how long (s), from where, when to stop
     (``stop(state, t)``, ``state`` a :class:`BodyState`), its seed (sensor noise), gyro (a Table 4
-    preset: the controller then gets its readings in ``Sensors.gyro``) and pushes on its body
-    (:mod:`rhex.simulation.pushes`)."""
+    preset: the controller then gets its readings in ``Sensors.gyro``), pushes on its body
+    (:mod:`rhex.simulation.pushes`) and a kick to its state (:mod:`rhex.simulation.kicks`)."""
 
     controller: Controller
     duration: float
@@ -126,6 +131,7 @@ class Run:
     seed: int = 0
     gyro: GyroSpec | None = None
     pushes: tuple[Push, ...] = ()
+    kick: Kick | None = None
 
 
 class Simulation:
@@ -215,7 +221,7 @@ class _Physics:
     ``failed`` collects the robots MuJoCo raised an error in, with its message."""
 
     def __init__(self, robot: RobotModel, starts: list[InitialState], data: mujoco.MjData | None, workers: int):
-        model = robot.model
+        model = self.model = robot.model
         self.batch = None
         self.failed: list[tuple[int, str]] = []
         d = data if data is not None else mujoco.MjData(model)
@@ -254,6 +260,13 @@ class _Physics:
         except SimulationError as error:
             self.failed.extend((int(i), self.batch.error(int(i))) for i in error.ids)
 
+    def forward(self, i: int) -> None:
+        """Robot ``i``'s derived fields (kinematics, energy, sensors) from its state now (MuJoCo's forward pass)."""
+        if self.batch is None:
+            mujoco.mj_forward(self.model, self.data)
+        else:
+            self.batch.forward(np.array([i], dtype=np.int32))
+
     def warning(self, i: int) -> str | None:
         """MuJoCo's warnings in robot ``i``'s run, as its text, or None."""
         if self.batch is None:
@@ -290,6 +303,13 @@ class _Fleet:
                 if k < n:
                     # the work it can do is at most J*|v| + J^2 / (2 m_body): on the body alone, from speed v
                     self.pushes.setdefault(k, []).append((i, direction * push.impulse / self.period, push.impulse))
+        self.kicks: dict[int, list[tuple[int, Kick]]] = {}     # period -> (robot, its kick)
+        for i, (run, n) in enumerate(zip(runs, self.n_steps)):
+            if run.kick is not None:
+                check_kick(robot, run.controller, run.kick)
+                k = math.floor(run.kick.time / self.period + 1e-9)
+                if k < n:
+                    self.kicks.setdefault(k, []).append((i, run.kick))
         self.physics = _Physics(robot, [run.initial for run in runs], data, workers)
         self.energy0 = self.physics.energy[:, 0] + self.physics.energy[:, 1]
         self.controller = _stacked([run.controller for run in runs])
@@ -339,6 +359,8 @@ class _Fleet:
             for k in range(n_max):
                 t = k * period
                 sensors.time = t
+                if k in self.kicks:
+                    self._kick(k, controller, pushed_work)
                 _read_sensors(k, t, *reading)
                 if gyros:
                     for i, gyro in enumerate(gyros):
@@ -385,6 +407,18 @@ class _Fleet:
             speed = float(np.hypot(self.physics.qvel[i, kind.forward_dof], self.physics.qvel[i, kind.vertical_dof]))
             pushed_work[i] += impulse * speed + impulse ** 2 / (2 * self.params.body.mass)
         return k in self.pushes
+
+    def _kick(self, k: int, controller: Controller, pushed_work: np.ndarray) -> None:
+        """Period k's kicks, before the robots' readings; what a kick adds to a body's mechanical energy joins what
+        pushes may have added."""
+        ph = self.physics
+        for i, kick in self.kicks[k]:
+            ph.forward(i)
+            before = ph.energy[i, 0] + ph.energy[i, 1]
+            kick_body(self.robot, ph.qpos[i], ph.qvel[i], kick.body)
+            ph.forward(i)
+            pushed_work[i] += max(0.0, float(ph.energy[i, 0] + ph.energy[i, 1] - before))
+            controller.kick(i, kick.controller)
 
     def _ends(self, k: int, running: np.ndarray, plant: Actuators, failures: list, stops: list,
               unsound: np.ndarray, ended: np.ndarray) -> int:
