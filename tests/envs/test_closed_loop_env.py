@@ -9,7 +9,7 @@ from gymnasium.utils import seeding
 
 import rhex.envs  # noqa: F401  (registers the environments)
 from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
-from rhex.control.pronk import FLIGHT, STANCE_2
+from rhex.control.pronk import FLIGHT, STANCE_1, STANCE_2
 from rhex.envs import EnvSettings
 from rhex.errors import InputError
 from rhex.model.kinds import model_kind
@@ -62,15 +62,22 @@ def test_a_residual_on_theta_dot_1_moves_the_base_its_speed_law_scales():
     rows = robots.pronk.rows
     action = np.zeros(10)
     action[1], action[6] = 1.0, -0.5
-    scale = rows["pending"][0, 0]
+    scale = rows["pending"][0, 0]                        # the front group's, taken at the liftoff that ended the stride
+    back_scale = rows["gait"][0, 1, 1] / rows["base_speed"][0, 1]      # the back group's, taken at its last liftoff
+    back_in_flight = robots.state[0, 1] not in (STANCE_1, STANCE_2)
     assert scale != 1.0                                  # the speed law has acted
     robots.begin_step(0, action)
     base = np.array([robots.base[1] + 1.0, robots.base[6] - 0.5])
     assert rows["base_speed"][0] == pytest.approx(base)
-    assert rows["gait"][0, 0, 1] == pytest.approx(base[0] * scale)          # the front group, at this stride's scale
+    assert rows["gait"][0, 0, 1] == pytest.approx(base[0] * scale)          # each group keeps the scale it took
+    if back_in_flight:
+        assert rows["gait"][0, 1, 1] == pytest.approx(base[1] * back_scale)
+    else:
+        assert np.isnan(robots.staged[0, 1])                                 # it takes its own at its liftoff
     robots.run(np.array([0]))
     assert rows["pending"][0, 0] != scale                # the next stride's scale, of the new base
     assert rows["gait"][0, 0, 1] == pytest.approx(base[0] * rows["pending"][0, 0])
+    assert rows["gait"][0, 1, 1] == pytest.approx(base[1] * scale)          # the back lifted off in the stride
 
 
 @pytest.mark.parametrize("arguments, words", [

@@ -3,6 +3,7 @@ predicts a kick it was not fitted on (rhex.simulation.kicks, rhex.experiments.st
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -43,9 +44,21 @@ def test_a_kick_of_the_3d_body_changes_its_coordinates_by_the_amounts_and_nothin
     qpos[2], qvel[:6] = 0.2, [0.7, -0.2, 0.1, 0.3, -0.4, 0.5]
     before = body_coordinates(robot, qpos[None], qvel[None])[0]
     changes = dict(zip(THREE_D, (0.01, 0.2, -0.1, 0.03, -0.02, 0.5, 0.6, -0.7)))
-    kick_body(robot, qpos, qvel, tuple(changes.items()))
-    after = body_coordinates(robot, qpos[None], qvel[None])[0]
+    kicked_q, kicked_v = qpos.copy(), qvel.copy()
+    kick_body(robot, kicked_q, kicked_v, tuple(changes.items()))
+    after = body_coordinates(robot, kicked_q[None], kicked_v[None])[0]
     assert after - before == pytest.approx(list(changes.values()), abs=1e-9)
+    # the conventions, against MuJoCo's: a pitch kick tips the body's x axis down (+ nose down) by its amount
+    only_pitch = qpos.copy()
+    kick_body(robot, only_pitch, qvel.copy(), (("pitch", 0.1),))
+    nose, tipped = np.zeros(3), np.zeros(3)
+    mujoco.mju_rotVecQuat(nose, np.array([1.0, 0.0, 0.0]), qpos[3:7])
+    mujoco.mju_rotVecQuat(tipped, np.array([1.0, 0.0, 0.0]), only_pitch[3:7])
+    assert math.asin(-tipped[2]) - math.asin(-nose[2]) == pytest.approx(0.1, abs=1e-9)
+    # a kick that names no attitude leaves the quaternion to the bit
+    unturned = qpos.copy()
+    kick_body(robot, unturned, qvel.copy(), (("height", 0.01), ("yaw_rate", 0.2)))
+    assert np.array_equal(unturned[3:7], qpos[3:7]) and unturned[2] == qpos[2] + 0.01
 
 
 def test_kicks_name_what_the_model_and_controller_carry_and_the_closed_loop_carries_its_estimates():
@@ -54,11 +67,13 @@ def test_kicks_name_what_the_model_and_controller_carry_and_the_closed_loop_carr
     with pytest.raises(InputError, match="carries no such state; allowed: none"):
         run_batch(P, "sagittal", [_run(Kick(1.0, (), (("speed_integral", 0.1),)))])
     loop = ClosedLoopPronk(P, start_time=0.2)
-    before = loop.carried()
-    loop.kick(0, (("speed_integral", 0.02), ("back_speed_1", -0.5)))
-    after = dict(zip(loop.CARRIED, loop.carried() - before))
-    assert after["speed_integral"] == pytest.approx(0.02) and after["back_speed_1"] == pytest.approx(-0.5)
-    assert after["speed_estimate"] != after["speed_estimate"] or after["speed_estimate"] == 0.0   # NaN before a stride
+    changes = {"speed_integral": 0.02, "pitch_estimate": 0.01, "front_speed_1": 0.3, "back_speed_1": -0.5,
+               "pending_scale": 0.04}
+    before = dict(zip(loop.CARRIED, loop.carried()))
+    loop.kick(0, tuple(changes.items()))
+    after = dict(zip(loop.CARRIED, loop.carried()))
+    assert {name: after[name] - before[name] for name in changes} == pytest.approx(changes)
+    assert np.isnan(before["speed_estimate"]) and np.isnan(after["speed_estimate"])   # none before a stride
 
 
 def test_the_stride_map_at_the_reference_is_the_unkicked_runs_next_apex_in_the_same_phase():

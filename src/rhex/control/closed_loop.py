@@ -105,10 +105,11 @@ class ClosedLoopPronk(PronkController):
     name = "pronk-closed-loop"
     ROW_ARRAYS = PronkController.ROW_ARRAYS + LOOP_ARRAYS
     # carried from stride to stride: the filtered speed estimate m/s, the speed law's integral, the gyro's pitch
-    # estimate rad, and each group's theta_dot_1 rad/s as it took it at its liftoff
+    # estimate rad, each group's theta_dot_1 rad/s as it took it at its liftoff, and the scale for the back
+    # group's next liftoff
     CARRIED_AT = {"speed_estimate": ("estimate", (3,)), "speed_integral": ("loop_state", (0,)),
                   "pitch_estimate": ("estimate", (0,)), "front_speed_1": ("gait", (0, 1)),
-                  "back_speed_1": ("gait", (1, 1))}
+                  "back_speed_1": ("gait", (1, 1)), "pending_scale": ("pending", (0,))}
     CARRIED = tuple(CARRIED_AT)
 
     def __init__(self, params: RobotParams, settings: ClosedLoopSettings = ClosedLoopSettings(), *,

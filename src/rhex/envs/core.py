@@ -150,8 +150,8 @@ class Robots:
                 ratio = values[[1, 6]] / base
                 base[:] = values[[1, 6]]
                 values[1] = gait[i, 0, 1] * ratio[0]             # as the front group took it at this liftoff
-                values[6] = rows["pending"][i, 0] * base[1] if self.state[i, 1] in (STANCE_1, STANCE_2) else \
-                    gait[i, 1, 1] * ratio[1]                      # the scale it takes at its liftoff, or took
+                # the back group, in flight, keeps the scale it took; in stance it takes its own at its liftoff
+                values[6] = math.nan if self.state[i, 1] in (STANCE_1, STANCE_2) else gait[i, 1, 1] * ratio[1]
             gait[i, 0] = values[:5]                            # the front group, from its flight on
             if self.state[i, 1] in (STANCE_1, STANCE_2):       # the back group, at its liftoff
                 self.staged[i], self.pending[i] = values[5:], True
@@ -328,13 +328,15 @@ def _falls(ids, qpos, planar, probes, max_tilt, terrain, points, fall):  # pragm
 @njit(cache=True, nogil=True)
 def stride_liftoffs(ids, state, was, pending, staged, gait, fired, flags, ended):  # pragma: no cover - compiled
     """Gait mode, after the pronk's period of the robots ``ids``: a front group that lifted off (STANCE_2 to
-    FLIGHT) ends the stride; a back group that did takes its ``staged`` values; the touchdowns fired join the
-    step's ``flags``."""
+    FLIGHT) ends the stride; a back group that did takes its ``staged`` values (a NaN: the value the pronk gave it
+    stands); the touchdowns fired join the step's ``flags``."""
     for r in ids:
         if was[r, 0] == STANCE_2 and state[r, 0] == FLIGHT:
             ended[r] = True
         if pending[r] and was[r, 1] == STANCE_2 and state[r, 1] == FLIGHT:
-            gait[r, 1] = staged[r]
+            for v in range(staged.shape[1]):
+                if not np.isnan(staged[r, v]):
+                    gait[r, 1, v] = staged[r, v]
             pending[r] = False
         was[r, 0], was[r, 1] = state[r, 0], state[r, 1]
         for i in range(fired.shape[1]):

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from rhex.control.closed_loop import MIN_REST
+from rhex.control.closed_loop import MIN_REST, ClosedLoopSettings
 from rhex.control.pronk import PronkGait, ServoGains
 from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
@@ -95,6 +95,11 @@ class EnvSettings(Settings):
             if self.gyro is None:
                 raise InputError(f"{name.of('controller')} = 'closed-loop' reads the gyro; allowed with a "
                                  f"{name.of('gyro')} fitted (e.g. 'vg941-3d')")
+            try:
+                ClosedLoopSettings(speed=self.target_speed).validate()
+            except InputError as exc:
+                raise InputError(f"{name.of('target_speed')} = {self.target_speed:g} m/s is the closed loop's "
+                                 f"command: {exc}") from None
             if self.start_time < MIN_REST:
                 raise InputError(f"{name.of('start_time')} = {self.start_time:g} s: the closed loop averages its "
                                  f"gyro's bias standing; allowed: {MIN_REST:g} s or more")

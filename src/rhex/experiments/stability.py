@@ -7,7 +7,7 @@ to down with every toe off the ground (true contact, analysis only). The state t
 coordinates (:mod:`rhex.simulation.kicks`: height above the ground, forward speed, pitch, pitch rate; in 3D
 also lateral speed, roll, roll rate and yaw rate) and the controller's carried state (its ``CARRIED``: none
 for Table 7's machine, whose every phase starts from the last one's events; the closed loop's speed estimate,
-speed integral, gyro pitch estimate and each group's theta_dot_1). The legs, plant and sensors are not in
+speed integral, gyro pitch estimate, each group's theta_dot_1 and the scale pending for the back group). The legs, plant and sensors are not in
 it: in flight the servo holds the legs to the controller's targets, so they follow the section's state. The
 stride map P takes the state at one apex to the state at the next.
 
@@ -19,7 +19,7 @@ the controller's phase are the reference's, so every evaluation starts in the sa
 state at the next apex with the controller's legs in the same states as at the reference apex, at least
 ``EARLIEST`` of the reference's stride after the kick (a stride of Table 7's gait may hold two flights, one
 of them barely rising: a kick can give it an apex, which is not the stride's), the same time ``tau`` past
-the apex as the kick period is past the reference's (linear between periods); the controller's carried state
+the apex as the kick period is past the reference's (on the line through the two periods about the apex); the controller's carried state
 is read after the run stops there. The evaluations of one step run as one batch.
 
 **Fixed point** by shooting: Newton on F(delta) = P(x0 + delta) - (x0 + delta), until every component of F
@@ -48,7 +48,8 @@ to its end counts its hops there (censored: the mean is then a lower bound).
 **Step recovery.** The reference run on a course with a ``STEP_CM`` step up ``STEP_AHEAD`` ahead of the
 reference apex: the hops from the first apex with the body centre past the step until an apex whose every
 body coordinate is within 5 % of the fixed point, or within 3 standard deviations of the unkicked gait's own apex-to-apex
-scatter where that is wider (a noisy gait cannot come closer).
+scatter after the reference apex where that is wider (a noisy gait cannot come closer); and how many apexes
+past the step lie outside that band (none: the step did not move the gait out of its own scatter).
 """
 
 from __future__ import annotations
@@ -82,7 +83,7 @@ CONTROLLERS = ("table7", "closed-loop")
 STEPS = {"height": 0.002, "forward_speed": 0.4 / 15, "lateral_speed": 0.4 / 15, "roll": math.radians(10) / 15,
          "pitch": math.radians(10) / 15, "roll_rate": math.radians(100) / 15, "pitch_rate": math.radians(100) / 15,
          "yaw_rate": math.radians(100) / 15, "speed_estimate": 0.01, "speed_integral": 0.003,
-         "pitch_estimate": 0.003, "front_speed_1": 0.05, "back_speed_1": 0.05}
+         "pitch_estimate": 0.003, "front_speed_1": 0.05, "back_speed_1": 0.05, "pending_scale": 0.003}
 SLICES = ((("height", 0.03), ("forward_speed", 0.4)), (("pitch", math.radians(10)), ("pitch_rate", math.radians(100))))
 OFFSETS = ((-3, -2, -1, 1, 2, 3), (-6, -4, -2, 2, 4, 6))   # kicks per coordinate, in steps, of the fits at h and 2h
 EARLIEST = 0.75         # of the reference stride: an apex sooner after the kick is a flight within the stride
@@ -190,7 +191,8 @@ class ApexStop:
 
 def apex_state(log: RunLog, stop: ApexStop, tau: float) -> tuple[np.ndarray, float]:
     """The body coordinates ``tau`` s past the apex a stopped run ended at, and the apex time (s): the crossing of
-    zero vertical speed and the coordinates linear between the log's last row and the stop's live state."""
+    zero vertical speed and the coordinates on the line through the log's last row and the stop's live state
+    (at most a period past the latter)."""
     qpos, qvel = stop.state
     last = log.body_coordinates()[-1]
     after = body_coordinates(log.robot, qpos[None], qvel[None])[0]
@@ -290,9 +292,9 @@ def jacobians(gait: Gait, section: Section, delta: np.ndarray) -> dict:
     if why[0]:
         raise ExperimentFailed(f"the stride map is not defined at the point: {why[0]}")
     same = np.abs(stride - stride[0]) <= SAME_STRIDE          # NaN (no apex) compares False
-    fits, scatter, outliers = [], [], 0
+    fits, scatter, outliers = [], [], []
     for size in OFFSETS:
-        jac, spread = np.zeros((d, d)), 0.0
+        jac, spread, off = np.zeros((d, d)), 0.0, 0
         for j in range(d):
             at = [(1 + j * len(offsets) + offsets.index(o), o) for o in size]
             used = [(0, 0.0)] + [(i, o) for i, o in at if same[i]]
@@ -305,10 +307,11 @@ def jacobians(gait: Gait, section: Section, delta: np.ndarray) -> dict:
                 slope, intercept = theilslopes(y[:, out], x)[:2]
                 jac[out, j] = slope
                 misfit = (y[:, out] - slope * x - intercept) / h[out]
-                outliers += int(np.sum(np.abs(misfit) > OUTLIER_STEPS))
+                off += int(np.sum(np.abs(misfit) > OUTLIER_STEPS))
                 spread = max(spread, float(np.median(np.abs(misfit))))
         fits.append(jac)
         scatter.append(spread)
+        outliers.append(off)
     return {"value": values[0], "jac": fits[0], "jac2": fits[1], "scatter_steps": scatter, "outliers": outliers,
             "left_out": int(np.sum(~same[1:]))}
 
@@ -415,11 +418,12 @@ def hops_to_failure(gait: Gait, settings: StabilitySettings) -> list[dict]:
 
 
 def step_recovery(gait: Gait, section: Section, fixed: np.ndarray, duration: float) -> dict:
-    """Hops from the first apex past a ``STEP_CM`` step until one within the recovery band of the fixed point."""
+    """Hops from the first apex past a ``STEP_CM`` step until one within the recovery band of the fixed point, and
+    how many of the apexes past it (to a failure) lie outside the band."""
     n_body = section.n_body
     (flat,) = run_batch(gait.params, gait.model, [gait.run(gait.params, section.kick_time + duration)])
     x_step = float(flat.body_pose()["x_m"][int(round(section.kick_time / flat.period))]) + STEP_AHEAD
-    start = int(round((section.kick_time - 3.0) / flat.period))
+    start = int(round(section.kick_time / flat.period))
     scatter = np.std([coordinates_at(flat, t + section.tau)
                       for t, _ in row_apexes(flat, start, section.phase, section.stride)], axis=0)
     band = np.maximum(RECOVERY * np.abs(fixed[:n_body]), SCATTER_SIGMAS * scatter)
@@ -428,15 +432,11 @@ def step_recovery(gait: Gait, section: Section, fixed: np.ndarray, duration: flo
     found = failure(log, after=section.kick_time)
     x = log.body_pose()["x_m"]
     on_step = [(t, k) for t, k in row_apexes(log, start, section.phase, section.stride) if x[k] > x_step]
-    result = {"step_cm": STEP_CM, "at_m": x_step, "band": dict(zip(section.names, band.tolist())), "hops": None,
-              "failure": describe_failure(found)}
-    for hop, (t, _) in enumerate(on_step):
-        if found is not None and t > found[0]:
-            break
-        if np.all(np.abs(coordinates_at(log, t + section.tau) - fixed[:n_body]) <= band):
-            result["hops"] = hop
-            break
-    return result
+    within = [bool(np.all(np.abs(coordinates_at(log, t + section.tau) - fixed[:n_body]) <= band))
+              for t, _ in on_step if found is None or t <= found[0]]
+    return {"step_cm": STEP_CM, "at_m": x_step, "band": dict(zip(section.names, band.tolist())),
+            "hops": within.index(True) if True in within else None, "apexes_outside": within.count(False),
+            "apexes": len(within), "failure": describe_failure(found)}
 
 
 def coordinates_at(log: RunLog, t: float) -> np.ndarray:
@@ -512,7 +512,7 @@ class Stability(Result):
                  f"max |lambda| {shot['multipliers'][0]['abs']:.3f}; "
                  f"{'converged' if shot['converged'] else 'NOT converged'} (the fits at h and 2h differ by "
                  f"{shot['gap']:.3f} in |lambda|, tolerance {MULTIPLIER_TOL:g}; the map's values lie a median "
-                 f"{shot['scatter_steps'][0]:.2f} steps off the fit, {shot['outliers']} over {OUTLIER_STEPS:g}); "
+                 f"{shot['scatter_steps'][0]:.2f} steps off the fit, {shot['outliers'][0]} over {OUTLIER_STEPS:g}); "
                  f"fixed point "
                  f"{'found' if shot['found'] else 'NOT found'} (residual {shot['residual_steps'][-1]:.2f} steps)",
                  f"basin fraction {_show(self.basin['fraction'])} "
@@ -522,7 +522,8 @@ class Stability(Result):
                  "hops to failure: " + ", ".join(f"{r['rough_cm']:g} cm {r['mean']:.1f} ({r['censored']} of "
                                                  f"{r['runs']} to the end)" for r in self.rough),
                  f"step recovery ({STEP_CM:g} cm up): "
-                 f"{'not within the band' if self.step['hops'] is None else str(self.step['hops']) + ' hops'}"
+                 f"{'not within the band' if self.step['hops'] is None else str(self.step['hops']) + ' hops'} "
+                 f"({self.step['apexes_outside']} of {self.step['apexes']} apexes past it outside the band)"
                  f"{'; ' + self.step['failure'] if self.step['failure'] else ''}",
                  "wall time: " + ", ".join(f"{name} {t:.0f} s" for name, t in self.wall_s.items())]
         return "\n".join(lines)

@@ -93,8 +93,9 @@ def kick_body(robot: RobotModel, qpos: np.ndarray, qvel: np.ndarray, changes: tu
         return
     q = kind.quat_qpos
     yaw, pitch, roll = Rotation.from_quat(qpos[q:q + 4], scalar_first=True).as_euler("ZYX")
-    turned = Rotation.from_euler("ZYX", [yaw, pitch + delta["pitch"], roll + delta["roll"]])
-    qpos[q:q + 4] = turned.as_quat(scalar_first=True)
+    if delta["pitch"] or delta["roll"]:       # else the attitude stays as it is, to the bit
+        turned = Rotation.from_euler("ZYX", [yaw, pitch + delta["pitch"], roll + delta["roll"]])
+        qpos[q:q + 4] = turned.as_quat(scalar_first=True)
     forward, lateral = delta["forward_speed"], delta["lateral_speed"]
     qvel[0] += forward * math.cos(yaw) - lateral * math.sin(yaw)
     qvel[1] += forward * math.sin(yaw) + lateral * math.cos(yaw)
