@@ -351,7 +351,7 @@ class _Fleet:
         pushed_work = np.zeros(n_robots)         # J, what pushes may have added to the mechanical energy
         checks = (ph.energy, self.energy0, pushed_work, rob.height_qpos, rob.terrain.lowest, leg_state, ends, done,
                   unsound, ended, log.motor, log.scalars, log.energy, log.leg_state)
-        pushing, push_at, failed = False, self.pushes, ph.failed
+        pushing, push_at, kick_at, failed = False, self.pushes, self.kicks, ph.failed
         # the compiled steps' arrays after (k, t) and (k, active): the same every period
         reading = (qpos, qvel, hip_q, *read, plant.bus, encoders.angle, encoders.speed, measured, *log_rows)
         ending = (wired.constants, *wired.settle_args, qpos, *checks)
@@ -359,7 +359,7 @@ class _Fleet:
             for k in range(n_max):
                 t = k * period
                 sensors.time = t
-                if k in self.kicks:
+                if kick_at and k in kick_at:
                     self._kick(k, controller, pushed_work)
                 _read_sensors(k, t, *reading)
                 if gyros:
