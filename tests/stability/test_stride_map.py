@@ -88,7 +88,7 @@ def test_the_stride_map_at_the_reference_is_the_unkicked_runs_next_apex_in_the_s
     assert stride == pytest.approx(later[0] + section.tau - section.kick_time, abs=1e-9)
     # the map's value extrapolates a little past the last period it saw, the log's interpolates: within 1 % of a
     # step (a period's error in tau would be some 15 %: the pitch turns 0.1 deg a period)
-    assert np.abs(value - st.coordinates_at(free, later[0] + section.tau)) / section.steps == \
+    assert np.abs(value - st.coordinates_at(free, np.array([later[0] + section.tau]))[0]) / section.steps == \
         pytest.approx(np.zeros(4), abs=0.01)
     # the stride is the gait's: its two flights, the second barely rising, make one stride of about 0.56 s
     assert stride == pytest.approx(section.stride, abs=0.01)

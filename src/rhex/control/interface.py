@@ -77,9 +77,11 @@ class Controller:
         return np.zeros(0)
 
     def kick(self, robot: int, changes: Sequence[tuple[str, float]]) -> None:
-        """Add ``changes`` (a ``CARRIED`` name, an amount in SI) to robot ``robot``'s carried state."""
-        for name, _ in changes:
-            raise ValueError(f"a kick of {name!r}: the {self.name} controller carries no such state; allowed: "
+        """Add ``changes`` (a ``CARRIED`` name, an amount in SI) to robot ``robot``'s carried state; ValueError,
+        changing nothing, for a name it does not carry."""
+        unknown = [name for name, _ in changes if name not in self.CARRIED]
+        if unknown:
+            raise ValueError(f"a kick of {unknown[0]!r}: the {self.name} controller carries no such state; allowed: "
                              f"{', '.join(self.CARRIED) or 'none'}")
 
     def step(self, sensors: Sensors) -> np.ndarray:

@@ -70,9 +70,8 @@ class RowController(Controller):
         return np.array([self.rows[array][(0, *at)] for array, at in self.CARRIED_AT.values()])
 
     def kick(self, robot: int, changes: Sequence[tuple[str, float]]) -> None:
+        super().kick(robot, [(name, change) for name, change in changes if name not in self.CARRIED_AT])
         for name, change in changes:
-            if name not in self.CARRIED_AT:
-                super().kick(robot, [(name, change)])
             array, at = self.CARRIED_AT[name]
             self.rows[array][(robot, *at)] += change
 

@@ -72,7 +72,7 @@ from rhex.experiments.robustness import BIAS_REST, Case, controller, outcome
 from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
-from rhex.sensing.gyro import gyro_preset
+from rhex.sensing.gyro import GyroSpec, gyro_preset
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import BodyState, InitialState, Run, RunLog, run_batch, run_groups
 from rhex.simulation.kicks import Kick, body_coordinates, coordinates
@@ -156,8 +156,12 @@ class Gait:
         stopped."""
         start, initial = self.start
         c = self.controller(params, start) if controller is None else controller
-        return Run(c, duration, initial, stop, seed=self.seed, kick=kick,
-                   gyro=gyro_preset(GYRO) if self.closed else None)
+        return Run(c, duration, initial, stop, seed=self.seed, kick=kick, gyro=self.gyro)
+
+    @property
+    def gyro(self) -> GyroSpec | None:
+        """The closed loop's gyro (§3.5), or None."""
+        return gyro_preset(GYRO) if self.closed else None
 
     @property
     def start(self) -> tuple[float, InitialState]:
@@ -403,7 +407,7 @@ def hops_to_failure(gait: Gait, settings: StabilitySettings) -> list[dict]:
         for seed in range(settings.rough_runs):
             p = gait.params.with_overrides({"ground.terrain": f"rough:{rms:g}:{seed}"})
             run = Run(gait.controller(p, start), settings.rough_duration, initial, seed=gait.seed * 1000 + seed,
-                      gyro=gyro_preset(GYRO) if gait.closed else None)
+                      gyro=gait.gyro)
             groups.append((p, gait.model, [run]))
             keys.append((rms, p))
     logs = run_groups(groups, workers=gait.workers)
@@ -424,26 +428,27 @@ def step_recovery(gait: Gait, section: Section, fixed: np.ndarray, duration: flo
     (flat,) = run_batch(gait.params, gait.model, [gait.run(gait.params, section.kick_time + duration)])
     x_step = float(flat.body_pose()["x_m"][int(round(section.kick_time / flat.period))]) + STEP_AHEAD
     start = int(round(section.kick_time / flat.period))
-    scatter = np.std([coordinates_at(flat, t + section.tau)
-                      for t, _ in row_apexes(flat, start, section.phase, section.stride)], axis=0)
+    times = [t + section.tau for t, _ in row_apexes(flat, start, section.phase, section.stride)]
+    scatter = np.std(coordinates_at(flat, np.array(times)), axis=0)
     band = np.maximum(RECOVERY * np.abs(fixed[:n_body]), SCATTER_SIGMAS * scatter)
     p = gait.params.with_overrides({"ground.terrain": f"step:{STEP_CM:g}@{x_step:.3f}"})
     (log,) = run_batch(p, gait.model, [gait.run(p, section.kick_time + duration)])
     found = failure(log, after=section.kick_time)
     x = log.body_pose()["x_m"]
     on_step = [(t, k) for t, k in row_apexes(log, start, section.phase, section.stride) if x[k] > x_step]
-    within = [bool(np.all(np.abs(coordinates_at(log, t + section.tau) - fixed[:n_body]) <= band))
-              for t, _ in on_step if found is None or t <= found[0]]
+    times = np.array([t + section.tau for t, _ in on_step if found is None or t <= found[0]])
+    within = np.all(np.abs(coordinates_at(log, times) - fixed[:n_body]) <= band, axis=1).tolist()
     return {"step_cm": STEP_CM, "at_m": x_step, "band": dict(zip(section.names, band.tolist())),
             "hops": within.index(True) if True in within else None, "apexes_outside": within.count(False),
             "apexes": len(within), "failure": describe_failure(found)}
 
 
-def coordinates_at(log: RunLog, t: float) -> np.ndarray:
-    """The body coordinates at time ``t`` (s), linear between the log's rows."""
-    k = min(int(t / log.period), log.n - 2)
-    s = t / log.period - k
-    a, b = log.body_coordinates()[k:k + 2]
+def coordinates_at(log: RunLog, times: np.ndarray) -> np.ndarray:
+    """(len(times), d) the body coordinates at ``times`` (s), each linear between the log's two rows about it."""
+    coordinates = log.body_coordinates()
+    k = np.minimum((times / log.period).astype(int), log.n - 2)
+    s = (times / log.period - k)[:, None]
+    a, b = coordinates[k], coordinates[k + 1]
     return a + (b - a) * s
 
 

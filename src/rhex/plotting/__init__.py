@@ -33,3 +33,9 @@ def save_figure(fig, path: Path, dpi: int = 110) -> None:
             fig.savefig(f, dpi=dpi, format=path.suffix[1:].lower() or "png")
     finally:
         pyplot().close(fig)
+
+
+def legend_below(ax, handles=None, labels=None, ncol: int = 4, below: float = 0.18) -> None:
+    """The legend ``below`` (of the axes' height) under the axes, off the data and the axis label."""
+    args = () if handles is None else (handles, labels)
+    ax.legend(*args, loc="upper center", bbox_to_anchor=(0.5, -below), ncol=ncol, fontsize="small", frameon=False)

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rhex.plotting import pyplot, save_figure
+from rhex.plotting import legend_below, pyplot, save_figure
 from rhex.sensing.current_sensor import HallCurrentSensor, HallSensorSpec
 
 if TYPE_CHECKING:
@@ -37,10 +37,6 @@ def _window(a: RunAnalysis) -> slice:
     return slice(0, int(np.searchsorted(a.time, a.time[0] + FIGURE_WINDOW))) if a.time.size else slice(0, 0)
 
 
-def _legend_below(ax, ncol: int, below: float = 0.2) -> None:
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -below), ncol=ncol, fontsize="small", frameon=False)
-
-
 def _reproduces(a: RunAnalysis, corrected: bool) -> str:
     return f"{THESIS_FIGURES[a.name][corrected]} (redrawn)"
 
@@ -66,7 +62,7 @@ def _currents_figure(a: RunAnalysis, path: Path) -> None:
                     if sign > 0 else None)
     ax2.set_ylabel("error (A)")
     ax2.set_xlabel("time (s)")
-    _legend_below(ax2, ncol=3, below=0.45)
+    legend_below(ax2, ncol=3, below=0.45)
     fig.suptitle(f"{_reproduces(a, False)}: motor model validation, {a.name}; ours: RMS error "
                  f"{s['rms_error_pct_fs']:.1f} % FS (§2.3: {thesis['rms_error_pct_fs']:g} %)")
     save_figure(fig, path)
@@ -110,13 +106,13 @@ def _corrected_figure(a: RunAnalysis, path: Path) -> None:
         ax1.plot(line, coef * line, "r-", lw=1.0, label=f"ours: a = {coef:.3f}")
     ax1.set_xlabel("Eq. 10 estimate (A)")
     ax1.set_ylabel("measured (A)")
-    _legend_below(ax1, ncol=2, below=0.14)
+    legend_below(ax1, ncol=2, below=0.14)
     k = _window(a)
     ax2.plot(a.time[k], a.measured[k, 0], lw=0.8, label="measured")
     ax2.plot(a.time[k], coef * a.estimate[k, 0], lw=1.0, label=f"{coef:.3f} x estimate")
     ax2.set_xlabel("time (s)")
     ax2.set_ylabel("leg 1 motor current (A)")
-    _legend_below(ax2, ncol=2, below=0.14)
+    legend_below(ax2, ncol=2, below=0.14)
     fig.suptitle(f"{_reproduces(a, True)}: fit improved by linear regression, {a.name}; ours: RMS error "
                  f"{s['rms_error_pct_fs']:.1f} -> {s['rms_error_corrected_pct_fs']:.1f} % FS (§2.3: "
                  f"{thesis['rms_error_pct_fs']:g} -> {thesis['rms_error_corrected_pct_fs']:g} %)")
@@ -141,5 +137,5 @@ def _sensor_figure(path: Path, rng: np.random.Generator, spec: HallSensorSpec = 
     ax.set_xlabel("time (s)")
     ax.set_ylabel("measured current (A)")
     ax.set_title(f"Fig. 12 (redrawn): Hall sensor measuring a constant {source:.1f} A source")
-    _legend_below(ax, ncol=4)
+    legend_below(ax, ncol=4, below=0.2)
     save_figure(fig, path)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rhex.plotting import pyplot, save_figure
+from rhex.plotting import legend_below, pyplot, save_figure
 from rhex.simulation import RunLog
 
 
@@ -33,7 +33,7 @@ def leg_angles(log: RunLog, path: Path) -> None:
         ax.plot(log.time, np.degrees(cols[f"leg{i + 1}_angle_rad"]), label=f"leg {i + 1}")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("hip angle (deg, 0 = down)")
-    _legend_below(ax, ncol=6)
+    legend_below(ax, ncol=6)
     save_figure(fig, path)
 
 
@@ -42,12 +42,6 @@ def _window(log: RunLog, start: float | None, span: float | None) -> slice:
     a = 0 if start is None else min(int(round(start / log.period)), max(log.n - 2, 0))
     b = log.n if span is None else min(log.n, a + int(round(span / log.period)) + 1)
     return slice(a, b)
-
-
-def _legend_below(ax, handles=None, labels=None, ncol: int = 4, below: float = 0.18) -> None:
-    """The legend ``below`` (of the axes' height) under the axes, off the data and the axis label."""
-    args = () if handles is None else (handles, labels)
-    ax.legend(*args, loc="upper center", bbox_to_anchor=(0.5, -below), ncol=ncol, fontsize="small", frameon=False)
 
 
 def electrical(log: RunLog, path: Path, *, start: float | None = None, span: float | None = None,
@@ -74,7 +68,7 @@ def electrical(log: RunLog, path: Path, *, start: float | None = None, span: flo
     axes[2].set_ylabel("power (W)")
     axes[2].set_xlabel("time (s)")
     axes[0].legend(loc="upper center", bbox_to_anchor=(0.5, 1.32), ncol=3, fontsize="small", frameon=False)
-    _legend_below(axes[2], ncol=3, below=0.42)
+    legend_below(axes[2], ncol=3, below=0.42)
     fig.suptitle(f"{reproduces} (thesis): power; ours beside it" if reproduces else "Power", y=1.0)
     save_figure(fig, path)
 
@@ -100,7 +94,7 @@ def leg_trajectory(log: RunLog, path: Path, *, leg: int = 1, state_names: tuple[
         handles.append(ax.axhline(np.degrees(value), color=f"C{k}", ls="--", lw=1))
         labels.append(label)
     if handles:
-        _legend_below(ax, handles, labels, ncol=min(len(labels), 5))
+        legend_below(ax, handles, labels, ncol=min(len(labels), 5))
     ax.set_xlabel("time (s)")
     ax.set_ylabel(f"leg {leg} hip angle (deg, 0 = down)")
     what = f"leg {leg} trajectory with the controller's state"
@@ -124,7 +118,7 @@ def vertical_orbit(log: RunLog, path: Path, *, start: float = 1.0, thesis_platea
     ax.set_xlabel("vertical velocity (m/s)")
     ax.set_ylabel("body height (cm)")
     ax.set_title("Fig. 42 and 45 (thesis): vertical orbit; ours")
-    _legend_below(ax, ncol=3)
+    legend_below(ax, ncol=3)
     for handle in ax.get_legend().legend_handles[:2]:
         handle.set_markersize(8)
     save_figure(fig, path)
@@ -141,7 +135,7 @@ def horizontal_motion(log: RunLog, path: Path, *, thesis_speed: float | None = N
     ax2.plot(log.time, pose["vx_mps"], lw=0.8, label="ours")
     if thesis_speed is not None:
         ax2.axhline(thesis_speed, color="k", ls="--", lw=1, label=f"Table 6 mean {thesis_speed:g} m/s")
-        _legend_below(ax2, ncol=2, below=0.3)
+        legend_below(ax2, ncol=2, below=0.3)
     ax2.set_ylabel("forward speed (m/s)")
     ax2.set_xlabel("time (s)")
     fig.suptitle("Fig. 46 (redrawn): horizontal position and speed" if thesis_speed is not None else

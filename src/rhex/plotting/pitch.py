@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rhex.plotting import pyplot, save_figure
+from rhex.plotting import legend_below, pyplot, save_figure
 
 if TYPE_CHECKING:
     from rhex.experiments.pitch_drop import Trial
@@ -37,7 +37,7 @@ def plot_trial(trial: Trial, path: Path, *, reproduces: str | None = None) -> No
             start = trial.controller.stance_start - trial.touchdown
             ax.axvspan(start, start + trial.controller.window, fill=False, hatch="//", ec="tab:orange", lw=0,
                        label="torque window")
-    _legend_below(axes[1], ncol=3)
+    legend_below(axes[1], ncol=3, below=0.32)
     cited = f"{reproduces} (redrawn)" if reproduces else _cited(trial.method)
     fig.suptitle(f"{cited}: {_method(trial.method)}, {_legend(trial)}")
     save_figure(fig, path)
@@ -49,7 +49,7 @@ def plot_overlay(trials: Sequence[Trial], path: Path) -> None:
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5.6))
     for i, trial in enumerate(trials):
         _draw(axes, trial, f"C{i}", name=_legend(trial))
-    _legend_below(axes[1], ncol=min(len(trials), 3))
+    legend_below(axes[1], ncol=min(len(trials), 3), below=0.32)
     fig.suptitle(f"{_cited(trials[0].method)}: {_method(trials[0].method)}, every command")
     save_figure(fig, path)
 
@@ -61,10 +61,6 @@ def _method(method: str) -> str:
 def _cited(method: str) -> str:
     """The thesis figures of ``method`` (§5.4): Fig. 53-55 kinematic, Fig. 56-58 touchdown plane."""
     return f"cf. Fig. {'53-55' if method == 'kinematic' else '56-58'}"
-
-
-def _legend_below(ax, ncol: int) -> None:
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.32), ncol=ncol, fontsize="small", frameon=False)
 
 
 def _draw(axes, trial: Trial, colour: str, name: str | None = None) -> None:

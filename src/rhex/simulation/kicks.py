@@ -1,7 +1,7 @@
 """Kicks: an instantaneous change of one robot's state at a control period, for maps of the gait
 (:mod:`rhex.experiments.stability`).
 
-A kick adds to the body's coordinates (``COORDINATES`` of the model kind) and to the controller's carried
+A kick adds to the body's coordinates (:func:`coordinates` of the model kind) and to the controller's carried
 state (its ``CARRIED`` names, :class:`rhex.control.interface.Controller`) at the start of the control period
 that holds its time, before the robot computer reads its sensors; everything else (the legs, the plant, the
 sensors, the controller's phase) is left as it is. The body's coordinates:
