@@ -12,12 +12,13 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import tomli_w
 
 from rhex.cli.main import main
-from rhex.experiments.optimize import (Optimization, OptimizeSettings, baseline, optimize, search_space,
-                                       trial_settings)
+from rhex.experiments.optimize import (Optimization, OptimizeSettings, baseline, optimize, robustness_objective,
+                                       search_space, trial_settings)
 from rhex.experiments.pronk import PronkSettings
 from rhex.experiments.speed_trials import SpeedTrialSettings
 from rhex.params import load_params
@@ -105,6 +106,37 @@ def test_the_best_settings_file_is_taken_by_pronk_and_the_speed_trials(tmp_path)
         settings = settings_class.from_toml(path)
         assert settings.gait.front.touchdown_angle == math.radians(20) and settings.gains.stance_kp == 4.5
         assert dataclasses.replace(settings.gait.back) == SpeedTrialSettings().gait.back
+
+
+def test_the_robustness_objective_orders_by_the_worst_case_then_by_the_mean():
+    """Over every table of three cases of four runs each: a better worst case always scores better, and equal worst
+    cases are ordered by their mean rate."""
+    runs = 4
+    tables = [np.array(t) / runs for t in np.ndindex(runs + 1, runs + 1, runs + 1)]
+    score = {tuple(t): robustness_objective(list(t), runs) for t in tables}
+    for a in tables:
+        for b in tables:
+            key_a, key_b = (a.min(), a.mean()), (b.min(), b.mean())
+            if key_a > key_b:
+                assert score[tuple(a)] < score[tuple(b)], (a, b)
+            elif key_a == key_b:
+                assert score[tuple(a)] == score[tuple(b)]
+
+
+def test_the_trial_table_holds_every_searched_parameter(tmp_path):
+    values = {**baseline("closed-loop"), "gait.back.split": 0.4}
+    trial = {"number": 0, "state": "complete", "objective": -0.3, "params": values, "feasible": True,
+             "successes": 1, "runs": 4, "speed_mps": None, "specific_resistance": None, "worst_case_rate": 0.25,
+             "mean_case_rate": 0.5, "robustness_cases": {"tile": 0.25, "carpet": 0.75}}
+    settings = OptimizeSettings(objective="robustness", controller="closed-loop")
+    result = Optimization([trial], search_space("closed-loop"), settings, 0, "this process")
+    result.write(tmp_path)
+    import csv
+    with open(tmp_path / "optimize.csv") as f:
+        (row,) = csv.DictReader(f)
+    assert {f"param {k}" for k in values} <= set(row) and float(row["param gait.back.split"]) == 0.4
+    assert float(row["worst_case_rate"]) == 0.25 and float(row["mean_case_rate"]) == 0.5
+    assert "no seed timed" in result.report() and "carpet 0.75" in result.report()
 
 
 def test_bad_studies_are_refused(tmp_path, capsys):

@@ -100,15 +100,21 @@ class Actuators:
         # substeps done this period.
         self.bus = np.zeros((r, 5))
         self.batch_energy = np.zeros((r, len(ENERGY_TERMS)))
-        battery_current = float(self.constants[10])
-        self.bus[:, 0] = self.bus[:, 1] = float(self.constants[5] - self.constants[4] * battery_current)
-        self.bus[:, 2] = battery_current
-        self.bus[:, 3] = self.bus[:, 0] * battery_current
+        self.reset_rows(self.all)
         if self.robots is None:                      # one robot: its rows
             self.outputs, self.energy = self.batch_outputs[0], self.batch_energy[0]
         else:
             self.outputs, self.energy = self.batch_outputs, self.batch_energy
         self.duty, self.current, self.torque = (self.outputs[..., i, :] for i in range(3))
+
+    def reset_rows(self, rows: int | np.ndarray) -> None:
+        """These robots' motors at rest, their energies zero; their buses carry only the drives' quiescent and the
+        electronics' current."""
+        for state in (self.batch_outputs, self.joint_force, self.joint_bias, self.motor_state, self.batch_energy):
+            state[rows] = 0.0
+        battery_current = float(self.constants[10])
+        voltage = float(self.constants[5] - self.constants[4] * battery_current)
+        self.bus[rows] = (voltage, voltage, battery_current, voltage * battery_current, 0.0)
 
     def _value(self, column: int) -> np.ndarray | float:
         values = self.bus[:, column]

@@ -10,7 +10,9 @@ servo gains and, for the closed loop, its speed gains that declares a ``search``
   of at least ``MIN_SPEED``;
 * ``speed``: maximise the mean speed; feasible when every seed succeeds;
 * ``robustness``: maximise the worst case of the robustness table (:mod:`rhex.experiments.robustness`, its
-  sagittal uncommanded cases, ``seeds`` runs each of ``ROBUSTNESS_S`` s).
+  sagittal uncommanded cases, ``seeds`` runs each of ``ROBUSTNESS_S`` s); among equal worst cases, the higher
+  mean success rate over the cases (:func:`robustness_objective`: the worst case first, exactly, so that a
+  table whose worst case is 0 / ``seeds``, as every one is today, still shows the sampler a slope).
 
 Every objective also needs the rated hip speed (Table 9's 31.76 rad/s) above both protraction speeds, and
 the drives' continuous current (§2.3's 10 A) above every motor's RMS current over the trials. An infeasible
@@ -166,11 +168,12 @@ def evaluate(params: RobotParams, objective: str, controller: str, values: dict[
         feasible = all_good
         out["objective"] = -speed if feasible else PENALTY + missed
     else:
-        worst, cases = _worst_case(params, controller, values, seeds, seed)
+        cases = _case_rates(params, controller, values, seeds, seed)
         out["robustness_cases"] = cases
-        out["worst_case_rate"] = worst
+        out["worst_case_rate"] = min(cases.values())
+        out["mean_case_rate"] = float(np.mean(list(cases.values())))
         feasible = out["hip_speed_ok"]
-        out["objective"] = -worst
+        out["objective"] = robustness_objective(list(cases.values()), seeds)
     out["feasible"] = bool(feasible)
     out["wall_s"] = time.perf_counter() - started
     return out
@@ -186,9 +189,16 @@ def _rms_current(trials) -> float:
     return max((row["rms_current_a"] for row in trials.trials if "rms_current_a" in row), default=0.0)
 
 
-def _worst_case(params: RobotParams, controller: str, values: dict[str, float], runs: int, seed: int
-                ) -> tuple[float, dict[str, float]]:
-    """The robustness objective: each sagittal uncommanded case's success rate over ``runs`` runs, and the worst."""
+def robustness_objective(rates: list[float], runs: int) -> float:
+    """The robustness objective to minimise, from each case's success rate over ``runs`` runs: minus the worst
+    rate, less the mean rate over ``runs + 1``. The rates are multiples of 1 / runs and the mean term is below
+    1 / (runs + 1), so a better worst case always wins and the mean only orders equal worst cases."""
+    return -(min(rates) + float(np.mean(rates)) / (runs + 1))
+
+
+def _case_rates(params: RobotParams, controller: str, values: dict[str, float], runs: int, seed: int
+                ) -> dict[str, float]:
+    """Each sagittal uncommanded robustness case's success rate over ``runs`` runs."""
     from rhex.experiments import robustness as table
 
     settings = trial_settings(controller, values, runs)
@@ -198,7 +208,7 @@ def _worst_case(params: RobotParams, controller: str, values: dict[str, float], 
             continue
         rows = table.case_outcomes(params, case, controller, runs, ROBUSTNESS_S, seed, make=settings.make_controller)
         rates[case.name] = sum(o["success"] for o in rows) / runs
-    return min(rates.values()), rates
+    return rates
 
 
 class Runner:
@@ -357,8 +367,19 @@ class Optimization(Result):
     where: str
 
     stem = "optimize"
-    columns = ("number", "state", "objective", "feasible", "successes", "runs", "speed_mps", "specific_resistance",
-               "rms_current_a", "wall_s")
+    MEASURED = ("number", "state", "objective", "feasible", "successes", "runs", "speed_mps", "specific_resistance",
+                "rms_current_a", "wall_s")
+
+    @property
+    def measured(self) -> tuple[str, ...]:
+        """The report's columns: the measurements, and the robustness objective's case rates."""
+        cases = ("worst_case_rate", "mean_case_rate") if self.settings.objective == "robustness" else ()
+        return self.MEASURED + cases
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The table's (CSV's) columns: the measurements and every searched parameter (SI)."""
+        return self.measured + tuple(f"param {k.name}" for k in self.knobs)
 
     @property
     def title(self) -> str:
@@ -392,7 +413,9 @@ class Optimization(Result):
         return {"best": None if best is None else {
                     "params": best["params"], "objective": best["objective"],
                     "constraints": {k: best.get(k) for k in constraints},
-                    "speed_mps": best.get("speed_mps"), "specific_resistance": best.get("specific_resistance")},
+                    "speed_mps": best.get("speed_mps"), "specific_resistance": best.get("specific_resistance"),
+                    **({k: best.get(k) for k in ("worst_case_rate", "mean_case_rate", "robustness_cases")}
+                       if self.settings.objective == "robustness" else {})},
                 "trials": [{"number": t["number"], "state": t["state"], "objective": t["objective"],
                             "params": t["params"]} for t in self.trials],
                 "settings": {"objective": self.settings.objective, "controller": self.settings.controller,
@@ -401,18 +424,22 @@ class Optimization(Result):
                 "thesis_table6": TABLE6, "table7_reproduction": TABLE7_REPRODUCTION}
 
     def rows(self) -> list[dict]:
-        return [{**{k: t.get(k) for k in self.columns}, **{f"param {k}": v for k, v in t["params"].items()}}
+        return [{**{k: t.get(k) for k in self.measured}, **{f"param {k}": v for k, v in t["params"].items()}}
                 for t in self.trials]
 
     def report(self) -> str:
         best = self.best
-        lines = [format_table([{k: t.get(k) for k in self.columns} for t in self.trials], list(self.columns),
+        lines = [format_table([{k: t.get(k) for k in self.measured} for t in self.trials], list(self.measured),
                               title=self.title)]
         if best is None:
             lines.append("no feasible trial yet")
         else:
-            lines.append(f"best: trial {best['number']}, {best.get('speed_mps', 0):.3f} m/s, specific resistance "
-                         f"{best.get('specific_resistance', 0):.3f}, {best['successes']} / {best['runs']} seeds")
+            speed, resistance = best.get("speed_mps"), best.get("specific_resistance")
+            timed = "no seed timed" if speed is None else f"{speed:.3f} m/s, specific resistance {resistance:.3f}"
+            lines.append(f"best: trial {best['number']}, {timed}, {best['successes']} / {best['runs']} seeds")
+            if "robustness_cases" in best:
+                lines.append("  success rate per case: " + ", ".join(f"{name} {rate:.2f}" for name, rate
+                                                                    in best["robustness_cases"].items()))
             lines += [f"  {k} = {v:.6g}" for k, v in best["params"].items()]
         return "\n".join(lines)
 

@@ -4,8 +4,8 @@ root joints).
 
 * ``sagittal`` (§4.9): root joints x, z, pitch; three model legs (front, middle, rear), each standing for a
   left/right pair, so motors 1 and 4, 2 and 5, 3 and 6 drive one leg each pair.
-* ``3d``: a free joint (position, then the attitude quaternion w, x, y, z; linear then angular velocity in
-  body axes); six legs, one per motor.
+* ``3d``: a free joint (position, then the attitude quaternion w, x, y, z; the linear velocity in world axes,
+  then the angular velocity in body axes, as MuJoCo's free joint has them); six legs, one per motor.
 """
 
 from __future__ import annotations

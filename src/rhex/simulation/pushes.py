@@ -80,3 +80,24 @@ def pushes_of(texts: tuple[str, ...], name: str = "--push", *, duration: float |
         if planar and push.direction[1] != 0.0:
             raise InputError(f"{name} {text!r}: a push along y needs the 3D model; the sagittal model moves in x-z")
     return pushes
+
+
+def push_schedule(pushes: tuple[Push, ...], model: str, planar: bool, duration: float, seed: int,
+                  period: float) -> dict[int, list[tuple[np.ndarray, float]]]:
+    """A run's pushes by the control period that holds each (the run ``duration`` s long and seeded ``seed``):
+    its constant force over that period (N, world axes) and its impulse (N*s); InputError for a push along y on
+    the ``planar`` ``model``."""
+    schedule: dict[int, list[tuple[np.ndarray, float]]] = {}
+    for index, push in enumerate(pushes):
+        direction = np.asarray(push.direction)
+        if planar and direction[1] != 0.0:
+            raise InputError(f"a push along y needs the 3D model; the {model} model moves in x-z")
+        k = math.floor(push.at(duration, seed, index) / period + 1e-9)
+        schedule.setdefault(k, []).append((direction * push.impulse / period, push.impulse))
+    return schedule
+
+
+def push_work(impulse: float, speed: float, body_mass: float) -> float:
+    """The most work an impulse (N*s) can do on a body of ``body_mass`` (kg) moving at ``speed`` (m/s): on the body
+    alone, J*|v| + J^2 / (2 m) (J)."""
+    return impulse * speed + impulse ** 2 / (2 * body_mass)

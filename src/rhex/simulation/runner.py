@@ -47,7 +47,7 @@ from rhex.sensing.gyro_stream import StreamingGyro
 from rhex.sensing.onboard import BusVoltmeter, Encoders, adc_reading, quantise_encoders
 from rhex.simulation.log import BatchLog, RunLog
 from rhex.simulation.kicks import Kick, check_kick, kick_body
-from rhex.simulation.pushes import Push
+from rhex.simulation.pushes import Push, push_schedule, push_work
 
 
 @dataclass(frozen=True)
@@ -295,14 +295,11 @@ class _Fleet:
             raise ValueError("a batch's robots either all carry a gyro or none does")
         self.pushes: dict[int, list[tuple[int, np.ndarray, float]]] = {}     # period -> (robot, force N, work bound J)
         for i, (run, n) in enumerate(zip(runs, self.n_steps)):
-            for index, push in enumerate(run.pushes):
-                direction = np.asarray(push.direction)
-                if robot.kind.planar and direction[1] != 0.0:
-                    raise InputError(f"a push along y needs the 3D model; the {robot.kind.name} model moves in x-z")
-                k = math.floor(push.at(run.duration, run.seed, index) / self.period + 1e-9)   # the period holding it
+            schedule = push_schedule(run.pushes, robot.kind.name, robot.kind.planar, run.duration, run.seed,
+                                     self.period)
+            for k in sorted(schedule):
                 if k < n:
-                    # the work it can do is at most J*|v| + J^2 / (2 m_body): on the body alone, from speed v
-                    self.pushes.setdefault(k, []).append((i, direction * push.impulse / self.period, push.impulse))
+                    self.pushes.setdefault(k, []).extend((i, force, impulse) for force, impulse in schedule[k])
         self.kicks: dict[int, list[tuple[int, Kick]]] = {}     # period -> (robot, its kick)
         for i, (run, n) in enumerate(zip(runs, self.n_steps)):
             if run.kick is not None:
@@ -405,7 +402,7 @@ class _Fleet:
         for i, force, impulse in self.pushes.get(k, ()):
             xfrc[i, body, :3] += force
             speed = float(np.hypot(self.physics.qvel[i, kind.forward_dof], self.physics.qvel[i, kind.vertical_dof]))
-            pushed_work[i] += impulse * speed + impulse ** 2 / (2 * self.params.body.mass)
+            pushed_work[i] += push_work(impulse, speed, self.params.body.mass)
         return k in self.pushes
 
     def _kick(self, k: int, controller: Controller, pushed_work: np.ndarray) -> None:
@@ -492,7 +489,6 @@ class Stepper:
         self._scratch = None if ph.batch is None else mujoco.MjData(robot.model)     # a reset robot's start
         self.qpos, self.qvel = ph.qpos, ph.qvel
         self.plant = Actuators(params, self.period, robot.motor_to_joint, self.substeps, robots=robots)
-        self._rest = Actuators(params, self.period, robot.motor_to_joint, self.substeps, robots=1)
         self.encoders = Encoders(params, self.period, robots=robots)
         self.sensors = Sensors(leg_angle=self.encoders.angle, leg_speed=self.encoders.speed,
                                bus_voltage=np.zeros(robots), duty=np.zeros((robots, 6)),
@@ -544,8 +540,7 @@ class Stepper:
             mujoco.mj_getState(rob.model, start, ph.batch.state[i], mujoco.mjtState.mjSTATE_INTEGRATION)
             ph.batch.warning[i] = 0
         self.energy0[i] = start.energy[0] + start.energy[1]
-        for name in ("batch_outputs", "joint_force", "joint_bias", "motor_state", "bus", "batch_energy"):
-            getattr(self.plant, name)[i] = getattr(self._rest, name)[0]
+        self.plant.reset_rows(i)
         self.encoders.angle[i] = self.encoders.speed[i] = 0.0
         s = self.sensors
         s.duty[i] = s.bus_voltage[i] = 0.0
@@ -555,14 +550,8 @@ class Stepper:
         if self.gyro is not None:
             s.gyro[i] = 0.0
             self._gyros[i] = StreamingGyro(self.gyro, self.period, rng)
-        schedule: dict[int, list[tuple[np.ndarray, float]]] = {}
-        for index, push in enumerate(pushes):
-            direction = np.asarray(push.direction)
-            if rob.kind.planar and direction[1] != 0.0:
-                raise InputError(f"a push along y needs the 3D model; the {rob.kind.name} model moves in x-z")
-            k = math.floor(push.at(self.horizon * self.period, seed, index) / self.period + 1e-9)
-            schedule.setdefault(k, []).append((direction * push.impulse / self.period, push.impulse))
-        self._pushes[i] = schedule
+        self._pushes[i] = push_schedule(pushes, rob.kind.name, rob.kind.planar, self.horizon * self.period, seed,
+                                        self.period)
         self._pushing[i] = False
         self.pushed_work[i] = 0.0
         self.steps[i] = 0
@@ -629,7 +618,7 @@ class Stepper:
         for force, impulse in self._pushes[i].get(k, ()):
             xfrc[i, body, :3] += force
             speed = float(np.hypot(self.qvel[i, kind.forward_dof], self.qvel[i, kind.vertical_dof]))
-            self.pushed_work[i] += impulse * speed + impulse ** 2 / (2 * self.params.body.mass)
+            self.pushed_work[i] += push_work(impulse, speed, self.params.body.mass)
         self._pushing[i] = k in self._pushes[i]
 
 
