@@ -95,6 +95,13 @@ def test_ray_and_the_process_pool_run_the_same_trials(tmp_path):
     assert len({str(t["params"]) for t in pool.trials}) == 4           # four different trials
 
 
+def test_a_cmaes_study_runs_and_proposes_the_same_trials_for_the_same_seed(tmp_path):
+    studies = [optimize(PARAMS, OptimizeSettings(budget=3, seeds=1, sampler="cmaes", study=tmp_path / f"{i}.journal"),
+                        seed=5) for i in range(2)]
+    first, second = ([(t["params"], t["objective"]) for t in s.trials] for s in studies)
+    assert first == second and len({str(params) for params, _ in first}) == 3
+
+
 def test_the_best_settings_file_is_taken_by_pronk_and_the_speed_trials(tmp_path):
     values = {**baseline("table7"), "gait.front.touchdown_angle": math.radians(20), "gains.stance_kp": 4.5}
     trial = {"number": 0, "state": "complete", "objective": 1.5, "params": values, "feasible": True,
