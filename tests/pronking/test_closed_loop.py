@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rhex.cli.main import main
-from rhex.control.closed_loop import SCALE_RANGE, ClosedLoopPronk, ClosedLoopSettings
+from rhex.control.closed_loop import SCALE_RANGE, ClosedLoopPronk, ClosedLoopSettings, _turn_attitude
 from rhex.control.pronk import STATES, PronkController
 from rhex.errors import InputError
 from rhex.experiments.pronk import PronkSettings
@@ -55,10 +55,11 @@ def test_a_commanded_speed_is_held_within_five_percent_and_the_estimate_within_t
     assert SCALE_RANGE[0] < scale < SCALE_RANGE[1]
 
 
-def test_a_commanded_turn_turns_the_3d_model_left_and_the_heading_estimate_follows():
-    """20 deg/s to the left asked: the heading law steers the sweeps and the body turns left (its most, MAX_TURN,
-    gives some 2-4 deg/s); the gyro's integrated z rate follows the true heading within 15 % (the VG941-3D's
-    scale and nonlinearity errors, §3.5)."""
+def test_a_commanded_turn_turns_the_3d_model_and_the_heading_estimate_follows():
+    """20 deg/s to the left asked: the heading law steers the sweeps and, with this seed, the body turns left
+    (with others it may turn right: the sweep scaling steers erratically, README); the heading integrated from
+    the gyro's three rates follows the true heading within 15 % (the VG941-3D's scale and nonlinearity
+    errors, §3.5), where the z rate's integral alone overshoots it by a fifth."""
     sim = Simulation(FOUR_BAR, "3d", seed=0, gyro=GYRO)
     controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(yaw_rate=math.radians(20)), start_time=1.0)
     log = sim.run(controller, 7.0)
@@ -66,6 +67,21 @@ def test_a_commanded_turn_turns_the_3d_model_left_and_the_heading_estimate_follo
     turned = yaw[log.n - 1] - yaw[int(round(1.0 / log.period))]
     assert turned > math.radians(5.0)
     assert controller.heading_estimate == pytest.approx(turned, rel=0.15)
+
+
+def test_the_heading_is_the_yaw_of_the_integrated_attitude():
+    """Constant body rates about a tilted axis for 2 s at 1 kHz: the attitude is the rotation exp(w t) (SciPy's, from
+    the rotation vector) to 1e-12, and the heading its yaw, not the integral of the z rate."""
+    from scipy.spatial.transform import Rotation
+
+    rates, period, n = np.array([0.4, -0.3, 0.5]), 0.001, 2000
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    for _ in range(n):
+        yaw = _turn_attitude(q, *rates, period)
+    truth = Rotation.from_rotvec(rates * n * period)
+    assert np.allclose(q[[1, 2, 3, 0]], truth.as_quat(), atol=1e-12)
+    assert yaw == pytest.approx(truth.as_euler("ZYX")[0], abs=1e-12)
+    assert abs(yaw - rates[2] * n * period) > 0.05
 
 
 def test_a_missed_command_fails_a_robustness_run():

@@ -10,8 +10,10 @@ Estimates (per robot, compiled over the batch):
 * gyro bias: the mean reading over the standing before the gait starts (§3.3's average at rest; at
   least ``MIN_REST``);
 * pitch p (+ nose down) and pitch rate q: the bias-free y rate, integrated from the level stand
-  (to second order the quaternion's pitch, :mod:`rhex.control.pitch_pronk`); yaw rate, the z rate,
-  and heading, its integral;
+  (to second order the quaternion's pitch, :mod:`rhex.control.pitch_pronk`); yaw rate, the z rate;
+  heading: the yaw of the attitude quaternion integrated from the three bias-free rates (§3.6's
+  method, each period's rotation exact), since the body's z rate is not the heading's rate once the
+  body rolls and pitches (on the 3D model its integral overshoots a turn by a fifth);
 * forward speed, from the stance kinematics of the front group (ch. 6's "virtual sensor"): its
   legs are at rest length at touchdown and at liftoff, so the hip moved
   L (sin(theta_lo + p_lo) - sin(theta_td + p_td)) over the stance (L: Table 9's leg length, theta
@@ -35,6 +37,10 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
   (rad/s, + to the left) until it has turned ``turn_angle`` (None: without end); the turn (the pronk's
   left/right sweep scale, :meth:`rhex.control.pronk.PronkController.set_turn`: + pushes harder on the
   left and yaws right) is ``-heading_gain`` times the heading error, within ``MAX_TURN``.
+
+Trim: the back group lands ``back_touchdown_offset`` (-1 deg) steeper than the gait says, 14 deg for Table 7's
+15. Chosen by measurement about Table 7 (the README's closed-loop section): with it the apex pitch scatters
+less and linoleum, pushes and slopes stub less; 13 deg does as well, at 17 deg every run stubs.
 
 Safety, each period:
 
@@ -82,6 +88,9 @@ class ClosedLoopSettings(Settings):
                               low_open=False, search=(0.0, 0.15))
     speed_filter: float = setting(0.3, "1", "weight of the newest stance in the speed estimate", high=1.0,
                                   search=(0.1, 1.0))
+    back_touchdown_offset: float = setting(math.radians(-1.0), "rad", "added to the back group's touchdown angle "
+                                           "(theta_td; Table 7's 15 deg): the back legs land steeper (module "
+                                           "docstring)", edge="deg", low=-math.radians(10), high=math.radians(10))
     heading_gain: float = setting(1.0, "1/rad", "turn per radian of heading error (chosen: 11 deg of error asks "
                                   "the largest turn, MAX_TURN)", low=0.0, low_open=False)
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
@@ -94,8 +103,8 @@ class ClosedLoopSettings(Settings):
 
 
 # Per robot, the closed loop's own arrays (robot axis first), after the pronk's.
-LOOP_ARRAYS = ("command", "loop_gains", "base_speed", "bias", "rest", "estimate", "loop_state", "liftoff",
-               "front_touchdown", "pending")
+LOOP_ARRAYS = ("command", "loop_gains", "base_speed", "bias", "rest", "estimate", "attitude", "loop_state",
+               "liftoff", "front_touchdown", "pending")
 
 
 class ClosedLoopPronk(PronkController):
@@ -121,6 +130,8 @@ class ClosedLoopPronk(PronkController):
             raise InputError(f"the closed-loop pronk must start at least {MIN_REST:g} s after the run (its gyro "
                              f"bias is averaged over the standing before, §3.3); got start_time = {start_time:g} s")
         settings.validate(prefix="closed_loop.")
+        back = back.with_changes({"touchdown_angle": back.touchdown_angle + settings.back_touchdown_offset})
+        back.validate(prefix="back.")
         self.settings, self.front, self.back = settings, front, back
         super().__init__(params, front, back, start_time=start_time, **kwargs)
 
@@ -136,6 +147,7 @@ class ClosedLoopPronk(PronkController):
             "rest": np.zeros((1, 4)),                # gyro sum (3) and samples, standing
             # pitch rad, pitch rate rad/s, yaw rate rad/s, speed m/s (NaN: none yet), heading rad, front flight s
             "estimate": np.array([[0.0, 0.0, 0.0, np.nan, 0.0, np.nan]]),
+            "attitude": np.array([[1.0, 0.0, 0.0, 0.0]]),  # the gyro's attitude quaternion (w, x, y, z), from level
             "loop_state": np.zeros((1, 2)),          # the speed law's integral, the commanded heading rad
             "liftoff": np.full((1, 2), np.nan),      # per group: its last liftoff, s
             "front_touchdown": np.full((1, 2), np.nan),  # the front group's last touchdown: s, world leg angle rad
@@ -175,7 +187,7 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
                    high_current, samples, period, back_emf, next_state, clocks, lifts, group_legs, side_sign,
                    scale_low, scale_high, max_turn, state, t0, gait, gains, start, stop, sweep_scale, target,
                    target_speed, kp, kd, leg_state, detector, timer, count, fired, first, current, out, command,
-                   loop_gains, base_speed, bias, rest, estimate, loop_state, liftoff, front_touchdown,
+                   loop_gains, base_speed, bias, rest, estimate, attitude, loop_state, liftoff, front_touchdown,
                    pending):  # pragma: no cover - compiled
     """One period of every robot's closed-loop pronk: the estimates, touchdown sensing, the flight timeout,
     the machines, each group's feedback at its liftoff, the servo (into ``out``)."""
@@ -192,7 +204,8 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
         estimate[r, 1] = gyro[r, 1] - bias[r, 1]
         estimate[r, 0] += estimate[r, 1] * period
         estimate[r, 2] = gyro[r, 2] - bias[r, 2]
-        estimate[r, 4] += estimate[r, 2] * period
+        yaw = _turn_attitude(attitude[r], gyro[r, 0] - bias[r, 0], estimate[r, 1], estimate[r, 2], period)
+        estimate[r, 4] += (yaw - estimate[r, 4] + math.pi) % (2.0 * math.pi) - math.pi     # unwrapped
         if abs(loop_state[r, 1]) < command[r, 2]:            # the commanded heading turns until the turn angle
             loop_state[r, 1] += command[r, 1] * period
     _sense(robots, time, duty, bus, speed, estimator, blanking_time, low_current, settle_time, high_current, samples,
@@ -226,6 +239,25 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
             _take(r, g, pending[r, 0], pending[r, 1], gait, base_speed, sweep_scale, group_legs[g], side_sign)
     servo_duty(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, out)
     return code
+
+
+@njit(cache=True, nogil=True)
+def _turn_attitude(q, wx, wy, wz, period):  # pragma: no cover - compiled
+    """The attitude quaternion ``q`` (w, x, y, z; in place) turned by body rates (rad/s) held over ``period``,
+    exactly: q times the rotation's quaternion; returns its yaw, rad."""
+    angle = math.sqrt(wx * wx + wy * wy + wz * wz) * period
+    c = math.cos(0.5 * angle)
+    k = 0.5 * period if angle < 1e-9 else math.sin(0.5 * angle) * period / angle     # sin(a/2) / |w|
+    dw, dx, dy, dz = c, k * wx, k * wy, k * wz
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    q[0] = w * dw - x * dx - y * dy - z * dz
+    q[1] = w * dx + x * dw + y * dz - z * dy
+    q[2] = w * dy - x * dz + y * dw + z * dx
+    q[3] = w * dz + x * dy - y * dx + z * dw
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    for i in range(4):
+        q[i] /= norm
+    return math.atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
 
 
 @njit(cache=True, nogil=True)

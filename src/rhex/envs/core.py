@@ -24,7 +24,7 @@ from numba import njit
 from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
 from rhex.control.pronk import FLIGHT, STANCE_1, STANCE_2, PronkController
 from rhex.control.touchdown import ARMED, BLANKED, TouchdownDetector, advance_detectors
-from rhex.envs.settings import EnvSettings, gait_values, residual_limits
+from rhex.envs.settings import EnvSettings, residual_limits
 from rhex.errors import InputError
 from rhex.estimation.motor_current import MotorCurrentEstimator
 from rhex.model import build_model
@@ -64,11 +64,12 @@ class Robots:
         self.period = st.period
         self.pushes = pushes_of(settings.pushes, "pushes", planar=self.robot.kind.planar)
         self.estimator = MotorCurrentEstimator(params)
-        self.base = np.array(gait_values(settings.gait))
         self.limit = np.array(residual_limits(settings.residual))
         if self.gait_mode:
             self.pronk = PronkController.stack([self._pronk() for _ in range(n)])
             self._fresh = self._pronk().rows                   # a reset robot's controller rows
+            # the residual's base: the gait the pronk runs (the settings' Table 7; the closed loop's back lands steeper)
+            self.base = self._fresh["gait"][0].reshape(-1).copy()
             self.state = self.pronk.rows["state"]
             self.duty = self.pronk.rows["duty"]
             self.fired = self.pronk.rows["fired"]
