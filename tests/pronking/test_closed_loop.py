@@ -55,18 +55,19 @@ def test_a_commanded_speed_is_held_within_five_percent_and_the_estimate_within_t
     assert SCALE_RANGE[0] < scale < SCALE_RANGE[1]
 
 
-def test_a_commanded_turn_turns_the_3d_model_and_the_heading_estimate_follows():
-    """20 deg/s to the left asked: the heading law steers the sweeps and, with this seed, the body turns left
-    (with others it may turn right: the sweep scaling steers erratically, README); the heading integrated from
+def test_a_commanded_yaw_rate_is_held_within_twenty_percent_and_the_heading_estimate_follows():
+    """2 deg/s to the left on the 3D model (within what the steer can do: its largest offset, 1 deg, yaws about
+    2.6 deg/s): the mean yaw rate from 5 s on is within the issue's 20 % of it, and the heading integrated from
     the gyro's three rates follows the true heading within 15 % (the VG941-3D's scale and nonlinearity
-    errors, §3.5), where the z rate's integral alone overshoots it by a fifth."""
+    errors, §3.5)."""
     sim = Simulation(FOUR_BAR, "3d", seed=0, gyro=GYRO)
-    controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(yaw_rate=math.radians(20)), start_time=1.0)
-    log = sim.run(controller, 7.0)
+    controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(yaw_rate=math.radians(2.0)), start_time=1.0)
+    log = sim.run(controller, 31.0)
     yaw = np.unwrap(log.body_pose()["yaw_rad"])
-    turned = yaw[log.n - 1] - yaw[int(round(1.0 / log.period))]
-    assert turned > math.radians(5.0)
-    assert controller.heading_estimate == pytest.approx(turned, rel=0.15)
+    k1, k5, n = int(round(1.0 / log.period)), int(round(5.0 / log.period)), log.n
+    rate = (yaw[n - 1] - yaw[k5]) / ((n - 1 - k5) * log.period)
+    assert rate == pytest.approx(math.radians(2.0), rel=0.20)
+    assert controller.heading_estimate == pytest.approx(yaw[n - 1] - yaw[k1], rel=0.15)
 
 
 def test_the_heading_is_the_yaw_of_the_integrated_attitude():

@@ -13,7 +13,7 @@ Estimates (per robot, compiled over the batch):
   (to second order the quaternion's pitch, :mod:`rhex.control.pitch_pronk`); yaw rate, the z rate;
   heading: the yaw of the attitude quaternion integrated from the three bias-free rates (§3.6's
   method, each period's rotation exact), since the body's z rate is not the heading's rate once the
-  body rolls and pitches (on the 3D model its integral overshoots a turn by a fifth);
+  body rolls and pitches (on the 3D model its integral misses a 6 s turn by a tenth or more);
 * forward speed, from the stance kinematics of the front group (ch. 6's "virtual sensor"): its
   legs are at rest length at touchdown and at liftoff, so the hip moved
   L (sin(theta_lo + p_lo) - sin(theta_td + p_td)) over the stance (L: Table 9's leg length, theta
@@ -34,9 +34,14 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
   retraction and toes stub (both measured about Table 7); so the speeds it can hold are about
   0.85-0.95 m/s;
 * heading (3D), only when a yaw rate is commanded: the commanded heading advances at ``yaw_rate``
-  (rad/s, + to the left) until it has turned ``turn_angle`` (None: without end); the turn (the pronk's
-  left/right sweep scale, :meth:`rhex.control.pronk.PronkController.set_turn`: + pushes harder on the
-  left and yaws right) is ``-heading_gain`` times the heading error, within ``MAX_TURN``.
+  (rad/s, + to the left) until it has turned ``turn_angle`` (None: without end); the steer, by where
+  the legs land, offsets every set-point of the left legs by ``heading_gain`` times the heading error
+  (within ``MAX_STEER``) and of the right legs by as much the other way, in every phase. +1 deg (left
+  toes 1 deg further back, right ones further ahead) yaws the 3D model left by 1.9-2.9 deg/s, -1 deg
+  right by 2.0-3.5 deg/s, over 4 seeds with no stub, about G = 2.6 deg/s per deg; 2 deg yaws 1.6-4.6
+  deg/s and stubs (measured on the open loop; the pronk's own sweep scaling, ``set_turn``, yawed -4 to
+  +4.5 deg/s either way at +-0.4). ``heading_gain`` = 0.8 rad per rad is half the deadbeat gain
+  1 / (G T) at the 0.25 s stride T.
 
 Trim: the back group lands ``back_touchdown_offset`` (-1 deg) steeper than the gait says, 14 deg for Table 7's
 15. Chosen by measurement about Table 7 (the README's closed-loop section): with it the apex pitch scatters
@@ -68,7 +73,7 @@ from rhex.settings import Namer, Settings, setting
 
 SCALE_RANGE = (0.85, 1.15)        # of Table 7's theta_dot_1: where the gait still hops and clears (module docstring)
 SPEED_CALIBRATION = 1.48          # true stride speed / the stance kinematics' raw estimate (measured about Table 7)
-MAX_TURN = 0.2                    # of the pronk's steering range (0.5): larger turns stub the toes (measured)
+MAX_STEER = math.radians(1.0)     # rad: the steer's largest left/right set-point offset; 2 deg stubs (docstring)
 MIN_REST = 0.1                    # s: the shortest standing for the gyro bias (chosen: 100 readings; §3.3 takes 1 s)
 
 
@@ -91,8 +96,8 @@ class ClosedLoopSettings(Settings):
     back_touchdown_offset: float = setting(math.radians(-1.0), "rad", "added to the back group's touchdown angle "
                                            "(theta_td; Table 7's 15 deg): the back legs land steeper (module "
                                            "docstring)", edge="deg", low=-math.radians(10), high=math.radians(10))
-    heading_gain: float = setting(1.0, "1/rad", "turn per radian of heading error (chosen: 11 deg of error asks "
-                                  "the largest turn, MAX_TURN)", low=0.0, low_open=False)
+    heading_gain: float = setting(0.8, "1", "the steer's set-point offset per radian of heading error (module "
+                                  "docstring: half the deadbeat gain)", low=0.0, low_open=False)
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
                                     "flight, ~150 ms on tile)", high=2.0)
 
@@ -104,7 +109,7 @@ class ClosedLoopSettings(Settings):
 
 # Per robot, the closed loop's own arrays (robot axis first), after the pronk's.
 LOOP_ARRAYS = ("command", "loop_gains", "base_speed", "bias", "rest", "estimate", "attitude", "loop_state",
-               "liftoff", "front_touchdown", "pending")
+               "liftoff", "front_touchdown", "pending", "steer")
 
 
 class ClosedLoopPronk(PronkController):
@@ -151,7 +156,8 @@ class ClosedLoopPronk(PronkController):
             "loop_state": np.zeros((1, 2)),          # the speed law's integral, the commanded heading rad
             "liftoff": np.full((1, 2), np.nan),      # per group: its last liftoff, s
             "front_touchdown": np.full((1, 2), np.nan),  # the front group's last touchdown: s, world leg angle rad
-            "pending": np.array([[1.0, 0.0]]),       # for the back group's next liftoff: theta_dot_1 scale, turn
+            "pending": np.array([[1.0, 0.0]]),       # for the back group's next liftoff: theta_dot_1 scale, steer rad
+            "steer": np.zeros((1, 6)),               # per leg: its set-point offset, rad (+ on the left: yaws left)
         }
 
     def _estimate(self, column: int) -> float | np.ndarray:
@@ -176,7 +182,7 @@ class ClosedLoopPronk(PronkController):
         one, angle, speed, duty, bus = batch_readings(sensors)
         gyro = sensors.gyro[None] if one else sensors.gyro
         out = _closed_period(self.driving, sensors.time, duty, bus, angle, speed, gyro, *self._constants,
-                             SIDE_SIGN, SCALE_RANGE[0], SCALE_RANGE[1], MAX_TURN, *self._arrays)
+                             SIDE_SIGN, SCALE_RANGE[0], SCALE_RANGE[1], MAX_STEER, *self._arrays)
         if out >= 0:
             self._no_transition(out)
         return self.rows["duty"][0] if one else self.rows["duty"]
@@ -185,10 +191,10 @@ class ClosedLoopPronk(PronkController):
 @njit(cache=True, nogil=True)
 def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blanking_time, low_current, settle_time,
                    high_current, samples, period, back_emf, next_state, clocks, lifts, group_legs, side_sign,
-                   scale_low, scale_high, max_turn, state, t0, gait, gains, start, stop, sweep_scale, target,
+                   scale_low, scale_high, max_steer, state, t0, gait, gains, start, stop, sweep_scale, target,
                    target_speed, kp, kd, leg_state, detector, timer, count, fired, first, current, out, command,
                    loop_gains, base_speed, bias, rest, estimate, attitude, loop_state, liftoff, front_touchdown,
-                   pending):  # pragma: no cover - compiled
+                   pending, steer):  # pragma: no cover - compiled
     """One period of every robot's closed-loop pronk: the estimates, touchdown sensing, the flight timeout,
     the machines, each group's feedback at its liftoff, the servo (into ``out``)."""
     for r in robots:                                         # gyro: bias at rest, then pitch and rates
@@ -232,11 +238,13 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
                 continue
             liftoff[r, g] = time
             if g == 0:
-                scale, turn = _stride_feedback(r, time, _world_angle(angle, r, group_legs[0], estimate), command,
+                scale, offset = _stride_feedback(r, time, _world_angle(angle, r, group_legs[0], estimate), command,
                                                loop_gains, estimate, loop_state, front_touchdown, scale_low,
-                                               scale_high, max_turn)
-                pending[r, 0], pending[r, 1] = scale, turn
-            _take(r, g, pending[r, 0], pending[r, 1], gait, base_speed, sweep_scale, group_legs[g], side_sign)
+                                               scale_high, max_steer)
+                pending[r, 0], pending[r, 1] = scale, offset
+            _take(r, g, pending[r, 0], pending[r, 1], gait, base_speed, steer, group_legs[g], side_sign)
+        for i in range(steer.shape[1]):                      # the steer: every phase's set-point offset
+            target[r, i] += steer[r, i]
     servo_duty(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, out)
     return code
 
@@ -273,9 +281,9 @@ def _world_angle(angle, r, legs, estimate):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True)
 def _stride_feedback(r, time, world, command, loop_gains, estimate, loop_state, front_touchdown, scale_low,
-                     scale_high, max_turn):  # pragma: no cover - compiled
+                     scale_high, max_steer):  # pragma: no cover - compiled
     """At the front group's liftoff: the stance's speed into the estimate, then the speed law's scale of
-    theta_dot_1 and the heading law's turn (module docstring)."""
+    theta_dot_1 and the heading law's steer, rad (module docstring)."""
     kp_v, ki_v, weight, kp_y, length, calibration = (loop_gains[r, 0], loop_gains[r, 1], loop_gains[r, 2],
                                                      loop_gains[r, 3], loop_gains[r, 5], loop_gains[r, 6])
     stance = time - front_touchdown[r, 0]
@@ -287,16 +295,16 @@ def _stride_feedback(r, time, world, command, loop_gains, estimate, loop_state, 
     error = command[r, 0] - estimate[r, 3]
     loop_state[r, 0] = min(max(loop_state[r, 0] + ki_v * error, scale_low - 1.0), scale_high - 1.0)   # no wind-up
     scale = min(max(1.0 + kp_v * error + loop_state[r, 0], scale_low), scale_high)
-    turn = 0.0
+    offset = 0.0
     if command[r, 1] != 0.0:                                 # steer only when a turn is commanded
-        turn = min(max(-kp_y * (loop_state[r, 1] - estimate[r, 4]), -max_turn), max_turn)
-    return scale, turn
+        offset = min(max(kp_y * (loop_state[r, 1] - estimate[r, 4]), -max_steer), max_steer)
+    return scale, offset
 
 
 @njit(cache=True, nogil=True)
-def _take(r, g, scale, turn, gait, base_speed, sweep_scale, legs, side_sign):  # pragma: no cover - compiled
-    """Group ``g`` takes the stride's theta_dot_1 scale and turn, at its liftoff."""
+def _take(r, g, scale, offset, gait, base_speed, steer, legs, side_sign):  # pragma: no cover - compiled
+    """Group ``g`` takes the stride's theta_dot_1 scale and steer, at its liftoff."""
     gait[r, g, 1] = base_speed[r, g] * scale
     for i in range(legs.size):
         if legs[i]:
-            sweep_scale[r, i] = 1.0 + turn * side_sign[i]
+            steer[r, i] = offset * side_sign[i]
