@@ -36,7 +36,7 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
 * heading (3D), only when a yaw rate is commanded: the commanded heading advances at ``yaw_rate``
   (rad/s, + to the left) until it has turned ``turn_angle`` (None: without end); the steer, by where
   the legs land, offsets every set-point of the left legs by ``heading_gain`` times the heading error
-  (within ``MAX_STEER``) and of the right legs by as much the other way, in every phase. +1 deg (left
+  (within ``MAX_STEER``) and of the right legs by as much the other way, in every pronking phase. +1 deg (left
   toes 1 deg further back, right ones further ahead) yaws the 3D model left by 1.9-2.9 deg/s, -1 deg
   right by 2.0-3.5 deg/s, over 4 seeds with no stub, about G = 2.6 deg/s per deg; 2 deg yaws 1.6-4.6
   deg/s and stubs (measured on the open loop; the pronk's own sweep scaling, ``set_turn``, yawed -4 to
@@ -243,8 +243,9 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
                                                scale_high, max_steer)
                 pending[r, 0], pending[r, 1] = scale, offset
             _take(r, g, pending[r, 0], pending[r, 1], gait, base_speed, steer, group_legs[g], side_sign)
-        for i in range(steer.shape[1]):                      # the steer: every phase's set-point offset
-            target[r, i] += steer[r, i]
+        for i in range(steer.shape[1]):                      # the steer: every pronking phase's set-point offset
+            if leg_state[r, i] == STANCE_1 or leg_state[r, i] == STANCE_2 or leg_state[r, i] == FLIGHT:
+                target[r, i] += steer[r, i]
     servo_duty(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, out)
     return code
 
