@@ -71,18 +71,21 @@ def test_a_commanded_yaw_rate_is_held_within_twenty_percent_and_the_heading_esti
 
 
 def test_the_heading_is_the_yaw_of_the_integrated_attitude():
-    """Constant body rates about a tilted axis for 2 s at 1 kHz: the attitude is the rotation exp(w t) (SciPy's, from
-    the rotation vector) to 1e-12, and the heading its yaw, not the integral of the z rate."""
+    """Body rates that change in direction for 3 s at 1 kHz: the attitude is the product of each period's rotation
+    taken in body axes (SciPy's, from the rotation vector, multiplied on the right) to 1e-12, and the heading its
+    yaw, not the integral of the z rate (a world-axes product, on the left, misses the yaw by some 0.1 rad)."""
     from scipy.spatial.transform import Rotation
 
-    rates, period, n = np.array([0.4, -0.3, 0.5]), 0.001, 2000
-    q = np.array([1.0, 0.0, 0.0, 0.0])
-    for _ in range(n):
+    period, q, truth, z_integral = 0.001, np.array([1.0, 0.0, 0.0, 0.0]), Rotation.identity(), 0.0
+    for k in range(3000):
+        rates = np.array([2.0 * math.sin(0.003 * k), 1.5 * math.cos(0.002 * k), 0.8])
         yaw = _turn_attitude(q, *rates, period)
-    truth = Rotation.from_rotvec(rates * n * period)
-    assert np.allclose(q[[1, 2, 3, 0]], truth.as_quat(), atol=1e-12)
+        truth = truth * Rotation.from_rotvec(rates * period)
+        z_integral += rates[2] * period
+    xyzw = truth.as_quat()                                   # q and -q are one attitude
+    assert min(np.abs(q[[1, 2, 3, 0]] - xyzw).max(), np.abs(q[[1, 2, 3, 0]] + xyzw).max()) < 1e-12
     assert yaw == pytest.approx(truth.as_euler("ZYX")[0], abs=1e-12)
-    assert abs(yaw - rates[2] * n * period) > 0.05
+    assert abs(yaw - z_integral) > 0.05
 
 
 def test_a_missed_command_fails_a_robustness_run():

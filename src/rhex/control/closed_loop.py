@@ -11,9 +11,10 @@ Estimates (per robot, compiled over the batch):
   least ``MIN_REST``);
 * pitch p (+ nose down) and pitch rate q: the bias-free y rate, integrated from the level stand
   (to second order the quaternion's pitch, :mod:`rhex.control.pitch_pronk`); yaw rate, the z rate;
-  heading: the yaw of the attitude quaternion integrated from the three bias-free rates (§3.6's
-  method, each period's rotation exact), since the body's z rate is not the heading's rate once the
-  body rolls and pitches (on the 3D model its integral misses a 6 s turn by a tenth or more);
+  heading (under a commanded yaw rate): the yaw of the attitude quaternion integrated from the three
+  bias-free rates (§3.6's method, each period's rotation exact), since the body's z rate is not the
+  heading's rate once the body rolls and pitches (on the 3D model its integral misses a 6 s turn by a
+  tenth or more);
 * forward speed, from the stance kinematics of the front group (ch. 6's "virtual sensor"): its
   legs are at rest length at touchdown and at liftoff, so the hip moved
   L (sin(theta_lo + p_lo) - sin(theta_td + p_td)) over the stance (L: Table 9's leg length, theta
@@ -85,7 +86,7 @@ class ClosedLoopSettings(Settings):
     yaw_rate: float = setting(0.0, "rad/s", "commanded yaw rate, + to the left (3D model)", edge="deg/s",
                               low=-math.radians(90), low_open=False, high=math.radians(90))
     turn_angle: float | None = setting(None, "rad", "turn by this much at the commanded yaw rate, then go straight "
-                                       "(the heading integrated from the gyro's z rate)", edge="deg", optional=True,
+                                       "(the heading: the yaw of the gyro's integrated attitude)", edge="deg", optional=True,
                                        low=-math.pi, high=math.pi)
     speed_kp: float = setting(0.2, "s/m", "speed gain on theta_dot_1's scale (module docstring)", low=0.0,
                               low_open=False, search=(0.0, 0.5))
@@ -120,7 +121,8 @@ class ClosedLoopPronk(PronkController):
     ROW_ARRAYS = PronkController.ROW_ARRAYS + LOOP_ARRAYS
     # carried from stride to stride: the filtered speed estimate m/s, the speed law's integral, the gyro's pitch
     # estimate rad, each group's theta_dot_1 rad/s as it took it at its liftoff, and the scale for the back
-    # group's next liftoff
+    # group's next liftoff. The heading law's state (attitude, commanded heading, steer) is not among them: it
+    # acts only under a commanded yaw rate, so this is the straight gait's stride map.
     CARRIED_AT = {"speed_estimate": ("estimate", (3,)), "speed_integral": ("loop_state", (0,)),
                   "pitch_estimate": ("estimate", (0,)), "front_speed_1": ("gait", (0, 1)),
                   "back_speed_1": ("gait", (1, 1)), "pending_scale": ("pending", (0,))}
@@ -135,9 +137,12 @@ class ClosedLoopPronk(PronkController):
             raise InputError(f"the closed-loop pronk must start at least {MIN_REST:g} s after the run (its gyro "
                              f"bias is averaged over the standing before, §3.3); got start_time = {start_time:g} s")
         settings.validate(prefix="closed_loop.")
-        back = back.with_changes({"touchdown_angle": back.touchdown_angle + settings.back_touchdown_offset})
-        back.validate(prefix="back.")
-        self.settings, self.front, self.back = settings, front, back
+        try:
+            back = back.with_changes({"touchdown_angle": back.touchdown_angle + settings.back_touchdown_offset})
+        except InputError as error:
+            raise InputError(f"{error} (the gait's {math.degrees(back.touchdown_angle):g} deg plus the closed loop's "
+                             f"back_touchdown_offset, {math.degrees(settings.back_touchdown_offset):g} deg)") from None
+        self.settings, self.front, self.back = settings, front, back      # back: as the robot runs it, trimmed
         super().__init__(params, front, back, start_time=start_time, **kwargs)
 
     def _own_rows(self, params: RobotParams) -> dict[str, np.ndarray]:
@@ -167,7 +172,8 @@ class ClosedLoopPronk(PronkController):
     speed_estimate = property(lambda self: self._estimate(3), doc="the forward speed estimate, m/s")
     pitch_estimate = property(lambda self: self._estimate(0), doc="the pitch estimate, rad (+ nose down)")
     pitch_rate_estimate = property(lambda self: self._estimate(1), doc="the pitch rate estimate, rad/s")
-    heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left)")
+    heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left; "
+                                "kept only under a commanded yaw rate, else 0)")
     flight_time_estimate = property(lambda self: self._estimate(5), doc="the front group's last flight, s")
 
     def stacks_with(self, first: PronkController) -> bool:
@@ -210,8 +216,9 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
         estimate[r, 1] = gyro[r, 1] - bias[r, 1]
         estimate[r, 0] += estimate[r, 1] * period
         estimate[r, 2] = gyro[r, 2] - bias[r, 2]
-        yaw = _turn_attitude(attitude[r], gyro[r, 0] - bias[r, 0], estimate[r, 1], estimate[r, 2], period)
-        estimate[r, 4] += (yaw - estimate[r, 4] + math.pi) % (2.0 * math.pi) - math.pi     # unwrapped
+        if command[r, 1] != 0.0:                             # the heading, for the heading law only
+            yaw = _turn_attitude(attitude[r], gyro[r, 0] - bias[r, 0], estimate[r, 1], estimate[r, 2], period)
+            estimate[r, 4] += (yaw - estimate[r, 4] + math.pi) % (2.0 * math.pi) - math.pi     # unwrapped
         if abs(loop_state[r, 1]) < command[r, 2]:            # the commanded heading turns until the turn angle
             loop_state[r, 1] += command[r, 1] * period
     _sense(robots, time, duty, bus, speed, estimator, blanking_time, low_current, settle_time, high_current, samples,
@@ -243,7 +250,7 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
                                                scale_high, max_steer)
                 pending[r, 0], pending[r, 1] = scale, offset
             _take(r, g, pending[r, 0], pending[r, 1], gait, base_speed, steer, group_legs[g], side_sign)
-        for i in range(steer.shape[1]):                      # the steer: every pronking phase's set-point offset
+        for i in range(steer.shape[1] if command[r, 1] != 0.0 else 0):     # the steer, in every pronking phase
             if leg_state[r, i] == STANCE_1 or leg_state[r, i] == STANCE_2 or leg_state[r, i] == FLIGHT:
                 target[r, i] += steer[r, i]
     servo_duty(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, out)

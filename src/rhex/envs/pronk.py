@@ -57,7 +57,8 @@ class PronkEnv(gym.Env):
     detectors and state machine (``rhex.control.pronk``) run at 1 kHz underneath. With
     ``controller="closed-loop"`` the closed loop of ``rhex.control.closed_loop`` runs there instead, commanded
     ``target_speed``: the residual then acts on its set-points, theta_dot_1's on the base value its speed law
-    scales (each group's theta_dot_1 is that times the scale the group took at its liftoff).
+    scales (each group's theta_dot_1 is that times the scale the group took at its liftoff), and the back group's
+    theta_td on 14 deg (its ``back_touchdown_offset`` under the 15 deg above).
 
     ``action_mode="duty"``: six PWM duties in [-1, 1] (``Box(-1, 1, (6,), float32)``, motors 1-6 as legs 1-6),
     each held for ``1 / control_rate`` s (default 100 Hz: ten 1 kHz periods) through the same drives and motors.

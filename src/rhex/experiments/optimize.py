@@ -191,8 +191,8 @@ def _rms_current(trials) -> float:
 
 def robustness_objective(rates: list[float], runs: int) -> float:
     """The robustness objective to minimise, from each case's success rate over ``runs`` runs: minus the worst
-    rate, less the mean rate over ``runs + 1``. The rates are multiples of 1 / runs and the mean term is below
-    1 / (runs + 1), so a better worst case always wins and the mean only orders equal worst cases."""
+    rate, less the mean rate over ``runs + 1``. The rates are multiples of 1 / runs and the mean term is at most
+    1 / (runs + 1), below 1 / runs, so a better worst case always wins and the mean only orders equal worst cases."""
     return -(min(rates) + float(np.mean(rates)) / (runs + 1))
 
 
