@@ -17,10 +17,10 @@ import pytest
 import tomli_w
 
 from rhex.cli.main import main
-from rhex.experiments.optimize import (Optimization, OptimizeSettings, baseline, optimize, robustness_objective,
-                                       search_space, trial_settings)
+from rhex.experiments.optimize import (HELD_OUT, Optimization, OptimizeSettings, baseline, evaluate, optimize,
+                                       robustness_objective, search_space, trial_settings)
 from rhex.experiments.pronk import PronkSettings
-from rhex.experiments.speed_trials import SpeedTrialSettings
+from rhex.experiments.speed_trials import SpeedTrialSettings, speed_trials
 from rhex.params import load_params
 
 PARAMS = load_params(legs="four-bar")
@@ -155,3 +155,47 @@ def test_bad_studies_are_refused(tmp_path, capsys):
     optimize(PARAMS, OptimizeSettings(budget=1, seeds=1, study=study), seed=0)
     assert main(["optimize", "--budget", "2", "--seeds", "2", "--study", str(study), "--out", str(tmp_path / "o")]) == 2
     assert "seeds = 1, not 2" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_a_search_about_a_settings_file_starts_there_and_keeps_to_its_span(tmp_path, capsys):
+    centre = {**baseline("table7"), "gait.front.touchdown_angle": math.radians(17.0), "gains.stance_kp": 5.0}
+    around = tmp_path / "around.toml"
+    trial = {"number": 0, "state": "complete", "objective": 1.5, "params": centre, "feasible": True}
+    around.write_text(tomli_w.dumps(Optimization([trial], search_space("table7"), OptimizeSettings(), 0,
+                                                 "this process").best_settings()))
+    settings = OptimizeSettings(budget=3, seeds=1, sampler="cmaes", study=tmp_path / "local.journal", around=around,
+                                span=0.1)
+    result = optimize(PARAMS, settings, seed=2)
+    assert result.trials[0]["params"] == centre                           # the file's values are the first trial
+    declared = {k.name: k for k in search_space("table7")}
+    for t in result.trials[1:]:
+        for name, value in t["params"].items():
+            width = declared[name].high - declared[name].low
+            assert abs(value - centre[name]) <= 0.05 * width + 1e-12, name
+    assert main(["optimize", "--budget", "4", "--seeds", "1", "--sampler", "cmaes", "--study", str(settings.study),
+                 "--around", str(around), "--span", "0.2", "--out", str(tmp_path / "o")]) == 2
+    assert "other ranges" in capsys.readouterr().err and not (tmp_path / "o").exists()
+    far = tmp_path / "far.toml"
+    far.write_text('controller = "table7"\n[gait.front]\ntouchdown_angle = 0.6\n')      # 34 deg: beyond 28
+    assert main(["optimize", "--budget", "1", "--around", str(far), "--study", str(tmp_path / "f.journal")]) == 2
+    assert "outside its searched range" in capsys.readouterr().err
+    assert main(["optimize", "--budget", "1", "--around", str(around), "--controller", "closed-loop",
+                 "--study", str(tmp_path / "c.journal")]) == 2
+    assert "table7 pronk" in capsys.readouterr().err
+
+
+def test_a_trial_is_judged_on_runs_that_the_speed_trials_default_seed_does_not_repeat():
+    """A study's best is verified by `rhex speed-trials --settings best.toml` (seed 0): on other runs than its own."""
+    values = baseline("table7")
+    trial = evaluate(PARAMS, "speed", "table7", values, 2, 0)
+    settings = trial_settings("table7", values, 2)
+    own, verifying = (speed_trials(PARAMS, settings, seed=s).statistics for s in (HELD_OUT, 0))
+    assert trial["speed_mps"] == own["speed_mps"]["mean"] != verifying["speed_mps"]["mean"]
+
+
+@pytest.mark.parametrize("name", ["efficient", "fast", "efficient-start"])
+def test_the_example_gaits_are_settings_the_run_commands_take_inside_the_searched_ranges(name):
+    path = Path(__file__).resolve().parents[2] / "examples" / "gaits" / f"{name}.toml"
+    for settings_class in (PronkSettings, SpeedTrialSettings):
+        settings_class.from_toml(path).validate()
+    OptimizeSettings(around=path, span=0.15).validate()         # a centre inside every declared range

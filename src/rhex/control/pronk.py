@@ -81,7 +81,7 @@ class GaitParams(Settings):
                              edge="deg/s", high=math.radians(1800), search=(math.radians(60), math.radians(600)))
     split: float = setting(0.33, "1", "alpha: fraction of the sweep time at theta_dot_1 (Table 7)", low=0.0,
                            low_open=False, high=1.0, search=(0.1, 0.9))
-    sweep_time: float = setting(0.13, "s", "t_swp: stance sweep time (Table 7)", high=1.0, search=(0.08, 0.2))
+    sweep_time: float = setting(0.13, "s", "t_swp: stance sweep time (Table 7)", high=1.0, search=(0.06, 0.2))
 
 
 # Table 7 (speed trials on linoleum)

@@ -4,7 +4,9 @@ Ray cluster.
 The search space is the settings' own metadata: every field of the gait (both groups' Table 7 values), the
 servo gains and, for the closed loop, its speed gains that declares a ``search`` range
 (:func:`rhex.settings.setting`). A trial is judged on ``seeds`` seeded speed trials
-(:mod:`rhex.experiments.speed_trials`, run as one batch) of those settings:
+(:mod:`rhex.experiments.speed_trials`, run as one batch) of those settings, seeded ``HELD_OUT`` + the study's
+seed, so that ``rhex speed-trials --settings best.toml`` and ``rhex robustness`` (seed 0 by default) judge the best
+settings on runs the study never saw:
 
 * ``efficiency``: minimise the mean specific resistance; feasible when every seed succeeds at a mean speed
   of at least ``MIN_SPEED``;
@@ -23,7 +25,9 @@ Samplers: Optuna's TPE or CMA-ES (``sampler``), seeded. The search runs in round
 asks for a round, runs it in parallel, and tells the results in trial order, and each round's sampler is
 seeded by the study's seed and the number of trials finished, so a study with the same seed proposes the
 same trials, whatever runs them and however often it was interrupted. The first trial is Table 7 itself
-(and the closed loop's defaults).
+(and the closed loop's defaults), or the settings file ``around``; ``span`` narrows every range to that fraction
+of it about this first trial, to refine a study's best (a CMA-ES study over the whole ranges finds few feasible
+trials).
 
 Durable: the study lives in an Optuna journal file (``study``), appended as each trial starts and ends. A
 process killed at any moment (kill -9) and run again with the same command resumes it: the finished trials
@@ -64,6 +68,7 @@ MIN_SPEED = 1.0           # m/s: the efficiency objective's speed floor (issue 1
 PENALTY = 100.0           # an infeasible trial's objective, before how far it missed
 ROBUSTNESS_S = 15.0       # s: each robustness run of the robustness objective (chosen: some 70 hops)
 TRIAL_TIMEOUT = 8.0       # s: each speed trial's timeout (chosen: the 4 m course takes ~4.5 s at 1 m/s)
+HELD_OUT = 1000           # a trial's runs are seeded this + the study's seed (module docstring)
 TABLE7_REPRODUCTION = {"speed_mps": 0.99, "specific_resistance": 1.71}   # README: rhex speed-trials --runs 25
 
 
@@ -85,6 +90,11 @@ class OptimizeSettings(Settings):
     ray: str | None = setting(None, "", "run the trials as Ray tasks on this cluster (an address, or local to start "
                               "one here; default: $RAY_ADDRESS, else a local process pool)", optional=True,
                               metavar="ADDRESS")
+    around: Path | None = setting(None, "", "a settings file (as the speed trials take, e.g. a study's best.toml) "
+                                  "whose searched values centre the search and are its first trial (default: "
+                                  "Table 7 and the chosen gains)", optional=True, metavar="FILE")
+    span: float = setting(1.0, "", "each parameter's searched range, as a fraction of its declared range, centred "
+                          "on the centre and cut at the declared range (1: the whole range)", high=1.0)
 
     def check(self, name: Namer) -> None:
         if self.study.suffix != ".journal":
@@ -92,8 +102,34 @@ class OptimizeSettings(Settings):
                              "ending in .journal")
         if self.study.exists() and self.study.is_dir():
             raise InputError(f"{name.of('study')} = {str(self.study)!r} is a folder; allowed: a journal file")
-        if self.study.is_file():                   # resuming: the study's own trial length and sampler
+        centre = self.centre()
+        for knob in search_space(self.controller):
+            if not knob.low <= centre[knob.name] <= knob.high:
+                raise InputError(f"{name.of('around')} = {str(self.around)!r}: {knob.name} = {centre[knob.name]:.6g} "
+                                 f"lies outside its searched range; allowed: {knob.low:.6g} to {knob.high:.6g} "
+                                 f"{knob.unit}")
+        if self.study.is_file():                   # resuming: the study's own trial length, sampler and ranges
             _refuse_another(_stored_attrs(self), self, seed=None)
+
+    def centre(self) -> dict[str, float]:
+        """The searched fields' values the search is centred on: ``around``'s, else the defaults."""
+        if self.around is None:
+            return baseline(self.controller)
+        given = SpeedTrialSettings.from_toml(self.around)
+        if given.controller != self.controller:
+            raise InputError(f"--around = {str(self.around)!r} holds settings of the {given.controller} pronk; "
+                             f"allowed: a file of the {self.controller} pronk's settings (--controller)")
+        return {k.name: float(_get(given, k.name)) for k in search_space(self.controller)}
+
+    def knobs(self) -> list[Knob]:
+        """The searched parameters with their ranges: ``span`` of each declared range about :meth:`centre`."""
+        centre = self.centre()
+        knobs = []
+        for k in search_space(self.controller):
+            half = 0.5 * self.span * (k.high - k.low)
+            knobs.append(dataclasses.replace(k, low=max(k.low, centre[k.name] - half),
+                                             high=min(k.high, centre[k.name] + half)))
+        return knobs
 
 
 @dataclass(frozen=True)
@@ -152,7 +188,7 @@ def evaluate(params: RobotParams, objective: str, controller: str, values: dict[
         out.update(objective=PENALTY + 10.0 * (fastest / hip_limit - 1.0), feasible=False, successes=0, runs=seeds,
                    wall_s=time.perf_counter() - started)
         return out
-    trials = speed_trials(params, settings, seed=seed)
+    trials = speed_trials(params, settings, seed=HELD_OUT + seed)
     stats = trials.statistics
     rms = _rms_current(trials)
     out.update(successes=stats["successes"], runs=seeds, speed_mps=_finite(stats["speed_mps"]["mean"]),
@@ -168,7 +204,7 @@ def evaluate(params: RobotParams, objective: str, controller: str, values: dict[
         feasible = all_good
         out["objective"] = -speed if feasible else PENALTY + missed
     else:
-        cases = _case_rates(params, controller, values, seeds, seed)
+        cases = _case_rates(params, controller, values, seeds, HELD_OUT + seed)
         out["robustness_cases"] = cases
         out["worst_case_rate"] = min(cases.values())
         out["mean_case_rate"] = float(np.mean(list(cases.values())))
@@ -257,7 +293,7 @@ def optimize(params: RobotParams, settings: OptimizeSettings = OptimizeSettings(
     study = _open_study(settings)
     storage = study._storage
     _same_study(study, settings, seed)
-    knobs = search_space(settings.controller)
+    knobs = settings.knobs()
     for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         # killed mid-trial: fail it and ask it again; killed while its parameters were being proposed (some
         # missing), the round's seeded sampler proposes them afresh, as it did (module docstring)
@@ -265,7 +301,7 @@ def optimize(params: RobotParams, settings: OptimizeSettings = OptimizeSettings(
         if len(stale.params) == len(knobs):
             study.enqueue_trial(stale.params, skip_if_exists=False)
     if not study.trials:
-        study.enqueue_trial(baseline(settings.controller))
+        study.enqueue_trial(settings.centre())
     runner = Runner(workers, settings.ray)
     try:
         while (done := len(_finished(study))) < settings.budget:
@@ -314,19 +350,29 @@ def _open_study(settings: OptimizeSettings):
 
 
 def _same_study(study, settings: OptimizeSettings, seed: int) -> None:
-    """A journal holds one study of one seed, sampler and trial length: a new study records them, a resumed one
-    must have them (:func:`_refuse_another`)."""
+    """A journal holds one study of one seed, sampler, trial length and searched ranges: a new study records them,
+    a resumed one must have them (:func:`_refuse_another`)."""
     if not study.user_attrs:
-        for key, value in {"seed": seed, "seeds": settings.seeds, "sampler": settings.sampler}.items():
+        for key, value in _identity(settings, seed).items():
             study.set_user_attr(key, value)
     _refuse_another(study.user_attrs, settings, seed)
 
 
+def _identity(settings: OptimizeSettings, seed: int | None) -> dict:
+    """What a resumed study must share with the one stored: seed (when given), trial length, sampler, ranges."""
+    ranges = {k.name: [k.low, k.high] for k in settings.knobs()}
+    return {"seeds": settings.seeds, "sampler": settings.sampler, "ranges": ranges,
+            **({} if seed is None else {"seed": seed})}
+
+
 def _refuse_another(stored: dict, settings: OptimizeSettings, seed: int | None) -> None:
-    """An error naming the first of seed (when given), seeds and sampler that differs from the stored study's."""
-    wanted = {"seeds": settings.seeds, "sampler": settings.sampler, **({} if seed is None else {"seed": seed})}
-    for key, value in wanted.items():
+    """An error naming the first of seed (when given), seeds, sampler and searched ranges (``--around``,
+    ``--span``) that differs from the stored study's."""
+    for key, value in _identity(settings, seed).items():
         if key in stored and stored[key] != value:
+            if key == "ranges":
+                raise InputError(f"--study = {str(settings.study)!r} holds a study searching other ranges (another "
+                                 "--around or --span); give the same, or another study file")
             raise InputError(f"--study = {str(settings.study)!r} holds a study made with {key} = {stored[key]}, "
                              f"not {value}; give the same, or another study file")
 
@@ -420,7 +466,9 @@ class Optimization(Result):
                             "params": t["params"]} for t in self.trials],
                 "settings": {"objective": self.settings.objective, "controller": self.settings.controller,
                              "budget": self.settings.budget, "seeds": self.settings.seeds,
-                             "sampler": self.settings.sampler, "seed": self.seed, "study": str(self.settings.study)},
+                             "sampler": self.settings.sampler, "seed": self.seed, "study": str(self.settings.study),
+                             "around": None if self.settings.around is None else str(self.settings.around),
+                             "span": self.settings.span},
                 "thesis_table6": TABLE6, "table7_reproduction": TABLE7_REPRODUCTION}
 
     def rows(self) -> list[dict]:
