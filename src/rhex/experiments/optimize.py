@@ -93,7 +93,7 @@ class OptimizeSettings(Settings):
     around: Path | None = setting(None, "", "a settings file (as the speed trials take, e.g. a study's best.toml) "
                                   "whose searched values centre the search and are its first trial (default: "
                                   "Table 7 and the chosen gains)", optional=True, metavar="FILE")
-    span: float = setting(1.0, "", "each parameter's searched range, as a fraction of its declared range, centred "
+    span: float = setting(1.0, "1", "each parameter's searched range, as a fraction of its declared range, centred "
                           "on the centre and cut at the declared range (1: the whole range)", high=1.0)
 
     def check(self, name: Namer) -> None:
