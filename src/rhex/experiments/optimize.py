@@ -102,6 +102,10 @@ class OptimizeSettings(Settings):
                              "ending in .journal")
         if self.study.exists() and self.study.is_dir():
             raise InputError(f"{name.of('study')} = {str(self.study)!r} is a folder; allowed: a journal file")
+        given = None if self.around is None else SpeedTrialSettings.from_toml(self.around).controller
+        if given not in (None, self.controller):
+            raise InputError(f"{name.of('around')} = {str(self.around)!r} holds settings of the {given} pronk; "
+                             f"allowed: a file of the {self.controller} pronk's settings ({name.of('controller')})")
         centre = self.centre()
         for knob in search_space(self.controller):
             if not knob.low <= centre[knob.name] <= knob.high:
@@ -116,9 +120,6 @@ class OptimizeSettings(Settings):
         if self.around is None:
             return baseline(self.controller)
         given = SpeedTrialSettings.from_toml(self.around)
-        if given.controller != self.controller:
-            raise InputError(f"--around = {str(self.around)!r} holds settings of the {given.controller} pronk; "
-                             f"allowed: a file of the {self.controller} pronk's settings (--controller)")
         return {k.name: float(_get(given, k.name)) for k in search_space(self.controller)}
 
     def knobs(self) -> list[Knob]:
