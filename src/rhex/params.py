@@ -142,6 +142,8 @@ class GroundParams:
     """The floor (§4.7: linoleum, tile, carpet, snow)."""
 
     surface: str = _p("linoleum", "", "ground surface preset (§4.7)", choices=SURFACE_NAMES)
+    friction: float | None = _p(None, "1", "toe-floor Coulomb friction coefficient in place of the surface preset's "
+                                "(none: the preset's; §4.7 gives no numbers)", optional=True, high=2.0)
     terrain: str = _p("flat", "", "the ground ahead: flat, slope:DEG, step:HEIGHT_CM@X_M or rough:RMS_CM[:SEED] "
                       "(rhex.model.terrain; the thesis's floors are flat)")
 

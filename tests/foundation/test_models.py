@@ -94,3 +94,18 @@ def test_the_gyro_read_at_the_control_instant_is_the_body_rate_mujoco_senses(kin
     rate = np.zeros(3)
     rate[axes] = data.qvel[dofs]
     np.testing.assert_allclose(rate, data.sensordata[rob.imu_adr:rob.imu_adr + 3], atol=1e-12)
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.6])
+def test_a_sliding_stand_stops_in_coulombs_distance(mu):
+    """ground.friction replaces the preset's: the standing robot released at 0.8 m/s slides on its toes to rest in
+    v^2 / (2 mu g), Coulomb's law (its normal force is its weight)."""
+    params = P.with_overrides({"ground.friction": mu})
+    sim = Simulation(params, "sagittal")
+    floor = mujoco.mj_name2id(sim.robot.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    assert sim.robot.model.geom_friction[floor, 0] == pytest.approx(mu)
+    log = sim.run(HoldPosture(), 0.5, initial=InitialState(forward_speed=0.8))
+    at_rest = int(np.argmax(log.body_pose()["vx_mps"] < 0.02))
+    assert at_rest > 0
+    distance = log.forward_position[at_rest] - log.forward_position[0]
+    assert distance == pytest.approx(0.8 ** 2 / (2 * mu * params.sim.gravity), rel=0.02)

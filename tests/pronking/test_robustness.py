@@ -47,3 +47,13 @@ def test_an_unknown_controller_and_a_terrain_are_refused(capsys):
     assert "invalid choice: 'raibert'" in capsys.readouterr().err
     assert main(["robustness", "--terrain", "rough:1", "--runs", "1"]) == 2
     assert "each robustness case sets its own ground" in capsys.readouterr().err
+
+
+def test_cases_runs_only_the_named_cases_and_an_unknown_key_is_refused(tmp_path, capsys):
+    assert main(["robustness", "--cases", "tile,speed0.4", "--runs", "1", "--duration", "12.5", "--json",
+                 "--out", str(tmp_path / "two")]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert [c["key"] for c in record["cases"]] == ["tile"] and record["skipped_cases"] == ["speed 0.4 m/s"]
+    assert record["settings"]["cases"] == ["tile", "speed0.4"]
+    assert main(["robustness", "--cases", "lino", "--runs", "1", "--out", str(tmp_path / "bad")]) == 2
+    assert "choose one of: linoleum, tile, carpet" in capsys.readouterr().err and not (tmp_path / "bad").exists()

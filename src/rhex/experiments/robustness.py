@@ -8,7 +8,8 @@ the start), no toe stub of the steady gait (after its start-up, :class:`rhex.exp
 and no stall (less than ``STALL_SPEED`` over the last ``STALL_WINDOW``): the speed trials' physical
 criteria. Per case: the successes, the speed and specific resistance over the steady gait of the
 successful runs, and the hops to failure of the failed ones. Each case sets its own ground: the
-robot's parameters may not name a terrain.
+robot's parameters may not name a terrain; a ``ground.friction``, if set, is every case's floor's.
+``cases`` runs only the cases with those keys.
 
 Controllers: ``table7``, the thesis's open-loop pronk (§4.5-4.6), and ``closed-loop``
 (:mod:`rhex.control.closed_loop`, with the VG941-3D gyro fitted; it stands ``BIAS_REST`` s longer
@@ -51,9 +52,10 @@ HEADING_TOLERANCE = math.radians(10.0)  # of a commanded turn (issue 15's +-10 d
 
 @dataclass(frozen=True)
 class Case:
-    """One robustness case: its name, parameter overrides, leg set, pushes, model, and the commands it needs
-    (None: none)."""
+    """One robustness case: its key (``--cases``), name, parameter overrides, leg set, pushes, model, and the
+    commands it needs (None: none)."""
 
+    key: str
     name: str
     overrides: dict = field(default_factory=dict)
     legs: str = "four-bar"
@@ -69,15 +71,19 @@ class Case:
 
 
 CASES = (
-    Case("linoleum, four-bar legs"), Case("tile", {"ground.surface": "tile"}),
-    Case("carpet", {"ground.surface": "carpet"}), Case("radial legs", legs="radial"),
-    Case("push +2 N*s", pushes=("2@random:x",)), Case("push -2 N*s", pushes=("2@random:-x",)),
-    Case("step +2 cm", {"ground.terrain": "step:2@3"}), Case("step -2 cm", {"ground.terrain": "step:-2@3"}),
-    Case("slope +5 deg", {"ground.terrain": "slope:5"}), Case("slope -5 deg", {"ground.terrain": "slope:-5"}),
-    Case("rough 1 cm", {"ground.terrain": "rough:1"}),
-    Case("speed 0.4 m/s", speed=0.4), Case("speed 0.8 m/s", speed=0.8), Case("speed 1.2 m/s", speed=1.2),
-    Case("3D straight", model="3d"), Case("3D 90 deg turn at 20 deg/s", model="3d", yaw_rate=math.radians(20), turn=math.radians(90)),
+    Case("linoleum", "linoleum, four-bar legs"), Case("tile", "tile", {"ground.surface": "tile"}),
+    Case("carpet", "carpet", {"ground.surface": "carpet"}), Case("radial", "radial legs", legs="radial"),
+    Case("push+2", "push +2 N*s", pushes=("2@random:x",)), Case("push-2", "push -2 N*s", pushes=("2@random:-x",)),
+    Case("step+2", "step +2 cm", {"ground.terrain": "step:2@3"}),
+    Case("step-2", "step -2 cm", {"ground.terrain": "step:-2@3"}),
+    Case("slope+5", "slope +5 deg", {"ground.terrain": "slope:5"}),
+    Case("slope-5", "slope -5 deg", {"ground.terrain": "slope:-5"}),
+    Case("rough1", "rough 1 cm", {"ground.terrain": "rough:1"}),
+    Case("speed0.4", "speed 0.4 m/s", speed=0.4), Case("speed0.8", "speed 0.8 m/s", speed=0.8),
+    Case("speed1.2", "speed 1.2 m/s", speed=1.2), Case("3d", "3D straight", model="3d"),
+    Case("3d-turn", "3D 90 deg turn at 20 deg/s", model="3d", yaw_rate=math.radians(20), turn=math.radians(90)),
 )
+CASE_KEYS = tuple(case.key for case in CASES)
 
 
 @dataclass(frozen=True)
@@ -89,6 +95,8 @@ class RobustnessSettings(Settings):
     runs: int = setting(25, "", "runs per case (the issue's 25)", low=1, low_open=False, high=1000)
     duration: float = setting(30.0, "s", "each run's length (the issue's 30 s; at most the 60 m course at 1.3 m/s)",
                               low=SETTLE_S + 2 * STALL_WINDOW, low_open=False, high=45.0, metavar="S")
+    cases: tuple[str, ...] | None = setting(None, "", "only these cases, comma-separated (none: every case)",
+                                            choices=CASE_KEYS, optional=True, sep=",", metavar="KEY,...")
 
     def check_robot(self, params: RobotParams, name: Namer) -> None:
         if params.ground.terrain != "flat":
@@ -99,7 +107,8 @@ class RobustnessSettings(Settings):
 def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSettings(), *, seed: int = 0,
                progress: Progress | None = None, workers: int = 1) -> Robustness:
     """Every case the controller can run (module docstring), ``settings.runs`` runs each, as batches."""
-    plan = [(name, case) for name in controllers_of(settings.controller) for case in CASES
+    chosen = [case for case in CASES if settings.cases is None or case.key in settings.cases]
+    plan = [(name, case) for name in controllers_of(settings.controller) for case in chosen
             if name == "closed-loop" or not case.commanded]
     rows, total = [], len(plan) * settings.runs
     for c, (name, case) in enumerate(plan):
@@ -195,7 +204,7 @@ def case_row(case: Case, controller: str, outcomes: list[dict]) -> dict:
     good = [o for o in outcomes if o["success"]]
     fell = [o["hops_to_failure"] for o in outcomes if not o["success"] and o["hops_to_failure"] is not None]
     mean = (lambda key: mean_std(o[key] for o in good)["mean"] if good else None)
-    row = {"name": case.name, "controller": controller, "runs": len(outcomes), "successes": len(good),
+    row = {"name": case.name, "key": case.key, "controller": controller, "runs": len(outcomes), "successes": len(good),
            "speed_mps": mean("speed_mps"), "specific_resistance": mean("specific_resistance"),
            "mean_hops_to_failure": float(np.mean(fell)) if fell else None,
            "failures": sorted({o["kind"] for o in outcomes if not o["success"]})}
@@ -228,9 +237,11 @@ class Robustness(Result):
 
     def to_json(self) -> dict:
         s = self.settings
-        skipped = [case.name for case in CASES if case.commanded] if s.controller != "closed-loop" else []
+        skipped = [case.name for case in CASES if case.commanded and (s.cases is None or case.key in s.cases)] \
+            if s.controller != "closed-loop" else []
         return {"cases": self.cases, "skipped_cases": skipped,
-                "settings": {"controller": s.controller, "runs": s.runs, "duration_s": s.duration, "seed": self.seed}}
+                "settings": {"controller": s.controller, "runs": s.runs, "duration_s": s.duration, "seed": self.seed,
+                             "cases": None if s.cases is None else list(s.cases)}}
 
     def rows(self) -> list[dict]:
         return self.cases

@@ -22,7 +22,7 @@ def scene_mjcf(params: RobotParams) -> tuple[str, dict[str, bytes]]:
 
     Contact model: elliptic friction cones with ``impratio = 10`` (MuJoCo's
     recommendation against slip under static load), condim 3 at the toes; the
-    floor has priority, so its surface preset sets friction and softness.
+    floor has priority, so its surface preset sets friction (or ``ground.friction``) and softness.
 
     Integrator: ``implicitfast`` (semi-implicit Euler with the joint dampers
     implicit) at 0.5 ms. In ballistic flight it loses exactly ``g^2 dt / 2``
@@ -32,8 +32,9 @@ def scene_mjcf(params: RobotParams) -> tuple[str, dict[str, bytes]]:
     4x per step, too slow for the 40x real-time target of the runner.
     """
     s = SURFACES[params.ground.surface]
+    friction = s.friction if params.ground.friction is None else params.ground.friction
     surface = (f'material="floor" priority="1" condim="3" contype="1" conaffinity="0" '
-               f'friction="{s.friction:.6g} 0.005 0.0001" solref="{s.solref[0]:.6g} {s.solref[1]:.6g}" '
+               f'friction="{friction:.6g} 0.005 0.0001" solref="{s.solref[0]:.6g} {s.solref[1]:.6g}" '
                f'solimp="{s.solimp[0]:.6g} {s.solimp[1]:.6g} {s.solimp[2]:.6g}"')
     floors, hfield, assets = _ground(ground.parse_terrain(params.ground.terrain), surface)
     return f"""<mujoco model="rhex_scene">
