@@ -326,11 +326,13 @@ def _field(group: str, name: str) -> dataclasses.Field:
 
 
 def _parse_text(key: str, text: str) -> Any:
-    """A ``--set`` value: number, or a bare string for string parameters."""
+    """A ``--set`` value: number, or a bare string for string parameters, or ``none`` for an optional one."""
     group, name = _split_key(key)
     f = _field(group, name)
     if f.type == "str":
         return text
+    if f.metadata.get("optional") and text.lower() == "none":
+        return None
     try:
         return int(text) if f.type == "int" else float(text)
     except ValueError:

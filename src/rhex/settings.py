@@ -241,8 +241,9 @@ def shown(f: dataclasses.Field, value: Any, *, cli: bool) -> str:
 def coerce(key: str, f: dataclasses.Field, value: Any, kind: str | None = None) -> Any:
     """``value`` as the field's type (an int for an int field, a float for a float, ...), or InputError."""
     kind = kind or kind_of(f)
-    if value is None and f.metadata.get("optional"):
-        return None
+    if f.metadata.get("optional") and (value is None or (kind != "str" and isinstance(value, str)
+                                                         and value.strip().lower() == "none")):
+        return None                                  # a file's "none": TOML has no null
     if kind == "str":
         if not isinstance(value, str):
             raise InputError(f"{key} must be a string ({allowed(f)}), got {value!r}")

@@ -28,6 +28,15 @@ def test_toml_then_set_overrides(tmp_path):
     assert p.leg.stiffness == 2100.0 and p.ground.surface == "carpet" and p.sensors.encoder_counts == 4000
 
 
+def test_an_optional_value_is_none_from_a_file_as_on_the_command_line(tmp_path):
+    """TOML has no null: a file says "none" for an optional number, as --set does."""
+    f = tmp_path / "p.toml"
+    f.write_text("[ground]\nfriction = 0.5\n")
+    assert load_params(f).ground.friction == 0.5
+    f.write_text("[ground]\nfriction = 'None'\n")
+    assert load_params(f).ground.friction is None and load_params(None, ["ground.friction=none"]).ground.friction is None
+
+
 @pytest.mark.parametrize("item, words", [
     ("body.mass=0", ["body.mass", "> 0 kg"]),
     ("leg.stiffness=-5", ["leg.stiffness", "> 0 N/m"]),

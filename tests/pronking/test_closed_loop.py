@@ -10,7 +10,8 @@ from rhex.cli.main import main
 from rhex.control.closed_loop import SCALE_RANGE, ClosedLoopPronk, ClosedLoopSettings, _turn_attitude
 from rhex.control.pronk import STATES, PronkController
 from rhex.errors import InputError
-from rhex.experiments.pronk import PronkSettings
+from rhex.experiments.gait import Hops, StartUp, toe_stubs
+from rhex.experiments.pronk import SETTLE_S, PronkSettings
 from rhex.experiments.robustness import CASES, case_outcomes, case_row
 from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.params import load_params, on_leg_set
@@ -39,6 +40,31 @@ def test_on_tile_the_open_loop_stands_waiting_for_a_touchdown_and_the_flight_tim
     assert (stuck.leg_state[stuck.n - 3000: stuck.n] == STATES.index("flight")).all()
     assert stuck.contact()[stuck.n - 1].all()
     assert _mean_speed(pronking, 3.0) > 0.6
+
+
+def test_the_launch_start_leaves_at_the_gaits_upward_speed_and_settles_within_three_hops_without_a_stub():
+    """From standing, Table 7's first stance leaves at about 0.3 m/s upward and its toes stub; the closed loop's
+    launch (the legs swung from a +-38 deg crouch to their touchdown angles) leaves at over 0.5 m/s, and over
+    four seeded starts reaches the steady gait (StartUp: SETTLE_HOPS clean hops) within 3 hops, stubbing nowhere
+    before it."""
+    starts = [trial_start(TrialSettings(), i, 0, "sagittal") for i in range(4)]
+    make = {"launch": lambda t: ClosedLoopPronk(FOUR_BAR, start_time=t),
+            "table7": lambda t: ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(launch_angle=None), start_time=t)}
+    logs = {name: run_batch(FOUR_BAR, "sagittal", [Run(m(t + 1.0), t + 3.5, initial, seed=i, gyro=GYRO)
+                                                   for i, (t, initial) in enumerate(starts)])
+            for name, m in make.items()}
+    for name, runs in logs.items():
+        for (t, _), log in zip(starts, runs):
+            first = Hops.of(log, t + 1.0).stance[0][0]              # the first landing: the vertical speed before it
+            rise = log.body_pose()["vz_mps"][int(round((t + 1.0) / log.period)): first].max()
+            stubs = toe_stubs(log)
+            startup = StartUp.of(log, t + 1.0, cap=SETTLE_S, stubs=stubs)
+            hops = sum(1 for a, _ in Hops.of(log, t + 1.0).stance if a * log.period < startup.end)
+            if name == "launch":
+                assert rise > 0.5 and startup.settled and hops <= 3
+                assert not [k for k in stubs if k * log.period < startup.end]
+            else:
+                assert rise < 0.4 and [k for k in stubs if k * log.period < startup.end]
 
 
 def test_a_commanded_speed_is_held_within_five_percent_and_the_estimate_within_ten():

@@ -48,6 +48,17 @@ Trim: the back group lands ``back_touchdown_offset`` (-1 deg) steeper than the g
 15. Chosen by measurement about Table 7 (the README's closed-loop section): with it the apex pitch scatters
 less and linoleum, pushes and slopes stub less; 13 deg does as well, at 17 deg every run stubs.
 
+Start: the launch (``launch_angle``; the pronk's ``launch``). Table 7's first hop is a stance swept from the
+crouch at the touchdown angles, from rest: it leaves at about 0.3 m/s upward, against the gait's 0.6-0.8, too
+low for the retraction to pass the toes under the hips, and they stub. The launch crouches instead, over
+``launch_crouch_time``, with the front toes ``launch_angle`` ahead of the hips and the back toes as far behind
+(the body some L (1 - cos 38 deg) = 3 cm lower), then swings every leg at once to its touchdown angle, the back
+legs through the vertical. That lifts the hips on the legs, and the body leaves at about 0.55-0.6 m/s upward
+and 0.25 m/s forward, already at the touchdown angles. The legs' detectors are blanked for the push, as for a
+retraction, and the first landing starts the gait. 38 deg and 0.8 s are the middle of what the sagittal model
+starts cleanly from (no stub, the steady gait from the first landing): 38 deg at 0.6-1.0 s, 36 deg at 0.7-1.0 s;
+deeper crouches stub later in the start-up (README).
+
 Safety, each period:
 
 * a flight that outlasts ``flight_timeout`` is ended as a touchdown: on low-friction ground the
@@ -66,8 +77,8 @@ from numba import njit
 from rhex.control.interface import Sensors
 from rhex.control.legs import SIDE_SIGN
 from rhex.control.pd import servo_duty
-from rhex.control.pronk import (FLIGHT, STANCE_1, STANCE_2, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController,
-                                _machines, _sense, batch_readings)
+from rhex.control.pronk import (CROUCH, FLIGHT, STANCE_1, STANCE_2, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController,
+                                ServoGains, _machines, _sense, batch_readings)
 from rhex.errors import InputError
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
@@ -101,6 +112,11 @@ class ClosedLoopSettings(Settings):
                                   "docstring: half the deadbeat gain)", low=0.0, low_open=False)
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
                                     "flight, ~150 ms on tile)", high=2.0)
+    launch_angle: float | None = setting(math.radians(38.0), "rad", "the launch start's crouch: the front toes this "
+                                         "far ahead of the hips, the back toes as far behind (module docstring); "
+                                         "none: Table 7's start", edge="deg", optional=True, high=math.radians(60))
+    launch_crouch_time: float = setting(0.8, "s", "the launch start's crouch, from standing (module docstring)",
+                                        high=5.0)
 
     def check(self, name: Namer) -> None:
         if self.turn_angle is not None and (self.yaw_rate == 0.0 or self.turn_angle * self.yaw_rate < 0.0):
@@ -143,6 +159,10 @@ class ClosedLoopPronk(PronkController):
             raise InputError(f"{error} (the gait's {math.degrees(back.touchdown_angle):g} deg plus the closed loop's "
                              f"back_touchdown_offset, {math.degrees(settings.back_touchdown_offset):g} deg)") from None
         self.settings, self.front, self.back = settings, front, back      # back: as the robot runs it, trimmed
+        if settings.launch_angle is not None:
+            gains = kwargs.pop("gains", ServoGains())
+            kwargs.update(gains=gains.with_changes({"crouch_time": settings.launch_crouch_time}),
+                          launch=(-settings.launch_angle, settings.launch_angle))
         super().__init__(params, front, back, start_time=start_time, **kwargs)
 
     def _own_rows(self, params: RobotParams) -> dict[str, np.ndarray]:
@@ -241,6 +261,8 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
             estimate[r, 5] = time - liftoff[r, 0]
             front_touchdown[r, 0], front_touchdown[r, 1] = time, _world_angle(angle, r, group_legs[0], estimate)
         for g in range(n_groups):
+            if before[k, g] == CROUCH and state[r, g] == FLIGHT:              # the launch: its flight can time out
+                liftoff[r, g] = time
             if not (before[k, g] == STANCE_2 and state[r, g] == FLIGHT):      # a liftoff
                 continue
             liftoff[r, g] = time

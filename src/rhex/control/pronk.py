@@ -7,6 +7,7 @@ touchdown synchronization") and is clock-based from there:
 
     STAND --start--> CROUCH --ready--> STANCE_I --split--> STANCE_II --swept--> FLIGHT
     FLIGHT --touchdown--> STANCE_I;   FLIGHT --touchdown, stop requested--> LAND --settled--> STAND
+    with ``launch`` (the closed loop's start): CROUCH --ready--> FLIGHT, from a crouch to spring from
 
 Each state has its own action (``_during``): STANCE_I raises ``split`` at alpha * t_swp
 (already at theta_dot_2's set-point that period), STANCE_II ``swept`` at
@@ -112,7 +113,8 @@ class ServoGains(Settings):
     hold_kp: float = setting(3.0, "1/rad", "standing before and after pronking: the stand controller's gain",
                              low=0.0, low_open=False)
     hold_kd: float = setting(0.05, "s/rad", "standing damping gain", low=0.0, low_open=False)
-    crouch_time: float = setting(0.4, "s", "time to lower the legs to the touchdown angle before the first hop (chosen)")
+    crouch_time: float = setting(0.4, "s", "time to lower the legs to the crouch (Table 7: the touchdown angles) before "
+                                 "the first hop (chosen)")
     land_time: float = setting(0.4, "s", "time holding the legs straight after the last touchdown (chosen)",
                                low=0.0, low_open=False)
 
@@ -147,6 +149,14 @@ EXIT = {"stance_2": "lift"}              # lift: blank the group's touchdown det
 NEXT = transition_table(STATES, EVENTS, TRANSITIONS)
 CLOCKS = np.array([ENTRY.get(s) == "clock" for s in STATES])
 LIFTS = np.array([EXIT.get(s) == "lift" for s in STATES])
+# The launch start (``launch=``): the crouch is a posture to spring from, and its end is a push straight into
+# the flight: the flight's servo swings the legs to their touchdown angles, through the vertical, with the
+# robot's weight on them, and the legs' detectors are blanked for that push as for a retraction.
+LAUNCH_TRANSITIONS = tuple(("crouch", "ready", "flight") if t == ("crouch", "ready", "stance_1") else t
+                           for t in TRANSITIONS)
+LAUNCH_EXIT = {**EXIT, "crouch": "lift"}
+LAUNCH_NEXT = transition_table(STATES, EVENTS, LAUNCH_TRANSITIONS)
+LAUNCH_LIFTS = np.array([LAUNCH_EXIT.get(s) == "lift" for s in STATES])
 GAINS = ("stance", "flight", "hold")     # the servo's gains per phase, in ServoGains's order
 GROUPS = (FRONT_FOUR, BACK_TWO)
 GROUP_LEGS = np.array(GROUPS)
@@ -171,9 +181,11 @@ class PronkController(RowController):
     def __init__(self, params: RobotParams, front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, *,
                  gains: ServoGains = ServoGains(), touchdown: TouchdownSettings = TouchdownSettings(),
                  start_time: float = 0.2, stop_time: float | None = None, airborne: bool = False,
-                 pitch: PronkHook | None = None):
+                 launch: tuple[float, float] | None = None, pitch: PronkHook | None = None):
         """``airborne``: start in flight with the legs at their touchdown angles (a drop, Table 8),
-        instead of standing."""
+        instead of standing. ``launch``: the front and back groups' crouch angles (rad, + toe back) of the
+        launch start (``LAUNCH_TRANSITIONS``); None: Table 7's, the crouch to the touchdown angles and the
+        first stance from there."""
         super().__init__()
         front.validate(prefix="front.")
         back.validate(prefix="back.")
@@ -189,15 +201,22 @@ class PronkController(RowController):
         self.pitch = pitch
         t = touchdown
         self.detector_settings = (t.blanking_time, t.low_current, t.settle_time, t.high_current, t.samples)
-        self._constants = (self.estimator, *self.detector_settings, self.period, self.back_emf, NEXT, CLOCKS, LIFTS,
+        if launch is not None and not (len(launch) == 2 and all(math.isfinite(a) and abs(a) <= math.pi / 2
+                                                                 for a in launch)):
+            raise InputError(f"launch = {launch!r}: the front and back groups' crouch angles, rad; allowed: two "
+                             "numbers within +-pi/2")
+        self.launch = None if launch is None else tuple(float(a) for a in launch)
+        self.machine = (NEXT, CLOCKS, LIFTS) if launch is None else (LAUNCH_NEXT, CLOCKS, LAUNCH_LIFTS)
+        self._constants = (self.estimator, *self.detector_settings, self.period, self.back_emf, *self.machine,
                            GROUP_LEGS)
         gait = [[g.touchdown_angle, g.speed_1, g.speed_2, g.split, g.sweep_time] for g in (front, back)]
+        crouch = [-g.touchdown_angle for g in (front, back)] if launch is None else list(self.launch)
         self.rows = {
             "state": np.full((1, len(GROUPS)), STATES.index("flight" if airborne else "stand")),
             "t0": np.zeros((1, len(GROUPS))),
             "gait": np.array([gait]),
             "gains": np.array([[getattr(gains, f"{phase}_{k}") for phase in GAINS for k in ("kp", "kd")]
-                               + [gains.crouch_time, gains.land_time]]),
+                               + [gains.crouch_time, gains.land_time] + crouch]),
             "start": np.array([start_time]), "stop": np.array([math.inf if stop_time is None else stop_time]),
             "sweep_scale": per_leg(1, 1.0), "target": per_leg(1), "speed": per_leg(1), "kp": per_leg(1),
             "kd": per_leg(1), "leg_state": per_leg(1, 0, np.int64), "detector": per_leg(1, ARMED, np.int64),
@@ -229,7 +248,8 @@ class PronkController(RowController):
     def same_constants(self, first: PronkController) -> bool:
         """The compiled step's constants (period, Eq. 10's plant constants, detector thresholds) equal ``first``'s."""
         return (self.period == first.period and np.array_equal(self.estimator, first.estimator)
-                and self.back_emf == first.back_emf and self.detector_settings == first.detector_settings)
+                and self.back_emf == first.back_emf and self.detector_settings == first.detector_settings
+                and (self.launch is None) == (first.launch is None))
 
     @classmethod
     def stack(cls, controllers: Sequence[Controller]) -> Controller:
@@ -270,7 +290,7 @@ class PronkController(RowController):
         pitch.sense(sensors, self.schedule)
         _sense(self.driving, t, duty, bus, speed, self.estimator, *self.detector_settings, self.period,
                r["detector"], r["timer"], r["count"], r["fired"], r["first"], r["current"])
-        out = _machines(self.driving, t, NEXT, CLOCKS, LIFTS, GROUP_LEGS, r["state"], r["t0"], r["gait"], r["gains"],
+        out = _machines(self.driving, t, *self.machine, GROUP_LEGS, r["state"], r["t0"], r["gait"], r["gains"],
                         r["start"], r["stop"], r["sweep_scale"], r["fired"], r["detector"], r["timer"], r["count"],
                         r["target"], r["speed"], r["kp"], r["kd"], r["leg_state"])
         if out >= 0:
@@ -314,15 +334,16 @@ NONE = -1
 
 
 @njit(cache=True, nogil=True)
-def _during(state, time, t0, gait, gains, stopping, moving, touched):  # pragma: no cover - compiled
+def _during(state, time, t0, gait, gains, crouch, stopping, moving, touched):  # pragma: no cover - compiled
     """The state's action, one period: (event or NONE, set-point angle rad, speed rad/s, gains, swept angle rad)
-    for the group's legs, from its Table 7 ``gait`` (theta_td, theta_dot_1, theta_dot_2, alpha, t_swp)."""
+    for the group's legs, from its Table 7 ``gait`` (theta_td, theta_dot_1, theta_dot_2, alpha, t_swp) and its
+    ``crouch`` angle, rad."""
     td, speed_1, speed_2, split, sweep_time = gait[0], gait[1], gait[2], gait[3], gait[4]
     if state == STAND:                                   # hold straight until the start
         return (START if moving else NONE), 0.0, 0.0, HOLD_GAINS, 0.0
-    if state == CROUCH:                                  # lower the legs to the touchdown angle
+    if state == CROUCH:                                  # lower the legs to the crouch (Table 7: the touchdown angle)
         s = min((time - t0) / gains[6], 1.0)
-        return (READY if s >= 1.0 else NONE), -td * s, 0.0, STANCE_GAINS, 0.0
+        return (READY if s >= 1.0 else NONE), crouch * s, 0.0, STANCE_GAINS, 0.0
     tau = time - t0
     t1 = split * sweep_time
     if state == STANCE_1 and tau < t1:                   # phase I at theta_dot_1 (Fig. 38)
@@ -353,8 +374,8 @@ def _machines(robots, time, next_state, clocks, lifts, group_legs, state, t0, ga
             for i in range(legs.size):
                 touched = touched or (legs[i] and fired[r, i])
             s = state[r, g]
-            event, angle, rate, phase, swept = _during(s, time, t0[r, g], gait[r, g], gains[r], stopping, moving,
-                                                       touched)
+            event, angle, rate, phase, swept = _during(s, time, t0[r, g], gait[r, g], gains[r], gains[r, 8 + g],
+                                                       stopping, moving, touched)
             for i in range(legs.size):
                 if legs[i]:
                     side = sweep_scale[r, i]

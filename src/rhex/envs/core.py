@@ -67,7 +67,9 @@ class Robots:
         self.limit = np.array(residual_limits(settings.residual))
         if self.gait_mode:
             self.pronk = PronkController.stack([self._pronk() for _ in range(n)])
-            self._fresh = self._pronk().rows                   # a reset robot's controller rows
+            fresh = self._pronk()
+            self._fresh = fresh.rows                             # a reset robot's controller rows
+            self._crouch_time = fresh.gains.crouch_time          # the closed loop's launch crouches longer
             # the residual's base: the gait the pronk runs (the settings' Table 7; the closed loop's back lands steeper)
             self.base = self._fresh["gait"][0].reshape(-1).copy()
             self.state = self.pronk.rows["state"]
@@ -123,7 +125,7 @@ class Robots:
                 self.pronk.rows[name][i] = rows[0]
             self.was[i] = self.state[i]
             self.pending[i] = False
-            allowed = s.start_time + s.gains.crouch_time + s.gait.front.sweep_time + s.stride_timeout
+            allowed = s.start_time + self._crouch_time + s.gait.front.sweep_time + s.stride_timeout
         else:
             self.duty[i] = 0.0
             d = self.detector
