@@ -55,11 +55,11 @@ def test_the_launch_start_leaves_at_the_gaits_upward_speed_and_settles_within_th
             for name, m in make.items()}
     for name, runs in logs.items():
         for (t, _), log in zip(starts, runs):
-            first = Hops.of(log, t + 1.0).stance[0][0]              # the first landing: the vertical speed before it
-            rise = log.body_pose()["vz_mps"][int(round((t + 1.0) / log.period)): first].max()
+            stances = Hops.of(log, t + 1.0).stance                 # the first begins at the first landing
+            rise = log.body_pose()["vz_mps"][int(round((t + 1.0) / log.period)): stances[0][0]].max()
             stubs = toe_stubs(log)
             startup = StartUp.of(log, t + 1.0, cap=SETTLE_S, stubs=stubs)
-            hops = sum(1 for a, _ in Hops.of(log, t + 1.0).stance if a * log.period < startup.end)
+            hops = sum(1 for a, _ in stances if a * log.period < startup.end)
             if name == "launch":
                 assert rise > 0.5 and startup.settled and hops <= 3
                 assert not [k for k in stubs if k * log.period < startup.end]

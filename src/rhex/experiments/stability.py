@@ -148,7 +148,8 @@ class Gait:
     workers: int
 
     def controller(self, params: RobotParams, start: float) -> Controller:
-        return controller(params, Case("stability", "stability", speed=self.speed if self.closed else None), start, self.closed)
+        case = Case("stability", "stability", speed=self.speed if self.closed else None)
+        return controller(params, case, start, self.closed)
 
     def run(self, params: RobotParams, duration: float, *, kick: Kick | None = None,
             stop: Callable[[BodyState, float], bool] | None = None, controller: Controller | None = None) -> Run:
