@@ -199,3 +199,39 @@ def test_the_example_gaits_are_settings_the_run_commands_take_inside_the_searche
     for settings_class in (PronkSettings, SpeedTrialSettings):
         settings_class.from_toml(path).validate()
     OptimizeSettings(around=path, span=0.15).validate()         # a centre inside every declared range
+
+
+def _state(pid: int) -> str:
+    """A process's state letter from /proc (Z: a zombie, X: dead), or "" once it is gone."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return ""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the kernel's parent-death signal is Linux's")
+def test_the_pool_workers_end_with_a_killed_command(tmp_path):
+    """kill -9 of rhex optimize --workers 2 mid-trial: its pool workers end with it within 5 s, not after their
+    trials (a robustness trial of one seed runs eleven 15 s cases)."""
+    study = tmp_path / "pool.journal"
+    child = subprocess.Popen([sys.executable, "-m", "rhex", "optimize", "--objective", "robustness", "--budget", "4",
+                              "--seeds", "1", "--workers", "2", "--study", str(study), "--out", str(tmp_path / "out")],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline, workers = time.monotonic() + 120, []
+    while time.monotonic() < deadline and len(workers) < 2:
+        try:
+            running = study.exists() and any(t.state.name == "RUNNING" for t in _trials(study, "robustness-table7"))
+        except KeyError:                                     # the journal read mid-write
+            running = False
+        if running:
+            children = [c for task in Path(f"/proc/{child.pid}/task").iterdir()
+                        for c in (task / "children").read_text().split()]
+            workers = [int(c) for c in children if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+        time.sleep(0.05)
+    assert len(workers) == 2
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and any(_state(w) not in ("", "Z", "X") for w in workers):
+        time.sleep(0.05)
+    assert all(_state(w) in ("", "Z", "X") for w in workers)

@@ -44,6 +44,8 @@ import dataclasses
 import math
 import multiprocessing
 import os
+import signal
+import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -268,7 +270,8 @@ class Runner:
             self.where = "Ray " + ("(local)" if address == "local" else address)
         else:
             # spawned, not forked: the parent may hold threads (MuJoCo's batch, numba)
-            self.pool = (ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+            self.pool = (ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_end_with, initargs=(os.getpid(),))
                          if workers > 1 else None)
             self.where = f"a local process pool of {workers}" if workers > 1 else "this process"
 
@@ -282,6 +285,17 @@ class Runner:
     def close(self) -> None:
         if self.ray is None and self.pool is not None:
             self.pool.shutdown()
+
+
+def _end_with(parent: int) -> None:
+    """A pool worker's start: on Linux the kernel kills it when the command that started it ends, even by
+    kill -9, instead of leaving it to finish its trial for nobody (prctl's PR_SET_PDEATHSIG)."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)          # 1: PR_SET_PDEATHSIG
+        if os.getppid() != parent:                          # it ended before this worker asked
+            os._exit(0)
 
 
 def optimize(params: RobotParams, settings: OptimizeSettings = OptimizeSettings(), *, seed: int = 0,
