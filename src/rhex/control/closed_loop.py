@@ -131,7 +131,8 @@ LOOP_ARRAYS = ("command", "loop_gains", "base_speed", "bias", "rest", "estimate"
 
 class ClosedLoopPronk(PronkController):
     """The Table 7 pronk's machine under speed and yaw-rate feedback on its own sensors (module docstring).
-    Needs ``Sensors.gyro``. Vectorised like the pronk: :meth:`stack` makes one controller of many."""
+    Needs ``Sensors.gyro``. Vectorised like the pronk: :meth:`stack` makes one controller of many. Under the
+    launch start, its crouch takes ``launch_crouch_time`` in place of the gains' ``crouch_time``."""
 
     name = "pronk-closed-loop"
     ROW_ARRAYS = PronkController.ROW_ARRAYS + LOOP_ARRAYS

@@ -98,6 +98,10 @@ class RobustnessSettings(Settings):
     cases: tuple[str, ...] | None = setting(None, "", "only these cases, comma-separated (none: every case)",
                                             choices=CASE_KEYS, optional=True, sep=",", metavar="KEY,...")
 
+    def chosen(self) -> list[Case]:
+        """The cases ``cases`` names (all of them when none), in ``CASES``'s order."""
+        return [case for case in CASES if self.cases is None or case.key in self.cases]
+
     def check_robot(self, params: RobotParams, name: Namer) -> None:
         if params.ground.terrain != "flat":
             raise InputError(f"ground.terrain = {params.ground.terrain!r}: each robustness case sets its own ground; "
@@ -107,8 +111,7 @@ class RobustnessSettings(Settings):
 def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSettings(), *, seed: int = 0,
                progress: Progress | None = None, workers: int = 1) -> Robustness:
     """Every case the controller can run (module docstring), ``settings.runs`` runs each, as batches."""
-    chosen = [case for case in CASES if settings.cases is None or case.key in settings.cases]
-    plan = [(name, case) for name in controllers_of(settings.controller) for case in chosen
+    plan = [(name, case) for name in controllers_of(settings.controller) for case in settings.chosen()
             if name == "closed-loop" or not case.commanded]
     rows, total = [], len(plan) * settings.runs
     for c, (name, case) in enumerate(plan):
@@ -237,8 +240,7 @@ class Robustness(Result):
 
     def to_json(self) -> dict:
         s = self.settings
-        skipped = [case.name for case in CASES if case.commanded and (s.cases is None or case.key in s.cases)] \
-            if s.controller != "closed-loop" else []
+        skipped = [case.name for case in s.chosen() if case.commanded] if s.controller != "closed-loop" else []
         return {"cases": self.cases, "skipped_cases": skipped,
                 "settings": {"controller": s.controller, "runs": s.runs, "duration_s": s.duration, "seed": self.seed,
                              "cases": None if s.cases is None else list(s.cases)}}
