@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 from rhex.cli.main import main
-from rhex.control.closed_loop import SCALE_RANGE, ClosedLoopPronk, ClosedLoopSettings, _turn_attitude
-from rhex.control.pronk import STATES, PronkController
+from rhex.control.closed_loop import (SCALE_RANGE, SPEED_SCHEDULE, ClosedLoopPronk, ClosedLoopSettings, _turn_attitude,
+                                      scheduled_gait)
+from rhex.control.pronk import STATES, TABLE7_BACK, TABLE7_FRONT, PronkController
 from rhex.errors import InputError
 from rhex.experiments.gait import Hops, StartUp, toe_stubs
-from rhex.experiments.pronk import SETTLE_S, PronkSettings
+from rhex.experiments.pronk import SETTLE_S, PronkSettings, pronk
 from rhex.experiments.robustness import CASES, case_outcomes, case_row
 from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.params import load_params, on_leg_set
@@ -68,17 +69,63 @@ def test_the_launch_start_leaves_at_the_gaits_upward_speed_and_settles_within_th
 
 
 def test_a_commanded_speed_is_held_within_five_percent_and_the_estimate_within_ten():
-    """0.9 m/s commanded (inside the 0.85-0.95 m/s the theta_dot_1 law can hold) on linoleum: the mean speed over
-    the last 6 s, and the controller's own estimate from its stance kinematics, against the true motion; the law
-    regulates, its scale off its limits."""
+    """0.9 m/s commanded on Table 7's gait, the schedule off (inside the 0.85-0.95 m/s its theta_dot_1 law alone
+    can hold) on linoleum: the mean speed over the last 6 s, and the controller's own estimate from its stance
+    kinematics, against the true motion; the law regulates, its scale off its limits."""
     sim = Simulation(FOUR_BAR, "sagittal", seed=1, gyro=GYRO)
-    controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(speed=0.9), start_time=1.0)
+    controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(speed=0.9, speed_schedule=False), start_time=1.0)
     log = sim.run(controller, 13.0)
     speed = _mean_speed(log, 6.0)
     assert speed == pytest.approx(0.9, rel=0.05)
     assert controller.speed_estimate == pytest.approx(speed, rel=0.10)
     scale = controller.rows["gait"][0, 0, 1] / controller.front.speed_1
     assert SCALE_RANGE[0] < scale < SCALE_RANGE[1]
+
+
+def test_the_speed_schedule_holds_slow_commands_within_five_percent():
+    """0.4, 0.6 and 0.8 m/s commanded, below what Table 7's gait can be slowed to by theta_dot_1 alone: each
+    robot of one batch runs its command's scheduled gait, and its mean speed over the last 6 s is within the
+    issue's 5 % of the command, its estimate within 10 % of the truth, its theta_dot_1 scale off its limits."""
+    speeds = (0.4, 0.6, 0.8)
+    controllers = [ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(speed=v), start_time=1.0) for v in speeds]
+    logs = run_batch(FOUR_BAR, "sagittal", [Run(c, 13.0, seed=i, gyro=GYRO) for i, c in enumerate(controllers)])
+    for v, c, log in zip(speeds, controllers, logs):
+        assert c.front != TABLE7_FRONT
+        speed = _mean_speed(log, 6.0)
+        assert speed == pytest.approx(v, rel=0.05)
+        assert c.speed_estimate == pytest.approx(speed, rel=0.10)
+        scale = c.rows["gait"][0, 0, 1] / c.front.speed_1
+        assert SCALE_RANGE[0] < scale < SCALE_RANGE[1]
+
+
+def test_the_schedule_runs_its_rows_gaits_table7_above_them_and_a_given_gait_as_given():
+    """At a row's speed the scheduled gait is that row's; between two rows each value is linear in the speed;
+    from Table 7's row up it is Table 7's, so the default 1 m/s command runs Table 7; a gait that is not Table 7's
+    is run as given, and so is Table 7's with the schedule off."""
+    for speed, offset, s1, s2, calibration in SPEED_SCHEDULE:
+        front, back, cal = scheduled_gait(speed)
+        assert front.touchdown_angle == pytest.approx(TABLE7_FRONT.touchdown_angle + math.radians(offset), abs=1e-12)
+        assert (front.speed_1, back.speed_1) == pytest.approx((TABLE7_FRONT.speed_1 * s1, TABLE7_BACK.speed_1 * s1))
+        assert (front.speed_2, back.speed_2) == pytest.approx((TABLE7_FRONT.speed_2 * s2, TABLE7_BACK.speed_2 * s2))
+        assert cal == calibration and front.sweep_time == TABLE7_FRONT.sweep_time
+    (v0, *_), (v1, *_) = SPEED_SCHEDULE[0], SPEED_SCHEDULE[1]
+    middle = scheduled_gait(0.5 * (v0 + v1))[0].speed_1
+    assert middle == pytest.approx(0.5 * (scheduled_gait(v0)[0].speed_1 + scheduled_gait(v1)[0].speed_1))
+    assert scheduled_gait(1.0)[:2] == scheduled_gait(1.3)[:2] == (TABLE7_FRONT, TABLE7_BACK)
+    assert ClosedLoopPronk(FOUR_BAR).front == TABLE7_FRONT
+    slow = ClosedLoopSettings(speed=0.5)
+    given = TABLE7_FRONT.with_changes({"touchdown_angle": math.radians(20)})
+    assert ClosedLoopPronk(FOUR_BAR, slow, front=given).front == given
+    assert ClosedLoopPronk(FOUR_BAR, slow.with_changes({"speed_schedule": False})).front == TABLE7_FRONT
+
+
+def test_a_pronk_records_the_gait_its_closed_loop_ran():
+    """The run's summary names the gait the robot ran, SI: at 0.5 m/s the schedule's, the back group trimmed."""
+    run = pronk(FOUR_BAR, PronkSettings(controller="closed-loop", speed=0.5, duration=4.0))
+    front, back, _ = scheduled_gait(0.5)
+    trimmed = back.touchdown_angle + ClosedLoopSettings().back_touchdown_offset
+    assert run.summary["gait_run"] == {"front": front.to_dict(),
+                                       "back": back.with_changes({"touchdown_angle": trimmed}).to_dict()}
 
 
 def test_a_commanded_yaw_rate_is_held_within_twenty_percent_and_the_heading_estimate_follows():
@@ -115,10 +162,13 @@ def test_the_heading_is_the_yaw_of_the_integrated_attitude():
 
 
 def test_a_missed_command_fails_a_robustness_run():
-    """The closed loop cannot hold 0.8 m/s (its slowest is ~0.85): the robustness case counts the run a failure
-    of the command, not of the gait, and reports the speed it pronked at."""
+    """Without its speed schedule the closed loop cannot hold 0.8 m/s (theta_dot_1 alone slows Table 7 to about
+    0.85): the robustness case counts the run a failure of the command, not of the gait, and reports the speed it
+    pronked at."""
     case = next(c for c in CASES if c.speed == 0.8)
-    outcomes = case_outcomes(FOUR_BAR, case, "closed-loop", 1, 12.5, 0)
+    unscheduled = ClosedLoopSettings(speed=0.8, speed_schedule=False)
+    outcomes = case_outcomes(FOUR_BAR, case, "closed-loop", 1, 12.5, 0,
+                             make=lambda params, start: ClosedLoopPronk(params, unscheduled, start_time=start))
     row = case_row(case, "closed-loop", outcomes)
     assert row["successes"] == 0 and row["failures"] == ["missed the commanded speed by over 5%"]
     assert row["mean_hops_to_failure"] is None and row["achieved_speed_mps"] > 0.8 * 1.05

@@ -24,16 +24,30 @@ Estimates (per robot, compiled over the batch):
 Feedback, each once per stride, computed at the front group's liftoff; the front group takes it at
 once (its next stance), the back group at its own next liftoff, so that no stance changes midway:
 
-* speed toward ``speed`` (m/s): a PI law on phase I's protraction speed theta_dot_1 of both groups
-  (Table 7's value times a scale). The raw kinematic estimate reads low (the sweep's end is not the
-  liftoff, the detected touchdown comes late); ``SPEED_CALIBRATION`` is the model's ratio of the true
-  stride speed to it about Table 7, and the filtered estimate still scatters by some 15 % a stride, so
-  the law is mostly integral: ``speed_ki`` = 0.05 per m/s per stride and ``speed_kp`` = 0.2 per m/s,
-  a twentieth and a fifth of the deadbeat gain 1 / (1.1 m/s) (theta_dot_1 at 0.9 and 1.1 of Table 7's
-  moves the mean speed by -0.11 and +0.09 m/s on the model). The scale is held to ``SCALE_RANGE``: at
-  0.8 and below the stance no longer returns the hop's energy (no flights), at 1.2 the hops outgrow the
-  retraction and toes stub (both measured about Table 7); so the speeds it can hold are about
-  0.85-0.95 m/s;
+* speed toward ``speed`` (m/s), in two parts:
+
+  - the speed schedule (feedforward; ``SPEED_SCHEDULE``, ``speed_schedule``): the gait for the command, each value
+    linear in the speed between the schedule's rows. On Table 7's t_swp and alpha, the speed a gait pronks at
+    follows phase I's protraction speed theta_dot_1, if theta_dot_2 falls with it. A screen of 281 such gaits
+    (theta_dot_1 0.3-1.45 of Table 7's, theta_dot_2 0.1-2.2 of its, theta_td -9 to +5 deg off its; 4 runs of 15 s
+    each on linoleum, this closed loop with its speed law off) found the 66 that pronked at 0.97 +- 0.06 m/s
+    per unit of theta_dot_1's scale; at 0.3-0.5 of Table 7's theta_dot_1 with theta_dot_2 at 0.3-0.7 of its
+    and theta_td 0-4 deg steeper, 45 of 60 gaits ran 4 of 4, at 0.28-0.50 m/s, while of the 8 below 0.8 of
+    theta_dot_1 with theta_dot_2 kept near Table 7's (0.9-1.2) one pronked. Each row is
+    one of the screen's gaits that ran 11-12 of 12 runs of 30 s on linoleum under this closed loop with its speed
+    law off, at the row's speed; its calibration (below) is the one with which the law holds that speed
+    (3 runs of 20 s, to 1 %). Two rows at 0.75 and 0.80 m/s were dropped: with them, 2 of 10 runs commanded
+    0.8 stubbed after 8 hops; without, the gaits between 0.63 and 0.95 m/s are interpolated. From the last row,
+    Table 7's, up, the gait is Table 7's: the default 1 m/s command runs it;
+  - a PI law on theta_dot_1 of both groups (the scheduled value times a scale). The raw kinematic estimate
+    reads low (the sweep's end is not the liftoff, the detected touchdown comes late), by a ratio that depends
+    on the gait (1.32-1.61 over the schedule's rows; ``SPEED_CALIBRATION``, Table 7's), and the filtered
+    estimate still scatters by some 15 % a stride, so the law is mostly integral: ``speed_ki`` = 0.05 per m/s
+    per stride and ``speed_kp`` = 0.2 per m/s, a twentieth and a fifth of the deadbeat gain 1 / (1.1 m/s)
+    (theta_dot_1 at 0.9 and 1.1 of Table 7's moves the mean speed by -0.11 and +0.09 m/s on the model). The
+    scale is held to ``SCALE_RANGE``: about Table 7, at 0.8 and below (theta_dot_2 kept) the stance no longer
+    returns the hop's energy (no flights), at 1.2 the hops outgrow the retraction and toes stub; so without the
+    schedule the speeds it can hold are about 0.85-0.95 m/s, and with it 0.4-1.0;
 * heading (3D), only when a yaw rate is commanded: the commanded heading advances at ``yaw_rate``
   (rad/s, + to the left) until it has turned ``turn_angle`` (None: without end); the steer, by where
   the legs land, offsets every set-point of the left legs by ``heading_gain`` times the heading error
@@ -83,10 +97,36 @@ from rhex.errors import InputError
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
 
-SCALE_RANGE = (0.85, 1.15)        # of Table 7's theta_dot_1: where the gait still hops and clears (module docstring)
+SCALE_RANGE = (0.85, 1.15)        # of the scheduled theta_dot_1: where Table 7 still hops and clears (module docstring)
 SPEED_CALIBRATION = 1.48          # true stride speed / the stance kinematics' raw estimate (measured about Table 7)
 MAX_STEER = math.radians(1.0)     # rad: the steer's largest left/right set-point offset; 2 deg stubs (docstring)
 MIN_REST = 0.1                    # s: the shortest standing for the gyro bias (chosen: 100 readings; §3.3 takes 1 s)
+
+# The speed schedule (module docstring): Table 7's gait with both groups' touchdown angles offset and their
+# protraction speeds scaled (t_swp and alpha Table 7's), each row an open-loop gait found by a screen and the speed
+# it pronks at under this closed loop with its speed law off (sagittal, linoleum), with the calibration of its
+# speed estimate there (both measured, module docstring). Table 7 last, holding the speeds above.
+SPEED_SCHEDULE = (
+    # speed m/s, theta_td offset deg, theta_dot_1 x, theta_dot_2 x, calibration
+    (0.40, -0.17, 0.404, 0.512, 1.32),
+    (0.49, -0.05, 0.492, 0.551, 1.39),
+    (0.63, -0.63, 0.662, 0.522, 1.57),
+    (0.95, 0.47, 0.968, 0.758, 1.61),
+    (1.00, 0.0, 1.0, 1.0, SPEED_CALIBRATION),      # Table 7
+)
+
+
+def scheduled_gait(speed: float) -> tuple[GaitParams, GaitParams, float]:
+    """The speed schedule's gait for a commanded ``speed`` (m/s): the front and back groups and the calibration of
+    the speed estimate, each value linear in the speed between the two rows about it (held past the ends)."""
+    speeds = [row[0] for row in SPEED_SCHEDULE]
+    offset, s1, s2, calibration = (float(np.interp(speed, speeds, [row[k] for row in SPEED_SCHEDULE]))
+                                   for k in range(1, 5))
+
+    def scaled(g: GaitParams) -> GaitParams:
+        return g.with_changes({"touchdown_angle": g.touchdown_angle + math.radians(offset), "speed_1": g.speed_1 * s1,
+                               "speed_2": g.speed_2 * s2})
+    return scaled(TABLE7_FRONT), scaled(TABLE7_BACK), calibration
 
 
 @dataclass(frozen=True)
@@ -117,6 +157,8 @@ class ClosedLoopSettings(Settings):
                                          "none: Table 7's start", edge="deg", optional=True, high=math.radians(60))
     launch_crouch_time: float = setting(0.8, "s", "the launch start's crouch, from standing (module docstring)",
                                         high=5.0)
+    speed_schedule: bool = setting(True, "", "run the speed schedule's gait for the commanded speed in place of "
+                                   "Table 7's (module docstring); a gait other than Table 7's is run as given")
 
     def check(self, name: Namer) -> None:
         if self.turn_angle is not None and (self.yaw_rate == 0.0 or self.turn_angle * self.yaw_rate < 0.0):
@@ -154,6 +196,9 @@ class ClosedLoopPronk(PronkController):
             raise InputError(f"the closed-loop pronk must start at least {MIN_REST:g} s after the run (its gyro "
                              f"bias is averaged over the standing before, §3.3); got start_time = {start_time:g} s")
         settings.validate(prefix="closed_loop.")
+        self.calibration = SPEED_CALIBRATION
+        if settings.speed_schedule and front == TABLE7_FRONT and back == TABLE7_BACK:
+            front, back, self.calibration = scheduled_gait(settings.speed)
         try:
             back = back.with_changes({"touchdown_angle": back.touchdown_angle + settings.back_touchdown_offset})
         except InputError as error:
@@ -172,7 +217,7 @@ class ClosedLoopPronk(PronkController):
             # speed m/s, yaw rate rad/s, turn angle rad (inf: none)
             "command": np.array([[s.speed, s.yaw_rate, math.inf if s.turn_angle is None else abs(s.turn_angle)]]),
             "loop_gains": np.array([[s.speed_kp, s.speed_ki, s.speed_filter, s.heading_gain, s.flight_timeout,
-                                     params.leg.length, SPEED_CALIBRATION]]),
+                                     params.leg.length, self.calibration]]),
             "base_speed": np.array([[g.speed_1 for g in (self.front, self.back)]]),
             "bias": np.zeros((1, 3)),
             "rest": np.zeros((1, 4)),                # gyro sum (3) and samples, standing

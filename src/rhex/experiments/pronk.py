@@ -125,12 +125,15 @@ def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, see
     """Pronk for ``settings.duration`` s and summarise the steady gait (module docstring)."""
     gyro = gyro_preset(GYRO) if settings.controller == "closed-loop" else None
     sim = Simulation(params, settings.model, seed=seed, gyro=gyro)
-    log = sim.run(settings.make_controller(params), settings.duration, pushes=pushes_of(settings.push),
+    controller = settings.make_controller(params)
+    log = sim.run(controller, settings.duration, pushes=pushes_of(settings.push),
                   progress=None if progress is None else lambda t: progress(t, settings.duration))
     startup = StartUp.of(log, settings.start, cap=SETTLE_S, end=settings.stop)
     summary = gait_summary(log, end=settings.stop, startup=startup)
     summary["touchdown_detection"] = touchdown_performance(log, start=startup.end)
     summary["stance_energy"] = stance_energy(log, start=startup.end)
+    if isinstance(controller, ClosedLoopPronk):      # the gait it ran: its speed schedule's and its back trim
+        summary["gait_run"] = {"front": controller.front.to_dict(), "back": controller.back.to_dict()}
     return PronkRun(log, summary, settings, params, seed)
 
 
