@@ -57,3 +57,17 @@ def test_cases_runs_only_the_named_cases_and_an_unknown_key_is_refused(tmp_path,
     assert record["settings"]["cases"] == ["tile", "speed0.4"]
     assert main(["robustness", "--cases", "lino", "--runs", "1", "--out", str(tmp_path / "bad")]) == 2
     assert "choose one of: linoleum, tile, carpet" in capsys.readouterr().err and not (tmp_path / "bad").exists()
+
+
+def test_a_commanded_speed_applies_to_the_closed_loops_uncommanded_cases(tmp_path, capsys):
+    """--speed 0.5: carpet, where the 1 m/s gait stubs (README), is run commanded and judged on 0.5 m/s, and
+    pronks it; the speed case keeps its own 0.4. The open loop takes no command."""
+    assert main(["robustness", "--controller", "closed-loop", "--speed", "0.5", "--cases", "carpet,speed0.4",
+                 "--runs", "1", "--duration", "12.5", "--json", "--out", str(tmp_path / "slow")]) == 0
+    record = json.loads(capsys.readouterr().out)
+    carpet, slow = record["cases"]
+    assert carpet["command"]["speed_mps"] == 0.5 and slow["command"]["speed_mps"] == 0.4
+    assert carpet["successes"] == 1 and carpet["speed_mps"] == pytest.approx(0.5, rel=0.05)
+    assert record["settings"]["speed_mps"] == 0.5
+    assert main(["robustness", "--speed", "0.5", "--runs", "1", "--out", str(tmp_path / "open")]) == 2
+    assert "--speed commands the closed loop" in capsys.readouterr().err and not (tmp_path / "open").exists()

@@ -9,7 +9,8 @@ and no stall (less than ``STALL_SPEED`` over the last ``STALL_WINDOW``): the spe
 criteria. Per case: the successes, the speed and specific resistance over the steady gait of the
 successful runs, and the hops to failure of the failed ones. Each case sets its own ground: the
 robot's parameters may not name a terrain; a ``ground.friction``, if set, is every case's floor's.
-``cases`` runs only the cases with those keys.
+``cases`` runs only the cases with those keys; ``speed`` commands the closed loop's speed in every case that
+commands none (1 m/s by default).
 
 Controllers: ``table7``, the thesis's open-loop pronk (§4.5-4.6), and ``closed-loop``
 (:mod:`rhex.control.closed_loop`, with the VG941-3D gyro fitted; it stands ``BIAS_REST`` s longer
@@ -22,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -97,10 +98,19 @@ class RobustnessSettings(Settings):
                               low=SETTLE_S + 2 * STALL_WINDOW, low_open=False, high=45.0, metavar="S")
     cases: tuple[str, ...] | None = setting(None, "", "only these cases, comma-separated (none: every case)",
                                             choices=CASE_KEYS, optional=True, sep=",", metavar="KEY,...")
+    speed: float | None = setting(None, "m/s", "closed loop: the commanded speed of every case that commands none "
+                                  "(default 1 m/s), its runs then judged on it too", optional=True, low=0.0, high=2.0)
+
+    def check(self, name: Namer) -> None:
+        if self.speed is not None and self.controller != "closed-loop":
+            raise InputError(f"{name.of('speed')} commands the closed loop; allowed with {name.of('controller')} = "
+                             f"closed-loop (the open loop takes no command)")
 
     def chosen(self) -> list[Case]:
-        """The cases ``cases`` names (all of them when none), in ``CASES``'s order."""
-        return [case for case in CASES if self.cases is None or case.key in self.cases]
+        """The cases ``cases`` names (all of them when none), in ``CASES``'s order, each commanding ``speed`` if
+        it commands none."""
+        return [case if self.speed is None or case.speed is not None else replace(case, speed=self.speed)
+                for case in CASES if self.cases is None or case.key in self.cases]
 
     def check_robot(self, params: RobotParams, name: Namer) -> None:
         if params.ground.terrain != "flat":
@@ -236,14 +246,15 @@ class Robustness(Result):
     def title(self) -> str:
         s = self.settings
         which = "table7 and closed-loop pronks" if s.controller == "both" else f"{s.controller} pronk"
-        return f"Robustness of the {which}: {s.runs} runs of {s.duration:g} s per case"
+        at = "" if s.speed is None else f" at {s.speed:g} m/s"
+        return f"Robustness of the {which}{at}: {s.runs} runs of {s.duration:g} s per case"
 
     def to_json(self) -> dict:
         s = self.settings
         skipped = [case.name for case in s.chosen() if case.commanded] if s.controller != "closed-loop" else []
         return {"cases": self.cases, "skipped_cases": skipped,
                 "settings": {"controller": s.controller, "runs": s.runs, "duration_s": s.duration, "seed": self.seed,
-                             "cases": None if s.cases is None else list(s.cases)}}
+                             "cases": None if s.cases is None else list(s.cases), "speed_mps": s.speed}}
 
     def rows(self) -> list[dict]:
         return self.cases
