@@ -102,9 +102,7 @@ class RobustnessSettings(Settings):
                                   "(default 1 m/s), its runs then judged on it too", optional=True, low=0.0, high=2.0)
 
     def check(self, name: Namer) -> None:
-        if self.speed is not None and self.controller != "closed-loop":
-            raise InputError(f"{name.of('speed')} commands the closed loop; allowed with {name.of('controller')} = "
-                             f"closed-loop (the open loop takes no command)")
+        speed_for_the_closed_loop(self, name)
 
     def chosen(self) -> list[Case]:
         """The cases ``cases`` names (all of them when none), in ``CASES``'s order, each commanding ``speed`` if
@@ -116,6 +114,13 @@ class RobustnessSettings(Settings):
         if params.ground.terrain != "flat":
             raise InputError(f"ground.terrain = {params.ground.terrain!r}: each robustness case sets its own ground; "
                              "allowed: flat (the default)")
+
+
+def speed_for_the_closed_loop(settings: Settings, name: Namer) -> None:
+    """Refuse a commanded ``speed`` unless ``controller`` is the closed loop: the open loop takes no command."""
+    if settings.speed is not None and settings.controller != "closed-loop":
+        raise InputError(f"{name.of('speed')} commands the closed loop; allowed with {name.of('controller')} "
+                         "closed-loop only (the open loop takes no command)")
 
 
 def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSettings(), *, seed: int = 0,

@@ -68,7 +68,7 @@ from rhex.errors import ExperimentFailed, InputError
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import Hops, describe_failure, failure
 from rhex.experiments.pronk import GYRO
-from rhex.experiments.robustness import BIAS_REST, Case, controller, outcome
+from rhex.experiments.robustness import BIAS_REST, Case, controller, outcome, speed_for_the_closed_loop
 from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
@@ -126,9 +126,7 @@ class StabilitySettings(Settings):
     def check(self, name: Namer) -> None:
         if self.grid % 2 == 0:
             raise InputError(f"{name.of('grid')} = {self.grid}: allowed: an odd number (the fixed point on the grid)")
-        if self.speed is not None and self.controller != "closed-loop":
-            raise InputError(f"{name.of('speed')} commands the closed loop; allowed with "
-                             f"{name.of('controller')} closed-loop only")
+        speed_for_the_closed_loop(self, name)
 
     def check_robot(self, params: RobotParams, name: Namer) -> None:
         if params.ground.terrain != "flat":
