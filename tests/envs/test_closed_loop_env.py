@@ -57,7 +57,7 @@ def test_a_residual_on_theta_dot_1_moves_the_base_its_speed_law_scales():
     env = gym.make("rhex/Pronk-v0", controller="closed-loop")
     env.reset(seed=1)
     robots = env.unwrapped._robots
-    for _ in range(4):
+    for _ in range(5):            # (in this seed's fifth stride the back group misses a touchdown: no liftoff)
         env.step(np.zeros(10, dtype=np.float32))
     rows = robots.pronk.rows
     action = np.zeros(10)
@@ -74,7 +74,9 @@ def test_a_residual_on_theta_dot_1_moves_the_base_its_speed_law_scales():
         assert rows["gait"][0, 1, 1] == pytest.approx(base[1] * back_scale)
     else:
         assert np.isnan(robots.staged[0, 1])                                 # it takes its own at its liftoff
+    back_liftoff = rows["liftoff"][0, 1]
     robots.run(np.array([0]))
+    assert rows["liftoff"][0, 1] > back_liftoff         # the back group lifted off in the stride
     assert rows["pending"][0, 0] != scale                # the next stride's scale, of the new base
     assert rows["gait"][0, 0, 1] == pytest.approx(base[0] * rows["pending"][0, 0])
     assert rows["gait"][0, 1, 1] == pytest.approx(base[1] * scale)          # the back lifted off in the stride

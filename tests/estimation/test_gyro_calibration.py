@@ -13,10 +13,11 @@ from rhex.estimation.calibration import (
     steady_samples,
     zero_phase_lowpass,
 )
-from rhex.estimation.calibration_file import load_calibration, save_calibration
+from rhex.estimation.calibration_file import load_calibration, robot_calibration, save_calibration
 from rhex.estimation.gyro_interface import GyroInterface
 from rhex.experiments.rotary_stage import StageSettings, calibrate_on_rotary_stage, manual_speed_profile, run_rotary_stage
 from rhex.sensing.gyro import DEG, VG941_3D, GyroUnit
+from rhex.sensing.gyro_stream import ROBOT_UNIT_SEED
 
 PERIOD = 1e-3
 
@@ -110,6 +111,16 @@ def test_calibration_corrects_an_independent_sweep_against_the_true_rate(unit, c
 def test_calibration_is_deterministic(unit, calibrated):
     again, _ = calibrate_on_rotary_stage(unit, rng=np.random.default_rng(5))
     np.testing.assert_array_equal(again.error_polynomials, calibrated[0].error_polynomials)
+
+
+def test_the_robots_calibration_file_is_its_own_units_calibration():
+    """The file the closed loop loads is the rotary-stage calibration of the unit the simulated robot carries,
+    as ``rhex gyro calibrate --gyro vg941-3d`` (seed 0) makes it: regenerated here, it agrees."""
+    shipped = robot_calibration()
+    again, _ = calibrate_on_rotary_stage(GyroUnit.draw(VG941_3D, unit_seed=ROBOT_UNIT_SEED), rng=np.random.default_rng(0))
+    assert (shipped.gyro, shipped.unit_seed) == ("vg941-3d", ROBOT_UNIT_SEED)
+    np.testing.assert_allclose(shipped.decoupling_matrix, again.decoupling_matrix, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(shipped.error_polynomials, again.error_polynomials, rtol=1e-9, atol=1e-15)
 
 
 def test_calibration_file_round_trip(tmp_path, calibrated):

@@ -7,10 +7,13 @@ import numpy as np
 import pytest
 
 from rhex.cli.main import main
-from rhex.control.closed_loop import (SCALE_RANGE, SPEED_SCHEDULE, ClosedLoopPronk, ClosedLoopSettings, _turn_attitude,
+from rhex.control.closed_loop import (SCALE_RANGE, SPEED_SCHEDULE, ClosedLoopPronk, ClosedLoopSettings, _calibrated_rates,
+                                      _turn_attitude,
                                       scheduled_gait)
 from rhex.control.pronk import STATES, TABLE7_BACK, TABLE7_FRONT, PronkController
 from rhex.errors import InputError
+from rhex.estimation.calibration_file import robot_calibration
+from rhex.estimation.gyro_interface import GyroInterface
 from rhex.experiments.gait import Hops, StartUp, toe_stubs
 from rhex.experiments.pronk import SETTLE_S, PronkSettings, pronk
 from rhex.experiments.robustness import CASES, case_outcomes, case_row
@@ -129,18 +132,17 @@ def test_a_pronk_records_the_gait_its_closed_loop_ran():
 
 
 def test_a_commanded_yaw_rate_is_held_within_twenty_percent_and_the_heading_estimate_follows():
-    """2 deg/s to the left on the 3D model (within what the steer can do: its largest offset, 1 deg, yaws about
-    2.6 deg/s): the mean yaw rate from 5 s on is within the issue's 20 % of it, and the heading integrated from
-    the gyro's three rates follows the true heading within 15 % (the VG941-3D's scale and nonlinearity
-    errors, §3.5)."""
+    """1.5 deg/s to the left on the 3D model (within what the steer can do: at its largest offset, 1 deg, the
+    closed loop turns 1.6-1.9 deg/s): the mean yaw rate from 5 s on is within the issue's 20 % of it, and the
+    heading integrated from the gyro's three calibrated rates (§3.5) follows the true heading within 3 %."""
     sim = Simulation(FOUR_BAR, "3d", seed=0, gyro=GYRO)
-    controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(yaw_rate=math.radians(2.0)), start_time=1.0)
+    controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(yaw_rate=math.radians(1.5)), start_time=1.0)
     log = sim.run(controller, 31.0)
     yaw = np.unwrap(log.body_pose()["yaw_rad"])
     k1, k5, n = int(round(1.0 / log.period)), int(round(5.0 / log.period)), log.n
     rate = (yaw[n - 1] - yaw[k5]) / ((n - 1 - k5) * log.period)
-    assert rate == pytest.approx(math.radians(2.0), rel=0.20)
-    assert controller.heading_estimate == pytest.approx(yaw[n - 1] - yaw[k1], rel=0.15)
+    assert rate == pytest.approx(math.radians(1.5), rel=0.20)
+    assert controller.heading_estimate == pytest.approx(yaw[n - 1] - yaw[k1], rel=0.03)
 
 
 def test_the_heading_is_the_yaw_of_the_integrated_attitude():
@@ -159,6 +161,43 @@ def test_the_heading_is_the_yaw_of_the_integrated_attitude():
     assert min(np.abs(q[[1, 2, 3, 0]] - xyzw).max(), np.abs(q[[1, 2, 3, 0]] + xyzw).max()) < 1e-12
     assert yaw == pytest.approx(truth.as_euler("ZYX")[0], abs=1e-12)
     assert abs(yaw - z_integral) > 0.05
+
+
+def test_the_gyro_rates_pass_the_robots_calibration():
+    """The compiled step corrects each reading as §3.5's gyro interface does (decoupling, then each axis's error
+    polynomial), with the robot's own unit's calibration, to 1e-12 rad/s, up to the gyro's +-500 deg/s."""
+    calibration = robot_calibration()
+    reported = np.random.default_rng(0).uniform(-8.7, 8.7, (200, 3))
+    expected = GyroInterface.from_calibration(calibration).correct(reported)
+    out = np.empty(3)
+    for row, want in zip(reported, expected):
+        _calibrated_rates(row, np.asarray(calibration.decoupling_matrix), calibration.error_polynomials, out)
+        np.testing.assert_allclose(out, want, rtol=0.0, atol=1e-12)
+    assert np.abs(expected - reported).max() > math.radians(20.0)      # the correction matters at such rates
+
+
+class _PitchTrace(ClosedLoopPronk):
+    """The closed loop, recording its pitch estimate each period."""
+
+    def step(self, sensors):
+        out = super().step(sensors)
+        self.trace.append(float(self.rows["estimate"][0, 0]))
+        return out
+
+
+def test_the_pitch_estimate_follows_the_body_over_twenty_seconds_of_pronking():
+    """From a trial's start (the body up to 0.9 deg off level, the legs anywhere) through 20 s of pronking at
+    0.8 m/s, the gyro's integrated pitch stays within 3 deg of the body's, compared 11 ms late (§3.6's apparent
+    delay): the calibrated rates and the bias of the still half of the standing keep it from drifting (without
+    either it drifted 8-15 deg by then)."""
+    start, initial = trial_start(TrialSettings(), 1, 0, "sagittal")
+    controller = _PitchTrace(FOUR_BAR, ClosedLoopSettings(speed=0.8), start_time=start + 1.0)
+    controller.trace = []
+    log = Simulation(FOUR_BAR, "sagittal", seed=1, gyro=GYRO).run(controller, start + 21.0, initial=initial)
+    delay = int(round(0.011 / log.period))
+    estimate, truth = np.array(controller.trace)[delay:], log.body_pose()["pitch_rad"][: len(controller.trace) - delay]
+    assert not toe_stubs(log)
+    assert np.degrees(np.abs(estimate - truth)).max() < 3.0
 
 
 def test_a_missed_command_fails_a_robustness_run():

@@ -7,8 +7,16 @@ latency; the runner fits it with ``gyro=``).
 
 Estimates (per robot, compiled over the batch):
 
-* gyro bias: the mean reading over the standing before the gait starts (§3.3's average at rest; at
-  least ``MIN_REST``);
+* the gyro's rates: its readings through §3.5's gyro interface (the decoupling matrix, then each axis's
+  error polynomial subtracted), with the calibration of the robot's own unit on the rotary stage (§3.6;
+  :func:`rhex.estimation.calibration_file.robot_calibration`, or ``gyro_calibration=``). Uncorrected, the
+  VG941-3D's 10 % FS nonlinearity (Table 4) rectified the pronk's pitch rates into a pitch drift of 15-17 deg
+  over 30 s (2 seeds, 0.8 m/s); corrected, the estimate stayed within 2.5 deg of the truth;
+* gyro bias: the mean rate over the second half of the standing before the gait starts (§3.3's average at
+  rest; the standing at least ``MIN_REST``). Its first half brings the legs and the body from wherever they
+  were to the stand: from the trials' random starts (up to 0.9 deg of pitch, :mod:`rhex.experiments.speed_trials`)
+  the body turns level within 0.3 s, and that turn, averaged over the whole standing, biased the rate by
+  some 0.6 deg/s, 15-23 deg of pitch over 30 s (3 trial starts, measured);
 * pitch p (+ nose down) and pitch rate q: the bias-free y rate, integrated from the level stand
   (to second order the quaternion's pitch, :mod:`rhex.control.pitch_pronk`); yaw rate, the z rate;
   heading (under a commanded yaw rate): the yaw of the attitude quaternion integrated from the three
@@ -41,7 +49,7 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
     Table 7's, up, the gait is Table 7's: the default 1 m/s command runs it;
   - a PI law on theta_dot_1 of both groups (the scheduled value times a scale). The raw kinematic estimate
     reads low (the sweep's end is not the liftoff, the detected touchdown comes late), by a ratio that depends
-    on the gait (1.32-1.61 over the schedule's rows; ``SPEED_CALIBRATION``, Table 7's), and the filtered
+    on the gait (1.30-1.58 over the schedule's rows; ``SPEED_CALIBRATION``, Table 7's), and the filtered
     estimate still scatters by some 15 % a stride, so the law is mostly integral: ``speed_ki`` = 0.05 per m/s
     per stride and ``speed_kp`` = 0.2 per m/s, a twentieth and a fifth of the deadbeat gain 1 / (1.1 m/s)
     (theta_dot_1 at 0.9 and 1.1 of Table 7's moves the mean speed by -0.11 and +0.09 m/s on the model). The
@@ -94,13 +102,14 @@ from rhex.control.pd import servo_duty
 from rhex.control.pronk import (CROUCH, FLIGHT, STANCE_1, STANCE_2, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController,
                                 ServoGains, _machines, _sense, batch_readings)
 from rhex.errors import InputError
+from rhex.estimation.calibration_file import GyroCalibration, robot_calibration
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
 
 SCALE_RANGE = (0.85, 1.15)        # of the scheduled theta_dot_1: where Table 7 still hops and clears (module docstring)
-SPEED_CALIBRATION = 1.48          # true stride speed / the stance kinematics' raw estimate (measured about Table 7)
+SPEED_CALIBRATION = 1.47          # true stride speed / the stance kinematics' raw estimate (measured about Table 7)
 MAX_STEER = math.radians(1.0)     # rad: the steer's largest left/right set-point offset; 2 deg stubs (docstring)
-MIN_REST = 0.1                    # s: the shortest standing for the gyro bias (chosen: 100 readings; §3.3 takes 1 s)
+MIN_REST = 0.1                    # s: the shortest standing (chosen: its second half, the bias, 50 readings; §3.3: 1 s)
 
 # The speed schedule (module docstring): Table 7's gait with both groups' touchdown angles offset and their
 # protraction speeds scaled (t_swp and alpha Table 7's), each row an open-loop gait found by a screen and the speed
@@ -108,10 +117,10 @@ MIN_REST = 0.1                    # s: the shortest standing for the gyro bias (
 # speed estimate there (both measured, module docstring). Table 7 last, holding the speeds above.
 SPEED_SCHEDULE = (
     # speed m/s, theta_td offset deg, theta_dot_1 x, theta_dot_2 x, calibration
-    (0.40, -0.17, 0.404, 0.512, 1.32),
-    (0.49, -0.05, 0.492, 0.551, 1.39),
-    (0.63, -0.63, 0.662, 0.522, 1.57),
-    (0.95, 0.47, 0.968, 0.758, 1.61),
+    (0.40, -0.17, 0.404, 0.512, 1.30),
+    (0.49, -0.05, 0.492, 0.551, 1.36),
+    (0.63, -0.63, 0.662, 0.522, 1.54),
+    (0.95, 0.47, 0.968, 0.758, 1.58),
     (1.00, 0.0, 1.0, 1.0, SPEED_CALIBRATION),      # Table 7
 )
 
@@ -167,13 +176,14 @@ class ClosedLoopSettings(Settings):
 
 
 # Per robot, the closed loop's own arrays (robot axis first), after the pronk's.
-LOOP_ARRAYS = ("command", "loop_gains", "base_speed", "bias", "rest", "estimate", "attitude", "loop_state",
-               "liftoff", "front_touchdown", "pending", "steer")
+LOOP_ARRAYS = ("command", "loop_gains", "base_speed", "gyro_decoupling", "gyro_error", "bias", "rest", "estimate",
+               "attitude", "loop_state", "liftoff", "front_touchdown", "pending", "steer")
 
 
 class ClosedLoopPronk(PronkController):
     """The Table 7 pronk's machine under speed and yaw-rate feedback on its own sensors (module docstring).
-    Needs ``Sensors.gyro``. Vectorised like the pronk: :meth:`stack` makes one controller of many. Under the
+    Needs ``Sensors.gyro``, which it corrects with ``gyro_calibration`` (None: the robot's own unit's, module
+    docstring). Vectorised like the pronk: :meth:`stack` makes one controller of many. Under the
     launch start, its crouch takes ``launch_crouch_time`` in place of the gains' ``crouch_time``."""
 
     name = "pronk-closed-loop"
@@ -189,13 +199,14 @@ class ClosedLoopPronk(PronkController):
 
     def __init__(self, params: RobotParams, settings: ClosedLoopSettings = ClosedLoopSettings(), *,
                  front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, start_time: float = 0.2,
-                 **kwargs):
+                 gyro_calibration: GyroCalibration | None = None, **kwargs):
         if "pitch" in kwargs:
             raise InputError("the closed-loop pronk takes no pitch hook")
         if start_time < MIN_REST:
             raise InputError(f"the closed-loop pronk must start at least {MIN_REST:g} s after the run (its gyro "
                              f"bias is averaged over the standing before, §3.3); got start_time = {start_time:g} s")
         settings.validate(prefix="closed_loop.")
+        self.gyro_calibration = robot_calibration() if gyro_calibration is None else gyro_calibration
         self.calibration = SPEED_CALIBRATION
         if settings.speed_schedule and front == TABLE7_FRONT and back == TABLE7_BACK:
             front, back, self.calibration = scheduled_gait(settings.speed)
@@ -219,6 +230,8 @@ class ClosedLoopPronk(PronkController):
             "loop_gains": np.array([[s.speed_kp, s.speed_ki, s.speed_filter, s.heading_gain, s.flight_timeout,
                                      params.leg.length, self.calibration]]),
             "base_speed": np.array([[g.speed_1 for g in (self.front, self.back)]]),
+            "gyro_decoupling": np.asarray(self.gyro_calibration.decoupling_matrix, dtype=float)[None],  # §3.5
+            "gyro_error": np.asarray(self.gyro_calibration.error_polynomials, dtype=float)[None],       # per axis
             "bias": np.zeros((1, 3)),
             "rest": np.zeros((1, 4)),                # gyro sum (3) and samples, standing
             # pitch rad, pitch rate rad/s, yaw rate rad/s, speed m/s (NaN: none yet), heading rad, front flight s
@@ -265,25 +278,28 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
                    high_current, samples, period, back_emf, next_state, clocks, lifts, group_legs, side_sign,
                    scale_low, scale_high, max_steer, state, t0, gait, gains, start, stop, sweep_scale, target,
                    target_speed, kp, kd, leg_state, detector, timer, count, fired, first, current, out, command,
-                   loop_gains, base_speed, bias, rest, estimate, attitude, loop_state, liftoff, front_touchdown,
-                   pending, steer):  # pragma: no cover - compiled
+                   loop_gains, base_speed, gyro_decoupling, gyro_error, bias, rest, estimate, attitude, loop_state,
+                   liftoff, front_touchdown, pending, steer):  # pragma: no cover - compiled
     """One period of every robot's closed-loop pronk: the estimates, touchdown sensing, the flight timeout,
     the machines, each group's feedback at its liftoff, the servo (into ``out``)."""
-    for r in robots:                                         # gyro: bias at rest, then pitch and rates
+    rate = np.empty(3)
+    for r in robots:                                         # gyro: calibrated; bias at rest, then pitch and rates
+        _calibrated_rates(gyro[r], gyro_decoupling[r], gyro_error[r], rate)
         if time < start[r]:
-            for a in range(3):
-                rest[r, a] += gyro[r, a]
-            rest[r, 3] += 1.0
+            if time >= 0.5 * start[r]:                       # the standing's second half: the body is still
+                for a in range(3):
+                    rest[r, a] += rate[a]
+                rest[r, 3] += 1.0
             continue
         if rest[r, 3] > 0.0:
             for a in range(3):
                 bias[r, a] = rest[r, a] / rest[r, 3]
             rest[r, 3] = 0.0
-        estimate[r, 1] = gyro[r, 1] - bias[r, 1]
+        estimate[r, 1] = rate[1] - bias[r, 1]
         estimate[r, 0] += estimate[r, 1] * period
-        estimate[r, 2] = gyro[r, 2] - bias[r, 2]
+        estimate[r, 2] = rate[2] - bias[r, 2]
         if command[r, 1] != 0.0:                             # the heading, for the heading law only
-            yaw = _turn_attitude(attitude[r], gyro[r, 0] - bias[r, 0], estimate[r, 1], estimate[r, 2], period)
+            yaw = _turn_attitude(attitude[r], rate[0] - bias[r, 0], estimate[r, 1], estimate[r, 2], period)
             estimate[r, 4] += (yaw - estimate[r, 4] + math.pi) % (2.0 * math.pi) - math.pi     # unwrapped
         if abs(loop_state[r, 1]) < command[r, 2]:            # the commanded heading turns until the turn angle
             loop_state[r, 1] += command[r, 1] * period
@@ -323,6 +339,20 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
                 target[r, i] += steer[r, i]
     servo_duty(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, out)
     return code
+
+
+@njit(cache=True, nogil=True)
+def _calibrated_rates(reported, decoupling, error, out):  # pragma: no cover - compiled
+    """§3.5's gyro interface on one reading (rad/s): the decoupling matrix, then each axis's error polynomial of
+    its decoupled rate subtracted (:meth:`rhex.estimation.gyro_interface.GyroInterface.correct`), into ``out``."""
+    for a in range(3):
+        out[a] = decoupling[a, 0] * reported[0] + decoupling[a, 1] * reported[1] + decoupling[a, 2] * reported[2]
+    for a in range(3):
+        w, power, err = out[a], 1.0, 0.0
+        for j in range(error.shape[1]):
+            err += error[a, j] * power
+            power *= w
+        out[a] = w - err
 
 
 @njit(cache=True, nogil=True)

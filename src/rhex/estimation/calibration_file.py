@@ -19,6 +19,12 @@ Layout (all rates in rad/s, temperatures in °C)::
 ``error_polynomial`` holds power-series coefficients: the error (reported
 minus true rate) of that axis is Σ c_j ω^j, ω its decoupled reported rate;
 the interface subtracts it (§3.5).
+
+The robot's own gyro comes with its file, as the robot's computer keeps it:
+``calibrations/vg941-3d-unit0.json`` is the VG941-3D unit the simulated robot
+carries (:data:`rhex.sensing.gyro_stream.ROBOT_UNIT_SEED`) calibrated on the
+rotary stage by ``rhex gyro calibrate --gyro vg941-3d --out FILE`` (seed 0);
+:func:`robot_calibration` loads it.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +45,7 @@ from rhex.errors import InputError
 CALIBRATION_FORMAT = "rhex-gyro-calibration"
 CALIBRATION_VERSION = 1
 AXIS_NAMES = ("x", "y", "z")
+ROBOT_CALIBRATION = Path(__file__).parent / "calibrations" / "vg941-3d-unit0.json"   # the robot's own unit's file
 
 
 @dataclass(frozen=True)
@@ -164,3 +172,10 @@ def _finite_array(entry: dict[str, Any], key: str, shape: tuple[int, ...] | None
     if not np.all(np.isfinite(array)):
         raise InputError(f"{where}: \"{key}\" holds NaN, infinite or missing values")
     return array
+
+
+
+@cache
+def robot_calibration() -> GyroCalibration:
+    """The calibration of the robot's own VG941-3D (module docstring), read once."""
+    return load_calibration(ROBOT_CALIBRATION)
