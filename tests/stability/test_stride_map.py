@@ -9,7 +9,7 @@ import pytest
 
 from rhex.control.closed_loop import ClosedLoopPronk
 from rhex.control.pronk import PronkController
-from rhex.errors import InputError
+from rhex.errors import ExperimentFailed, InputError
 from rhex.experiments import stability as st
 from rhex.model import build_model
 from rhex.params import RobotParams
@@ -115,3 +115,23 @@ def test_bad_settings_are_refused_naming_what_is_allowed_and_nothing_is_written(
     assert main(["stability", "--set", "ground.terrain=slope:5", "--out", str(out)]) == 2
     assert "allowed: flat" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_where_the_map_has_no_jacobian_the_analysis_says_so_and_still_measures_the_rest(monkeypatch):
+    """A gait whose kicked strides end at another apex (the closed loop's at 1 m/s) has no multipliers: the
+    analysis reports why, with no fixed point, and measures the basin, the hops to failure and the step about
+    the reference apex."""
+    why = "the stride map is not defined about the point: kicks of height end the stride elsewhere (at another apex)"
+
+    def undefined(*args, **kwargs):
+        raise ExperimentFailed(why)
+
+    monkeypatch.setattr(st, "jacobians", undefined)
+    result = st.stability(P, st.StabilitySettings(warm_up=3.0, newton=0, grid=3, basin_time=1.0, rough_runs=1,
+                                                  rough_duration=5.0))
+    out = result.to_json()
+    assert out["multipliers"] == [] and out["max_abs"] is None and out["map_undefined"] == why
+    assert not out["found"] and not out["converged"]
+    assert 0.0 <= out["basin"]["fraction"] <= 1.0 and len(out["basin"]["slices"]) == 2
+    assert [r["rough_cm"] for r in out["hops_to_failure"]] == [0.5, 1.0, 2.0]
+    assert "no multipliers: " + why in result.report()

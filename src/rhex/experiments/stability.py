@@ -33,7 +33,9 @@ next, so its values scatter about the line (reported: the median distance, in st
 longer or shorter than the point's ended at another apex and is left out. The **Floquet
 multipliers** are J's eigenvalues, each eigenvector named by its largest component in units of the steps.
 **Converged**: the multipliers of the fits at h and 2h (by modulus, in order) agree within
-``MULTIPLIER_TOL`` each.
+``MULTIPLIER_TOL`` each. Where fewer than two of a coordinate's kicks at the reference apex end their stride
+at the same apex, the map has no Jacobian there: the analysis says so (JSON ``map_undefined``), reports no
+fixed point and no multipliers, and measures the rest about the reference apex.
 
 **Basin.** Kicks from the fixed point over a grid on each slice of ``SLICES`` (height +-3 cm by forward
 speed +-0.4 m/s; pitch +-10 deg by pitch rate +-100 deg/s); a point succeeds when the robot pronks
@@ -363,7 +365,16 @@ def shoot(gait: Gait, section: Section, newton: int = 6) -> dict:
     gap = max(abs(a["abs"] - b["abs"]) for a, b in zip(one, two))
     return {"delta": delta, "x": section.x0 + delta, "found": size <= SHOOTING_TOL, "residual_steps": history,
             "multipliers": one, "multipliers_2h": two, "gap": gap, "converged": gap <= MULTIPLIER_TOL,
-            "scatter_steps": fit["scatter_steps"], "outliers": fit["outliers"], "left_out": fit["left_out"]}
+            "scatter_steps": fit["scatter_steps"], "outliers": fit["outliers"], "left_out": fit["left_out"],
+            "undefined": ""}
+
+
+def undefined_map(section: Section, why: str) -> dict:
+    """The shooting's result where the stride map has no Jacobian at the reference apex (``why``): no fixed point and
+    no multipliers; the basin and the step are then measured about the reference apex."""
+    return {"delta": np.zeros(section.x0.size), "x": section.x0.copy(), "found": False, "residual_steps": [],
+            "multipliers": [], "multipliers_2h": [], "gap": None, "converged": False, "scatter_steps": [],
+            "outliers": [], "left_out": 0, "undefined": why}
 
 
 def basin(gait: Gait, section: Section, delta: np.ndarray, settings: StabilitySettings) -> dict:
@@ -428,7 +439,7 @@ def step_recovery(gait: Gait, section: Section, fixed: np.ndarray, duration: flo
     x_step = float(flat.body_pose()["x_m"][int(round(section.kick_time / flat.period))]) + STEP_AHEAD
     start = int(round(section.kick_time / flat.period))
     times = [t + section.tau for t, _ in row_apexes(flat, start, section.phase, section.stride)]
-    scatter = np.std(coordinates_at(flat, np.array(times)), axis=0)
+    scatter = np.std(coordinates_at(flat, np.array(times)), axis=0) if times else np.zeros(n_body)  # no apex: 5 % alone
     band = np.maximum(RECOVERY * np.abs(fixed[:n_body]), SCATTER_SIGMAS * scatter)
     p = gait.params.with_overrides({"ground.terrain": f"step:{STEP_CM:g}@{x_step:.3f}"})
     (log,) = run_batch(p, gait.model, [gait.run(p, section.kick_time + duration)])
@@ -466,7 +477,11 @@ def stability(params: RobotParams, settings: StabilitySettings = StabilitySettin
         return result
 
     section = stage("section", find_section(gait, settings.warm_up))
-    shot = stage("shooting", shoot(gait, section, settings.newton))
+    try:
+        shot = shoot(gait, section, settings.newton)
+    except ExperimentFailed as failed:
+        shot = undefined_map(section, str(failed))
+    shot = stage("shooting", shot)
     basin_result = stage("basin", basin(gait, section, shot["delta"], settings))
     rough = stage("hops_to_failure", hops_to_failure(gait, settings))
     step = stage("step_recovery", step_recovery(gait, section, shot["x"], settings.basin_time))
@@ -499,8 +514,9 @@ class Stability(Result):
         return {"controller": s.controller, "model": s.model, "section": list(self.section.names),
                 "fixed_point": dict(zip(self.section.names, shot["x"].tolist())),
                 "found": shot["found"], "residual_steps": shot["residual_steps"],
-                "multipliers": shot["multipliers"], "max_abs": shot["multipliers"][0]["abs"],
-                "converged": shot["converged"], "multipliers_2h": shot["multipliers_2h"],
+                "multipliers": shot["multipliers"],
+                "max_abs": shot["multipliers"][0]["abs"] if shot["multipliers"] else None,
+                "map_undefined": shot["undefined"], "converged": shot["converged"], "multipliers_2h": shot["multipliers_2h"],
                 "convergence_gap": shot["gap"], "fit_scatter_steps": shot["scatter_steps"], "fit_outliers": shot["outliers"],
                 "kicks_left_out": shot["left_out"], "steps": dict(zip(self.section.names, self.section.steps.tolist())),
                 "stride_s": self.section.stride, "basin": self.basin, "hops_to_failure": self.rough,
@@ -513,6 +529,8 @@ class Stability(Result):
     def report(self) -> str:
         shot = self.shot
         lines = [super().report(), "",
+                 f"no multipliers: {shot['undefined']} (the basin and the step about the reference apex)"
+                 if shot["undefined"] else
                  f"max |lambda| {shot['multipliers'][0]['abs']:.3f}; "
                  f"{'converged' if shot['converged'] else 'NOT converged'} (the fits at h and 2h differ by "
                  f"{shot['gap']:.3f} in |lambda|, tolerance {MULTIPLIER_TOL:g}; the map's values lie a median "
@@ -538,7 +556,8 @@ class Stability(Result):
         from rhex.plotting.stability import basin_slices, hops_figure, unit_circle
 
         paths = [out / "multipliers.png", out / "basin.png", out / "hops_to_failure.png"]
-        converged = "converged" if self.shot["converged"] else "not converged"
+        converged = ("the map not defined" if self.shot["undefined"] else
+                     "converged" if self.shot["converged"] else "not converged")
         unit_circle(self.shot["multipliers"], self.shot["multipliers_2h"], paths[0], f"{self.title} ({converged})")
         basin_slices(self.basin, paths[1])
         hops_figure(self.rough, paths[2])

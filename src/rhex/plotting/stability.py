@@ -27,7 +27,7 @@ def unit_circle(multipliers: list[dict], second: list[dict], path: Path, title: 
         ax.plot(m["re"], m["im"], "o", color=f"C{i % 10}",
                 label=f"{m['re']:+.2f}{m['im']:+.2f}i: |lambda| {m['abs']:.2f}, {m['direction']}")
     ax.plot([m["re"] for m in second], [m["im"] for m in second], "o", mfc="none", color="k", label="the fit at 2h")
-    reach = max(1.2, 1.1 * max(m["abs"] for m in multipliers + second))
+    reach = max([1.2] + [1.1 * m["abs"] for m in multipliers + second])
     ax.set_xlim(-reach, reach)
     ax.set_ylim(-reach, reach)
     ax.set_aspect("equal")
