@@ -8,8 +8,7 @@ import pytest
 
 from rhex.cli.main import main
 from rhex.control.closed_loop import (SCALE_RANGE, SPEED_SCHEDULE, ClosedLoopPronk, ClosedLoopSettings, _calibrated_rates,
-                                      _turn_attitude,
-                                      scheduled_gait)
+                                      _turn_attitude, scheduled_gait)
 from rhex.control.pronk import STATES, TABLE7_BACK, TABLE7_FRONT, PronkController
 from rhex.errors import InputError
 from rhex.estimation.calibration_file import robot_calibration
