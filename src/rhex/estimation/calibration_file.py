@@ -174,7 +174,6 @@ def _finite_array(entry: dict[str, Any], key: str, shape: tuple[int, ...] | None
     return array
 
 
-
 @cache
 def robot_calibration() -> GyroCalibration:
     """The calibration of the robot's own VG941-3D (module docstring), read once."""
