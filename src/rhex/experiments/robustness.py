@@ -44,7 +44,7 @@ from rhex.simulation import BATCH, BodyState, Run, RunLog, run_batch
 from rhex.simulation.pushes import pushes_of
 
 CONTROLLERS = ("table7", "closed-loop", "both")
-BIAS_REST = 1.0       # s: the closed loop's extra standing, §3.3's one-second gyro bias average
+BIAS_REST = 1.0       # s: the closed loop's extra standing for its gyro bias (§3.3; averaged over its still second half)
 STALL_SPEED = 0.1     # m/s: slower over the last STALL_WINDOW is a stall (chosen: a tenth of the gait's ~1 m/s)
 STALL_WINDOW = 5.0    # s (chosen: some 25 hops)
 SPEED_TOLERANCE = 0.05                  # of a commanded speed (issue 15's +-5 %)
