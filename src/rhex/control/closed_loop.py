@@ -284,12 +284,13 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
     the machines, each group's feedback at its liftoff, the servo (into ``out``)."""
     rate = np.empty(3)
     for r in robots:                                         # gyro: calibrated; bias at rest, then pitch and rates
+        if time < 0.5 * start[r]:                            # the standing's first half: the body still settles
+            continue
         _calibrated_rates(gyro[r], gyro_decoupling[r], gyro_error[r], rate)
-        if time < start[r]:
-            if time >= 0.5 * start[r]:                       # the standing's second half: the body is still
-                for a in range(3):
-                    rest[r, a] += rate[a]
-                rest[r, 3] += 1.0
+        if time < start[r]:                                  # its second half: the bias
+            for a in range(3):
+                rest[r, a] += rate[a]
+            rest[r, 3] += 1.0
             continue
         if rest[r, 3] > 0.0:
             for a in range(3):

@@ -333,7 +333,8 @@ def multipliers(jac: np.ndarray, section: Section) -> list[dict]:
 def shoot(gait: Gait, section: Section, newton: int = 6) -> dict:
     """The fixed point by Newton's method on the stride map (module docstring), and its multipliers. A step is at
     most ``TRUST`` difference steps in any coordinate, and halved (up to ``HALVINGS`` times) until it lowers the
-    residual with the map defined about it; the search stops when no step does."""
+    residual with the map defined about it; the search stops when no step does. Where the map is not defined at
+    the reference apex, :func:`undefined_map`."""
     delta, eye = np.zeros(section.x0.size), np.eye(section.x0.size)
 
     def evaluate(at: np.ndarray) -> tuple[float, np.ndarray, dict]:
@@ -341,7 +342,10 @@ def shoot(gait: Gait, section: Section, newton: int = 6) -> dict:
         residual = fit["value"] - (section.x0 + at)
         return float(np.max(np.abs(residual) / section.steps)), residual, fit
 
-    size, residual, fit = evaluate(delta)
+    try:
+        size, residual, fit = evaluate(delta)
+    except ExperimentFailed as failed:
+        return undefined_map(section, str(failed))
     history = [size]
     for _ in range(newton):
         if size <= SHOOTING_TOL:
@@ -477,11 +481,7 @@ def stability(params: RobotParams, settings: StabilitySettings = StabilitySettin
         return result
 
     section = stage("section", find_section(gait, settings.warm_up))
-    try:
-        shot = shoot(gait, section, settings.newton)
-    except ExperimentFailed as failed:
-        shot = undefined_map(section, str(failed))
-    shot = stage("shooting", shot)
+    shot = stage("shooting", shoot(gait, section, settings.newton))
     basin_result = stage("basin", basin(gait, section, shot["delta"], settings))
     rough = stage("hops_to_failure", hops_to_failure(gait, settings))
     step = stage("step_recovery", step_recovery(gait, section, shot["x"], settings.basin_time))
