@@ -11,6 +11,8 @@ from rhex.control.interface import Sensors
 from rhex.control.pitch_pronk import BIAS_WINDOW, GyroPitch, PitchControlledPronk
 from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT
 from rhex.errors import InputError
+from rhex.estimation.calibration_file import robot_calibration
+from rhex.estimation.gyro_interface import GyroInterface
 from rhex.experiments.pitch_pronking import PitchPronkSettings, factory, timed_trials
 from rhex.params import LEG_SETS, RobotParams
 from rhex.sensing.gyro import GyroUnit, band_limit, gyro_preset
@@ -21,7 +23,7 @@ SPEC = gyro_preset("vg941-3d")
 
 
 def test_quaternion_estimate_integrates_a_pitch_rate_about_body_y():
-    g = GyroPitch(1e-3)
+    g = GyroPitch(1e-3, GyroInterface())                  # no correction
     for _ in range(100):
         g.rest(np.array([0.01, -0.02, 0.03]))
     g.start()
@@ -49,9 +51,9 @@ def _held_sum_error(angle, rate, dt, k0, lag, phases=36):
 def test_estimate_tracks_true_pitch_over_a_5_s_pronk():
     """The estimate is the pitch L periods earlier plus the drift the gyro's rate errors predict, within a
     derived bound, over T = 5 s. L: §3.6's 11 ms apparent delay (latency, mean update hold, filter delay).
-    Drift: the fitted unit's raw reading (no §3.5 interface in the loop) has a scale-factor error and the
-    Table 4 nonlinearity; their rate error on the logged true pitch rate, less its mean over the bias
-    window, summed. Bound: bias left after averaging T_w = 1 s at rest, 3 N T / sqrt(T_w), plus the
+    Drift: the fitted unit's reading has a scale-factor error and the Table 4 nonlinearity, and the §3.5
+    interface with the robot's calibration takes most of them out; the rate error it leaves on the logged true
+    pitch rate (noise-free readings of the three axes, corrected), less its mean over the bias window, summed. Bound: bias left after averaging T_w = 1 s at rest, 3 N T / sqrt(T_w), plus the
     robot's own mean rate in that window times T, plus the bias wander's 3-sigma change over T_w + T
     times T; angle random walk 3 N sqrt(T); quantisation step / 2 per sample; and the timing error of the
     update hold, the filter and the 1 kHz rectangle rule, computed from the log for the worst clock phase
@@ -73,11 +75,15 @@ def test_estimate_tracks_true_pitch_over_a_5_s_pronk():
     duration = (n - k0) * dt
     assert duration >= 4.95
     unit = GyroUnit.draw(SPEC, unit_seed=ROBOT_UNIT_SEED)                 # the unit the simulation fits
-    sensed = unit.misalignment_matrix[1, 1] * rate                          # body y rate on the y sensing axis
-    rate_error = sensed * (1.0 + unit.scale_factor_errors[1]) + polyval(sensed, SPEC.nonlinearity_coefficients) - rate
+    sensed = unit.sense(np.column_stack([np.zeros(n), rate, np.zeros(n)]))  # the body y rate on the sensing axes
+    reported = sensed * (1.0 + unit.scale_factor_errors) + polyval(sensed, SPEC.nonlinearity_coefficients)
     window = slice(k0 - round(BIAS_WINDOW / dt), k0)
-    rate_error -= rate_error[window].mean()                                 # what the bias average takes out
-    drift = np.cumsum(rate_error[k0:]) * dt
+
+    def drift_of(rate_error):
+        rate_error = rate_error - rate_error[window].mean()                 # what the bias average takes out
+        return rate_error, np.cumsum(rate_error[k0:]) * dt
+    rate_error, drift = drift_of(GyroInterface.from_calibration(robot_calibration()).correct(reported)[:, 1] - rate)
+    _, raw_drift = drift_of(reported[:, 1] - rate)                          # had the readings not been corrected
     noise = SPEC.angle_random_walk_rad_s_per_sqrt_hz
     moved = abs(pitch[window.stop] - pitch[window.start]) / BIAS_WINDOW
     wander = 3 * SPEC.bias_instability_rad_s * math.sqrt(2 * (BIAS_WINDOW + duration) / SPEC.bias_correlation_time_s)
@@ -89,10 +95,10 @@ def test_estimate_tracks_true_pitch_over_a_5_s_pronk():
     delayed_error = np.abs(estimate[k0 + lag:] - predicted[k0:n - lag]).max()
     assert delayed_error < bound
     span = pitch[k0:].max() - pitch[k0:].min()
-    assert bound < 0.1 * span                 # meaningful against the pronk's pitch range (measured 0.27 of 17.7 deg)
-    # the residual is measured 0.12 deg; the uncalibrated nonlinearity's even part is the estimate's largest
-    # error (the drift, measured -2.25 deg after 5 s)
-    assert np.abs(drift).max() > bound
+    assert bound < 0.1 * span                 # meaningful against the pronk's pitch range
+    # uncorrected, the nonlinearity's even part would be the estimate's largest error (a drift of some 2 deg in
+    # 5 s); the calibration takes out most of it
+    assert np.abs(raw_drift).max() > bound and np.abs(drift).max() < 0.2 * np.abs(raw_drift).max()
     swing = np.abs(pitch[k0:] - pitch[k0 - lag:n - lag]).max()      # the largest pitch change over L
     assert np.abs(estimate[k0:] - pitch[k0:]).max() < bound + np.abs(drift).max() + swing
 
@@ -119,7 +125,8 @@ def test_nose_down_error_commands_nose_up_hip_torques():
     _, duty_n, _ = _stream("none", 0.1, until)
     assert kin.leg_state.tolist() == [2] * 6 and kin.gyro.pitch > 0.03     # stance_1, nose down ~2.3 deg
     assert kin.command < 0                                                  # N < 0: nose up
-    assert kin.command == pytest.approx(-(kin.feedback.kp * kin.gyro.pitch + kin.feedback.kd * 0.1))
+    assert kin.gyro.rate == pytest.approx(0.1, rel=0.02)                   # the reading, corrected (§3.5)
+    assert kin.command == pytest.approx(-(kin.feedback.kp * kin.gyro.pitch + kin.feedback.kd * kin.gyro.rate))
     assert sensors.leg_angle[0] < 0 and sensors.leg_angle[2] < 0          # toes ahead: off the singular posture
     # front hips (legs 1, 4) pushed towards +theta (toe back: ground lifts the front), rear (3, 6) towards
     # -theta (ground pushes the rear down): both nose up (rhex.control.pitch_control); middle untouched

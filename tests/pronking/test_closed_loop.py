@@ -2,14 +2,17 @@
 against the truth, its batch against single runs, and its input checks."""
 
 import math
+import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from rhex.cli.main import main
-from rhex.control.closed_loop import (SCALE_RANGE, SPEED_SCHEDULE, ClosedLoopPronk, ClosedLoopSettings, _calibrated_rates,
-                                      _turn_attitude, scheduled_gait)
-from rhex.control.pronk import STATES, TABLE7_BACK, TABLE7_FRONT, PronkController
+from rhex.control.closed_loop import (BACK_TRIM, FAST_BACK, FAST_BACK_TRIM, FAST_CALIBRATION, FAST_FRONT, FAST_GAINS,
+                                      FAST_SCALE_RANGE, SCALE_RANGE, SPEED_CALIBRATION, SPEED_SCHEDULE, ClosedLoopPronk,
+                                      ClosedLoopSettings, _calibrated_rates, _turn_attitude, scheduled_gait)
+from rhex.control.pronk import STATES, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController, ServoGains
 from rhex.errors import InputError
 from rhex.estimation.calibration_file import robot_calibration
 from rhex.estimation.gyro_interface import GyroInterface
@@ -81,23 +84,24 @@ def test_a_commanded_speed_is_held_within_five_percent_and_the_estimate_within_t
     assert speed == pytest.approx(0.9, rel=0.05)
     assert controller.speed_estimate == pytest.approx(speed, rel=0.10)
     scale = controller.rows["gait"][0, 0, 1] / controller.front.speed_1
-    assert SCALE_RANGE[0] < scale < SCALE_RANGE[1]
+    assert controller.scale_range == SCALE_RANGE and SCALE_RANGE[0] < scale < SCALE_RANGE[1]
 
 
-def test_the_speed_schedule_holds_slow_commands_within_five_percent():
-    """0.4, 0.6 and 0.8 m/s commanded, below what Table 7's gait can be slowed to by theta_dot_1 alone: each
-    robot of one batch runs its command's scheduled gait, and its mean speed over the last 6 s is within the
-    issue's 5 % of the command, its estimate within 10 % of the truth, its theta_dot_1 scale off its limits."""
-    speeds = (0.4, 0.6, 0.8)
+def test_the_speed_schedule_holds_slow_and_fast_commands_within_five_percent():
+    """0.4, 0.6 and 0.8 m/s commanded, below what Table 7's gait can be slowed to by theta_dot_1 alone, and 1.2 m/s,
+    above what it can be raised to: each robot of one batch runs its command's scheduled gait (at 1.2 the fast
+    row's, with its servo gains), and its mean speed over the last 6 s is within the issue's 5 % of the command,
+    its estimate within 10 % of the truth, its theta_dot_1 scale off its limits."""
+    speeds = (0.4, 0.6, 0.8, 1.2)
     controllers = [ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(speed=v), start_time=1.0) for v in speeds]
     logs = run_batch(FOUR_BAR, "sagittal", [Run(c, 13.0, seed=i, gyro=GYRO) for i, c in enumerate(controllers)])
     for v, c, log in zip(speeds, controllers, logs):
-        assert c.front != TABLE7_FRONT
+        assert c.front != TABLE7_FRONT and (c.front == FAST_FRONT) == (v > 1.0)
         speed = _mean_speed(log, 6.0)
         assert speed == pytest.approx(v, rel=0.05)
         assert c.speed_estimate == pytest.approx(speed, rel=0.10)
         scale = c.rows["gait"][0, 0, 1] / c.front.speed_1
-        assert SCALE_RANGE[0] < scale < SCALE_RANGE[1]
+        assert c.scale_range[0] < scale < c.scale_range[1]
 
 
 def test_the_schedule_runs_its_rows_gaits_table7_above_them_and_a_given_gait_as_given():
@@ -105,15 +109,18 @@ def test_the_schedule_runs_its_rows_gaits_table7_above_them_and_a_given_gait_as_
     from Table 7's row up it is Table 7's, so the default 1 m/s command runs Table 7; a gait that is not Table 7's
     is run as given, and so is Table 7's with the schedule off."""
     for speed, offset, s1, s2, calibration in SPEED_SCHEDULE:
-        front, back, cal = scheduled_gait(speed)
+        row = scheduled_gait(speed)
+        front, back = row.front, row.back
         assert front.touchdown_angle == pytest.approx(TABLE7_FRONT.touchdown_angle + math.radians(offset), abs=1e-12)
         assert (front.speed_1, back.speed_1) == pytest.approx((TABLE7_FRONT.speed_1 * s1, TABLE7_BACK.speed_1 * s1))
         assert (front.speed_2, back.speed_2) == pytest.approx((TABLE7_FRONT.speed_2 * s2, TABLE7_BACK.speed_2 * s2))
-        assert cal == calibration and front.sweep_time == TABLE7_FRONT.sweep_time
+        assert row.calibration == calibration and front.sweep_time == TABLE7_FRONT.sweep_time
+        assert row.gains is None and row.back_trim == BACK_TRIM and row.scale_range == SCALE_RANGE
     (v0, *_), (v1, *_) = SPEED_SCHEDULE[0], SPEED_SCHEDULE[1]
-    middle = scheduled_gait(0.5 * (v0 + v1))[0].speed_1
-    assert middle == pytest.approx(0.5 * (scheduled_gait(v0)[0].speed_1 + scheduled_gait(v1)[0].speed_1))
-    assert scheduled_gait(1.0)[:2] == scheduled_gait(1.3)[:2] == (TABLE7_FRONT, TABLE7_BACK)
+    middle = scheduled_gait(0.5 * (v0 + v1)).front.speed_1
+    assert middle == pytest.approx(0.5 * (scheduled_gait(v0).front.speed_1 + scheduled_gait(v1).front.speed_1))
+    table7 = scheduled_gait(1.0)
+    assert (table7.front, table7.back, table7.calibration) == (TABLE7_FRONT, TABLE7_BACK, SPEED_CALIBRATION)
     assert ClosedLoopPronk(FOUR_BAR).front == TABLE7_FRONT
     slow = ClosedLoopSettings(speed=0.5)
     given = TABLE7_FRONT.with_changes({"touchdown_angle": math.radians(20)})
@@ -121,13 +128,40 @@ def test_the_schedule_runs_its_rows_gaits_table7_above_them_and_a_given_gait_as_
     assert ClosedLoopPronk(FOUR_BAR, slow.with_changes({"speed_schedule": False})).front == TABLE7_FRONT
 
 
-def test_a_pronk_records_the_gait_its_closed_loop_ran():
-    """The run's summary names the gait the robot ran, SI: at 0.5 m/s the schedule's, the back group trimmed."""
-    run = pronk(FOUR_BAR, PronkSettings(controller="closed-loop", speed=0.5, duration=4.0))
-    front, back, _ = scheduled_gait(0.5)
-    trimmed = back.touchdown_angle + ClosedLoopSettings().back_touchdown_offset
-    assert run.summary["gait_run"] == {"front": front.to_dict(),
-                                       "back": back.with_changes({"touchdown_angle": trimmed}).to_dict()}
+def test_above_table7_the_schedule_runs_the_fast_row_with_its_gains_trim_and_scale_range():
+    """Above Table 7's row every command runs the fast row: the optimiser's efficient gait and servo gains (the
+    values of examples/gaits/efficient.toml), the back group trimmed by its own trim unless one is given, its
+    theta_dot_1 scale held to its own range; servo gains other than the defaults are kept."""
+    path = Path(__file__).resolve().parents[2] / "examples" / "gaits" / "efficient.toml"
+    found = tomllib.loads(path.read_text())
+    assert (FAST_FRONT, FAST_BACK) == tuple(GaitParams().with_changes(found["gait"][g]) for g in ("front", "back"))
+    assert FAST_GAINS == ServoGains().with_changes(found["gains"])
+    for speed in (1.0 + 1e-9, 1.2, 2.0):
+        assert scheduled_gait(speed) == scheduled_gait(1.3)
+    row = scheduled_gait(1.3)
+    assert (row.front, row.back, row.gains, row.calibration) == (FAST_FRONT, FAST_BACK, FAST_GAINS, FAST_CALIBRATION)
+    fast = ClosedLoopSettings(speed=1.2)
+    c = ClosedLoopPronk(FOUR_BAR, fast)
+    assert c.back.touchdown_angle == pytest.approx(FAST_BACK.touchdown_angle + FAST_BACK_TRIM)
+    assert c.gains == FAST_GAINS.with_changes({"crouch_time": fast.launch_crouch_time})    # the launch's crouch
+    assert c.scale_range == FAST_SCALE_RANGE and c.rows["loop_gains"][0, 7:].tolist() == list(FAST_SCALE_RANGE)
+    given = ClosedLoopPronk(FOUR_BAR, fast.with_changes({"back_touchdown_offset": 0.0}),
+                            gains=ServoGains(stance_kp=5.0))
+    assert given.back.touchdown_angle == FAST_BACK.touchdown_angle and given.gains.stance_kp == 5.0
+    assert ClosedLoopPronk(FOUR_BAR).back.touchdown_angle == pytest.approx(TABLE7_BACK.touchdown_angle + BACK_TRIM)
+
+
+@pytest.mark.parametrize("speed", [0.5, 1.2])
+def test_a_pronk_records_the_gait_its_closed_loop_ran(speed):
+    """The run's summary names the gait the robot ran, SI: the schedule's, the back group trimmed, with the servo
+    gains (at 1.2 m/s the fast row's; the launch's crouch time in them)."""
+    run = pronk(FOUR_BAR, PronkSettings(controller="closed-loop", speed=speed, duration=4.0))
+    row = scheduled_gait(speed)
+    trimmed = row.back.touchdown_angle + row.back_trim
+    gains = (row.gains or ServoGains()).with_changes({"crouch_time": ClosedLoopSettings().launch_crouch_time})
+    assert run.summary["gait_run"] == {"front": row.front.to_dict(),
+                                       "back": row.back.with_changes({"touchdown_angle": trimmed}).to_dict(),
+                                       "gains": gains.to_dict()}
 
 
 def test_a_commanded_yaw_rate_is_held_within_twenty_percent_and_the_heading_estimate_follows():

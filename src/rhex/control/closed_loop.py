@@ -45,8 +45,17 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
     one of the screen's gaits that ran 11-12 of 12 runs of 30 s on linoleum under this closed loop with its speed
     law off, at the row's speed; its calibration (below) is the one with which the law holds that speed
     (3 runs of 20 s, to 1 %). Two rows at 0.75 and 0.80 m/s were dropped: with them, 2 of 10 runs commanded
-    0.8 stubbed after 8 hops; without, the gaits between 0.63 and 0.95 m/s are interpolated. From the last row,
-    Table 7's, up, the gait is Table 7's: the default 1 m/s command runs it;
+    0.8 stubbed after 8 hops; without, the gaits between 0.63 and 0.95 m/s are interpolated. The last row is
+    Table 7's: the default 1 m/s command runs it. Above it, the fast row. Table 7's gait, its theta_dot_1 raised,
+    stubs from about 1.05 m/s (its hops outgrow the retraction), and no faster gait of its kind was found (a screen
+    of 69 with t_swp 0.6-0.95 of its, alpha 0.3-0.65 and theta_dot_1 up to 1.4 times: none faster than 1.12 m/s
+    ran 4 of 4); the optimiser's efficient gait, with its own servo gains, sweeps in 88-98 ms against Table 7's
+    130 and pronks at 1.27 m/s. Every command above 1 m/s runs it (``FAST_FRONT``, ``FAST_BACK``, ``FAST_GAINS``;
+    gains other than the defaults are kept), its back group trimmed +1 deg (``FAST_BACK_TRIM``: of 8 runs of
+    30 s under the law off, 8 pronk without a stub, against 6 at 0 deg, 5 at -1 and at +2, 1 at -2), its
+    theta_dot_1 scale held to 0.85-1.0 (``FAST_SCALE_RANGE``: commanded 1.3 m/s with the scale allowed to 1.15,
+    3 runs of 20 s stubbed 16 times; held to 1.0, none) and its calibration 1.32, measured as the rows' (at 1.05-1.3
+    m/s every 0.05, the law then holds each command within 3.1 %);
   - a PI law on theta_dot_1 of both groups (the scheduled value times a scale). The raw kinematic estimate
     reads low (the sweep's end is not the liftoff, the detected touchdown comes late), by a ratio that depends
     on the gait (1.30-1.58 over the schedule's rows; ``SPEED_CALIBRATION``, Table 7's), and the filtered
@@ -55,7 +64,7 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
     (theta_dot_1 at 0.9 and 1.1 of Table 7's moves the mean speed by -0.11 and +0.09 m/s on the model). The
     scale is held to ``SCALE_RANGE``: about Table 7, at 0.8 and below (theta_dot_2 kept) the stance no longer
     returns the hop's energy (no flights), at 1.2 the hops outgrow the retraction and toes stub; so without the
-    schedule the speeds it can hold are about 0.85-0.95 m/s, and with it 0.4-1.0;
+    schedule the speeds it can hold are about 0.85-0.95 m/s, and with it 0.4-1.3;
 * heading (3D), only when a yaw rate is commanded: the commanded heading advances at ``yaw_rate``
   (rad/s, + to the left) until it has turned ``turn_angle`` (None: without end); the steer, by where
   the legs land, offsets every set-point of the left legs by ``heading_gain`` times the heading error
@@ -66,9 +75,10 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
   +4.5 deg/s either way at +-0.4). ``heading_gain`` = 0.8 rad per rad is half the deadbeat gain
   1 / (G T) at the 0.25 s stride T.
 
-Trim: the back group lands ``back_touchdown_offset`` (-1 deg) steeper than the gait says, 14 deg for Table 7's
-15. Chosen by measurement about Table 7 (the README's closed-loop section): with it the apex pitch scatters
-less and linoleum, pushes and slopes stub less; 13 deg does as well, at 17 deg every run stubs.
+Trim: the back group lands at the gait's touchdown angle plus ``back_touchdown_offset`` (none: ``BACK_TRIM``, on the
+fast row its own, above). ``BACK_TRIM`` is -1 deg, steeper, 14 deg for Table 7's 15, chosen by measurement about
+Table 7 (the README's closed-loop section): with it the apex pitch scatters less and linoleum, pushes and slopes
+stub less; 13 deg does as well, at 17 deg every run stubs.
 
 Start: the launch (``launch_angle``; the pronk's ``launch``). Table 7's first hop is a stance swept from the
 crouch at the touchdown angles, from rest: it leaves at about 0.3 m/s upward, against the gait's 0.6-0.8, too
@@ -108,6 +118,7 @@ from rhex.settings import Namer, Settings, setting
 
 SCALE_RANGE = (0.85, 1.15)        # of the scheduled theta_dot_1: where Table 7 still hops and clears (module docstring)
 SPEED_CALIBRATION = 1.47          # true stride speed / the stance kinematics' raw estimate (measured about Table 7)
+BACK_TRIM = math.radians(-1.0)    # rad: the back group's touchdown angle trim on Table 7's gaits (module docstring)
 MAX_STEER = math.radians(1.0)     # rad: the steer's largest left/right set-point offset; 2 deg stubs (docstring)
 MIN_REST = 0.1                    # s: the shortest standing (chosen: its second half, the bias, 50 readings; §3.3: 1 s)
 
@@ -124,10 +135,40 @@ SPEED_SCHEDULE = (
     (1.00, 0.0, 1.0, 1.0, SPEED_CALIBRATION),      # Table 7
 )
 
+# Above Table 7's row, the fast row (module docstring): the most efficient gait the optimiser found (README,
+# "Optimisation"; examples/gaits/efficient.toml, the same values) with its own servo gains; under this closed loop,
+# its speed law off and its back group trimmed FAST_BACK_TRIM, it pronks at 1.27 m/s (measured).
+FAST_FRONT = GaitParams(touchdown_angle=0.2998919119206097, speed_1=10.885879631098948, speed_2=3.1319349018613325,
+                        split=0.49634049460600366, sweep_time=0.08828849484819049)
+FAST_BACK = GaitParams(touchdown_angle=0.25208384511745763, speed_1=12.615467656321993, speed_2=3.7129437850979428,
+                       split=0.41657651482839564, sweep_time=0.09849227253396213)
+FAST_GAINS = ServoGains(stance_kp=5.888083625642068, stance_kd=0.02494289925553686, flight_kp=3.847516029702695,
+                        flight_kd=0.06939591068088814)
+FAST_BACK_TRIM = math.radians(1.0)  # rad: with it 8 of 8 runs of 30 s pronk without a stub, at -1 deg 5 (measured)
+FAST_SCALE_RANGE = (0.85, 1.0)      # of its theta_dot_1: above its own, its retraction stubs (module docstring)
+FAST_CALIBRATION = 1.32             # of its speed estimate, measured as the schedule's rows' (module docstring)
 
-def scheduled_gait(speed: float) -> tuple[GaitParams, GaitParams, float]:
-    """The speed schedule's gait for a commanded ``speed`` (m/s): the front and back groups and the calibration of
-    the speed estimate, each value linear in the speed between the two rows about it (held past the ends)."""
+
+@dataclass(frozen=True)
+class ScheduledGait:
+    """What the speed schedule runs for a command: both groups' gaits, the servo gains (None: the controller's),
+    the back group's touchdown angle trim (rad), the speed law's theta_dot_1 scale range and the calibration of the
+    speed estimate."""
+
+    front: GaitParams
+    back: GaitParams
+    calibration: float
+    gains: ServoGains | None = None
+    back_trim: float = BACK_TRIM
+    scale_range: tuple[float, float] = SCALE_RANGE
+
+
+def scheduled_gait(speed: float) -> ScheduledGait:
+    """The speed schedule's gait for a commanded ``speed`` (m/s): up to Table 7's row, Table 7's servo gains and
+    trim with the gaits and calibrations of the rows, each value linear in the speed between the two rows about it
+    (held below the first); above it, the fast row."""
+    if speed > SPEED_SCHEDULE[-1][0]:
+        return ScheduledGait(FAST_FRONT, FAST_BACK, FAST_CALIBRATION, FAST_GAINS, FAST_BACK_TRIM, FAST_SCALE_RANGE)
     speeds = [row[0] for row in SPEED_SCHEDULE]
     offset, s1, s2, calibration = (float(np.interp(speed, speeds, [row[k] for row in SPEED_SCHEDULE]))
                                    for k in range(1, 5))
@@ -135,7 +176,7 @@ def scheduled_gait(speed: float) -> tuple[GaitParams, GaitParams, float]:
     def scaled(g: GaitParams) -> GaitParams:
         return g.with_changes({"touchdown_angle": g.touchdown_angle + math.radians(offset), "speed_1": g.speed_1 * s1,
                                "speed_2": g.speed_2 * s2})
-    return scaled(TABLE7_FRONT), scaled(TABLE7_BACK), calibration
+    return ScheduledGait(scaled(TABLE7_FRONT), scaled(TABLE7_BACK), calibration)
 
 
 @dataclass(frozen=True)
@@ -154,9 +195,10 @@ class ClosedLoopSettings(Settings):
                               low_open=False, search=(0.0, 0.15))
     speed_filter: float = setting(0.3, "1", "weight of the newest stance in the speed estimate", high=1.0,
                                   search=(0.1, 1.0))
-    back_touchdown_offset: float = setting(math.radians(-1.0), "rad", "added to the back group's touchdown angle "
-                                           "(theta_td; Table 7's 15 deg): the back legs land steeper (module "
-                                           "docstring)", edge="deg", low=-math.radians(10), high=math.radians(10))
+    back_touchdown_offset: float | None = setting(
+        None, "rad", "added to the back group's touchdown angle (theta_td); none: -1 deg, the back legs land steeper "
+        "(Table 7's 15 deg: 14), and on the speed schedule's fast row +1 deg (module docstring)", edge="deg",
+        optional=True, low=-math.radians(10), high=math.radians(10))
     heading_gain: float = setting(0.8, "1", "the steer's set-point offset per radian of heading error (module "
                                   "docstring: half the deadbeat gain)", low=0.0, low_open=False)
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
@@ -207,19 +249,24 @@ class ClosedLoopPronk(PronkController):
                              f"bias is averaged over the standing before, §3.3); got start_time = {start_time:g} s")
         settings.validate(prefix="closed_loop.")
         self.gyro_calibration = robot_calibration() if gyro_calibration is None else gyro_calibration
-        self.calibration = SPEED_CALIBRATION
+        plan = ScheduledGait(front, back, SPEED_CALIBRATION)
         if settings.speed_schedule and front == TABLE7_FRONT and back == TABLE7_BACK:
-            front, back, self.calibration = scheduled_gait(settings.speed)
+            plan = scheduled_gait(settings.speed)
+        gains = kwargs.pop("gains", ServoGains())
+        if plan.gains is not None and gains == ServoGains():          # the row's gains, unless others are given
+            gains = plan.gains
+        self.calibration, self.scale_range, front = plan.calibration, plan.scale_range, plan.front
+        trim = plan.back_trim if settings.back_touchdown_offset is None else settings.back_touchdown_offset
         try:
-            back = back.with_changes({"touchdown_angle": back.touchdown_angle + settings.back_touchdown_offset})
+            back = plan.back.with_changes({"touchdown_angle": plan.back.touchdown_angle + trim})
         except InputError as error:
-            raise InputError(f"{error} (the gait's {math.degrees(back.touchdown_angle):g} deg plus the closed loop's "
-                             f"back_touchdown_offset, {math.degrees(settings.back_touchdown_offset):g} deg)") from None
+            raise InputError(f"{error} (the gait's {math.degrees(plan.back.touchdown_angle):g} deg plus the closed "
+                             f"loop's back_touchdown_offset, {math.degrees(trim):g} deg)") from None
         self.settings, self.front, self.back = settings, front, back      # back: as the robot runs it, trimmed
         if settings.launch_angle is not None:
-            gains = kwargs.pop("gains", ServoGains())
-            kwargs.update(gains=gains.with_changes({"crouch_time": settings.launch_crouch_time}),
-                          launch=(-settings.launch_angle, settings.launch_angle))
+            gains = gains.with_changes({"crouch_time": settings.launch_crouch_time})
+            kwargs.update(launch=(-settings.launch_angle, settings.launch_angle))
+        kwargs.update(gains=gains)
         super().__init__(params, front, back, start_time=start_time, **kwargs)
 
     def _own_rows(self, params: RobotParams) -> dict[str, np.ndarray]:
@@ -228,7 +275,7 @@ class ClosedLoopPronk(PronkController):
             # speed m/s, yaw rate rad/s, turn angle rad (inf: none)
             "command": np.array([[s.speed, s.yaw_rate, math.inf if s.turn_angle is None else abs(s.turn_angle)]]),
             "loop_gains": np.array([[s.speed_kp, s.speed_ki, s.speed_filter, s.heading_gain, s.flight_timeout,
-                                     params.leg.length, self.calibration]]),
+                                     params.leg.length, self.calibration, *self.scale_range]]),
             "base_speed": np.array([[g.speed_1 for g in (self.front, self.back)]]),
             "gyro_decoupling": np.asarray(self.gyro_calibration.decoupling_matrix, dtype=float)[None],  # §3.5
             "gyro_error": np.asarray(self.gyro_calibration.error_polynomials, dtype=float)[None],       # per axis
@@ -267,7 +314,7 @@ class ClosedLoopPronk(PronkController):
         one, angle, speed, duty, bus = batch_readings(sensors)
         gyro = sensors.gyro[None] if one else sensors.gyro
         out = _closed_period(self.driving, sensors.time, duty, bus, angle, speed, gyro, *self._constants,
-                             SIDE_SIGN, SCALE_RANGE[0], SCALE_RANGE[1], MAX_STEER, *self._arrays)
+                             SIDE_SIGN, MAX_STEER, *self._arrays)
         if out >= 0:
             self._no_transition(out)
         return self.rows["duty"][0] if one else self.rows["duty"]
@@ -276,7 +323,7 @@ class ClosedLoopPronk(PronkController):
 @njit(cache=True, nogil=True)
 def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blanking_time, low_current, settle_time,
                    high_current, samples, period, back_emf, next_state, clocks, lifts, group_legs, side_sign,
-                   scale_low, scale_high, max_steer, state, t0, gait, gains, start, stop, sweep_scale, target,
+                   max_steer, state, t0, gait, gains, start, stop, sweep_scale, target,
                    target_speed, kp, kd, leg_state, detector, timer, count, fired, first, current, out, command,
                    loop_gains, base_speed, gyro_decoupling, gyro_error, bias, rest, estimate, attitude, loop_state,
                    liftoff, front_touchdown, pending, steer):  # pragma: no cover - compiled
@@ -331,8 +378,7 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
             liftoff[r, g] = time
             if g == 0:
                 scale, offset = _stride_feedback(r, time, _world_angle(angle, r, group_legs[0], estimate), command,
-                                               loop_gains, estimate, loop_state, front_touchdown, scale_low,
-                                               scale_high, max_steer)
+                                               loop_gains, estimate, loop_state, front_touchdown, max_steer)
                 pending[r, 0], pending[r, 1] = scale, offset
             _take(r, g, pending[r, 0], pending[r, 1], gait, base_speed, steer, group_legs[g], side_sign)
         for i in range(steer.shape[1] if command[r, 1] != 0.0 else 0):     # the steer, in every pronking phase
@@ -387,12 +433,13 @@ def _world_angle(angle, r, legs, estimate):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _stride_feedback(r, time, world, command, loop_gains, estimate, loop_state, front_touchdown, scale_low,
-                     scale_high, max_steer):  # pragma: no cover - compiled
+def _stride_feedback(r, time, world, command, loop_gains, estimate, loop_state, front_touchdown,
+                     max_steer):  # pragma: no cover - compiled
     """At the front group's liftoff: the stance's speed into the estimate, then the speed law's scale of
     theta_dot_1 and the heading law's steer, rad (module docstring)."""
     kp_v, ki_v, weight, kp_y, length, calibration = (loop_gains[r, 0], loop_gains[r, 1], loop_gains[r, 2],
                                                      loop_gains[r, 3], loop_gains[r, 5], loop_gains[r, 6])
+    scale_low, scale_high = loop_gains[r, 7], loop_gains[r, 8]
     stance = time - front_touchdown[r, 0]
     if stance > 0.0:
         v = calibration * length * (math.sin(world) - math.sin(front_touchdown[r, 1])) / stance

@@ -6,8 +6,10 @@ the package's sign (the thesis's gamma is nose up: gamma = -p, see
 straight down, positive = toe moving back; plane phi positive = front toes lower.
 
 Estimate (only :class:`Sensors`: never true pitch, contact or current). The
-gyro's readings (raw, as :class:`rhex.sensing.gyro_stream.StreamingGyro`
-reports them: no §3.5 decoupling or nonlinearity correction), less a bias
+gyro's readings through §3.5's gyro interface (the decoupling matrix, then each
+axis's error polynomial), with the rotary-stage calibration (§3.6) of the robot's
+own unit (:func:`rhex.estimation.calibration_file.robot_calibration`, or
+``gyro_calibration=``), less a bias
 averaged over the last ``BIAS_WINDOW`` s of the stand before the pronk starts
 (§3.3: "the average output of the gyro for a one second period at the
 beginning of the experiment"), are integrated as a
@@ -68,6 +70,8 @@ from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkContr
 from rhex.control.schedule import Schedule
 from rhex.control.servo import ServoGroup
 from rhex.errors import InputError
+from rhex.estimation.calibration_file import GyroCalibration, robot_calibration
+from rhex.estimation.gyro_interface import GyroInterface
 from rhex.estimation.quaternions import (IDENTITY_XYZW, euler_rpy_from_quaternion, quaternion_from_rotation_vector,
                                          quaternion_multiply)
 from rhex.model.slip import stance_time
@@ -100,11 +104,12 @@ class PitchGains:
 
 
 class GyroPitch:
-    """Pitch (rad, nose down) and pitch rate (rad/s) from body-rate readings: bias averaged at rest, then
-    one quaternion step per period (module docstring)."""
+    """Pitch (rad, nose down) and pitch rate (rad/s) from the gyro's readings: each corrected by ``interface``
+    (§3.5), the bias averaged at rest, then one quaternion step per period (module docstring)."""
 
-    def __init__(self, period: float):
+    def __init__(self, period: float, interface: GyroInterface):
         self.period = period
+        self.interface = interface
         self.rest_sum = np.zeros(3)
         self.rest_count = 0
         self.bias = np.zeros(3)
@@ -115,7 +120,7 @@ class GyroPitch:
 
     def rest(self, gyro: np.ndarray) -> None:
         """A reading taken standing still: it goes into the bias."""
-        self.rest_sum += gyro
+        self.rest_sum += self.interface.correct(gyro[None])[0]
         self.rest_count += 1
 
     def start(self) -> None:
@@ -126,7 +131,7 @@ class GyroPitch:
         self.running = True
 
     def update(self, gyro: np.ndarray) -> None:
-        rate = gyro - self.bias
+        rate = self.interface.correct(gyro[None])[0] - self.bias
         self.q = quaternion_multiply(self.q, quaternion_from_rotation_vector(rate * self.period))
         self.pitch = float(euler_rpy_from_quaternion(self.q)[1])
         self.rate = float(rate[1])
@@ -136,9 +141,9 @@ class PitchFeedback:
     """The ``none`` method: the estimate, and no feedback. The pronk's hook (:class:`rhex.control.pronk.PronkHook`);
     per step it keeps the estimate and the command (``history``: time s, pitch rad, command N*m or rad)."""
 
-    def __init__(self, params: RobotParams, gains: PitchGains):
+    def __init__(self, params: RobotParams, gains: PitchGains, interface: GyroInterface):
         self.gains = gains
-        self.gyro = GyroPitch(1.0 / params.sim.control_rate)
+        self.gyro = GyroPitch(1.0 / params.sim.control_rate, interface)
         self.command = 0.0                 # N*m (kinematic) or rad (plane), the latest
         self.history: list[tuple[float, float, float]] = []
         self.active_steps = 0              # steps the method acted (kinematic: a motor carried torque)
@@ -168,8 +173,8 @@ class PitchFeedback:
 class KinematicFeedback(PitchFeedback):
     """``kinematic``: in stance, Eq. 32's torques of N = -(kp p + kd q) added to the servo's duty (Eq. 10)."""
 
-    def __init__(self, params: RobotParams, gains: PitchGains):
-        super().__init__(params, gains)
+    def __init__(self, params: RobotParams, gains: PitchGains, interface: GyroInterface):
+        super().__init__(params, gains, interface)
         self.geometry = StanceGeometry.of(params)
         self.motor_duty = MotorDuty(params)
 
@@ -195,9 +200,9 @@ class PlaneFeedback(PitchFeedback):
 
     ROWS = ((FRONT_PAIR, 0), (REAR_PAIR, 2))         # the pairs' rows of Eq. 34's (front, middle, rear) posture
 
-    def __init__(self, params: RobotParams, gains: PitchGains, middle_angle: float):
+    def __init__(self, params: RobotParams, gains: PitchGains, interface: GyroInterface, middle_angle: float):
         """``middle_angle``: the middle legs' touchdown angle (rad, toes ahead), Eq. 34's chosen leg."""
-        super().__init__(params, gains)
+        super().__init__(params, gains, interface)
         self.params = params
         self.middle_angle = middle_angle
         self.plane_range = reachable_planes(middle_angle, params)
@@ -238,12 +243,14 @@ class PlaneFeedback(PitchFeedback):
 
 class PitchControlledPronk(PronkController):
     """The Table 7 pronk with pitch feedback on the gyro's estimate (module docstring) as its ``pitch`` hook;
-    needs ``Sensors.gyro``. The hook's estimate, command and ``history`` are read through this controller."""
+    needs ``Sensors.gyro``, which it corrects with ``gyro_calibration`` (None: the robot's own unit's). The hook's
+    estimate, command and ``history`` are read through this controller."""
 
     name = "pitch-pronk"
 
     def __init__(self, params: RobotParams, method: str, gains: PitchGains | None = None,
-                 front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, **kwargs):
+                 front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, *,
+                 gyro_calibration: GyroCalibration | None = None, **kwargs):
         if method not in METHODS:
             raise InputError(f"pitch method {method!r} is unknown; allowed: {', '.join(METHODS)}")
         super().__init__(params, front, back, **kwargs)
@@ -252,8 +259,11 @@ class PitchControlledPronk(PronkController):
                              f"averaged over that long standing, §3.3); got start_time = {self.start_time:g} s")
         self.method = method
         gains = PitchGains.of(params) if gains is None else gains
-        self.pitch = (PlaneFeedback(params, gains, front.touchdown_angle) if method == "plane" else
-                      KinematicFeedback(params, gains) if method == "kinematic" else PitchFeedback(params, gains))
+        calibration = robot_calibration() if gyro_calibration is None else gyro_calibration
+        interface = GyroInterface.from_calibration(calibration)
+        self.pitch = (PlaneFeedback(params, gains, interface, front.touchdown_angle) if method == "plane" else
+                      KinematicFeedback(params, gains, interface) if method == "kinematic" else
+                      PitchFeedback(params, gains, interface))
 
     feedback = property(lambda self: self.pitch.gains)
     gyro = property(lambda self: self.pitch.gyro)

@@ -132,8 +132,9 @@ def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, see
     summary = gait_summary(log, end=settings.stop, startup=startup)
     summary["touchdown_detection"] = touchdown_performance(log, start=startup.end)
     summary["stance_energy"] = stance_energy(log, start=startup.end)
-    if isinstance(controller, ClosedLoopPronk):      # the gait it ran: its speed schedule's and its back trim
-        summary["gait_run"] = {"front": controller.front.to_dict(), "back": controller.back.to_dict()}
+    if isinstance(controller, ClosedLoopPronk):      # the gait it ran: its speed schedule's, its back trim, its gains
+        summary["gait_run"] = {"front": controller.front.to_dict(), "back": controller.back.to_dict(),
+                               "gains": controller.gains.to_dict()}
     return PronkRun(log, summary, settings, params, seed)
 
 
