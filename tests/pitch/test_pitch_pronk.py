@@ -53,9 +53,9 @@ def test_estimate_tracks_true_pitch_over_a_5_s_pronk():
     derived bound, over T = 5 s. L: §3.6's 11 ms apparent delay (latency, mean update hold, filter delay).
     Drift: the fitted unit's reading has a scale-factor error and the Table 4 nonlinearity, and the §3.5
     interface with the robot's calibration takes most of them out; the rate error it leaves on the logged true
-    pitch rate (noise-free readings of the three axes, corrected), less its mean over the bias window, summed. Bound: bias left after averaging T_w = 1 s at rest, 3 N T / sqrt(T_w), plus the
-    robot's own mean rate in that window times T, plus the bias wander's 3-sigma change over T_w + T
-    times T; angle random walk 3 N sqrt(T); quantisation step / 2 per sample; and the timing error of the
+    pitch rate (noise-free readings of the three axes, corrected), less its mean over the bias window, summed.
+    Bound: bias left after averaging T_w = 1 s at rest, 3 N T / sqrt(T_w), plus the robot's own mean rate in
+    that window times T, plus the bias wander's 3-sigma change over T_w + T times T; angle random walk 3 N sqrt(T); quantisation step / 2 per sample; and the timing error of the
     update hold, the filter and the 1 kHz rectangle rule, computed from the log for the worst clock phase
     (_held_sum_error; the gyro reads the true rate at the control instant, as the log records it). The
     axis tilt's effect on pitch is second order (about 1e-6 rad here) and left out. Then the undelayed
@@ -97,8 +97,8 @@ def test_estimate_tracks_true_pitch_over_a_5_s_pronk():
     span = pitch[k0:].max() - pitch[k0:].min()
     assert bound < 0.1 * span                 # meaningful against the pronk's pitch range
     # uncorrected, the nonlinearity's even part would be the estimate's largest error (a drift of some 2 deg in
-    # 5 s); the calibration takes out most of it
-    assert np.abs(raw_drift).max() > bound and np.abs(drift).max() < 0.2 * np.abs(raw_drift).max()
+    # 5 s); the calibration takes out more than nine tenths of it
+    assert np.abs(raw_drift).max() > bound and np.abs(drift).max() < 0.1 * np.abs(raw_drift).max()
     swing = np.abs(pitch[k0:] - pitch[k0 - lag:n - lag]).max()      # the largest pitch change over L
     assert np.abs(estimate[k0:] - pitch[k0:]).max() < bound + np.abs(drift).max() + swing
 

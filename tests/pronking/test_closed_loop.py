@@ -10,8 +10,9 @@ import pytest
 
 from rhex.cli.main import main
 from rhex.control.closed_loop import (BACK_TRIM, FAST_BACK, FAST_BACK_TRIM, FAST_CALIBRATION, FAST_FRONT, FAST_GAINS,
-                                      FAST_SCALE_RANGE, SCALE_RANGE, SPEED_CALIBRATION, SPEED_SCHEDULE, ClosedLoopPronk,
-                                      ClosedLoopSettings, _calibrated_rates, _turn_attitude, scheduled_gait)
+                                      FAST_SCALE_RANGE, MAX_STEER, SCALE_RANGE, SPEED_CALIBRATION, SPEED_SCHEDULE,
+                                      ClosedLoopPronk, ClosedLoopSettings, _calibrated_rates, _stride_feedback,
+                                      _turn_attitude, scheduled_gait)
 from rhex.control.pronk import STATES, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController, ServoGains
 from rhex.errors import InputError
 from rhex.estimation.calibration_file import robot_calibration
@@ -104,9 +105,9 @@ def test_the_speed_schedule_holds_slow_and_fast_commands_within_five_percent():
         assert c.scale_range[0] < scale < c.scale_range[1]
 
 
-def test_the_schedule_runs_its_rows_gaits_table7_above_them_and_a_given_gait_as_given():
+def test_the_schedule_runs_its_rows_gaits_table7_at_1_m_s_and_a_given_gait_as_given():
     """At a row's speed the scheduled gait is that row's; between two rows each value is linear in the speed;
-    from Table 7's row up it is Table 7's, so the default 1 m/s command runs Table 7; a gait that is not Table 7's
+    at Table 7's row it is Table 7's, so the default 1 m/s command runs Table 7; a gait that is not Table 7's
     is run as given, and so is Table 7's with the schedule off."""
     for speed, offset, s1, s2, calibration in SPEED_SCHEDULE:
         row = scheduled_gait(speed)
@@ -130,8 +131,9 @@ def test_the_schedule_runs_its_rows_gaits_table7_above_them_and_a_given_gait_as_
 
 def test_above_table7_the_schedule_runs_the_fast_row_with_its_gains_trim_and_scale_range():
     """Above Table 7's row every command runs the fast row: the optimiser's efficient gait and servo gains (the
-    values of examples/gaits/efficient.toml), the back group trimmed by its own trim unless one is given, its
-    theta_dot_1 scale held to its own range; servo gains other than the defaults are kept."""
+    values of examples/gaits/efficient.toml), the back group trimmed by its own trim unless one is given, the
+    speed law's theta_dot_1 scale held to its own range (asked for its most, it gives the range's top); stance and
+    flight gains other than the defaults are kept, and other servo settings do not stop the row's gains."""
     path = Path(__file__).resolve().parents[2] / "examples" / "gaits" / "efficient.toml"
     found = tomllib.loads(path.read_text())
     assert (FAST_FRONT, FAST_BACK) == tuple(GaitParams().with_changes(found["gait"][g]) for g in ("front", "back"))
@@ -147,7 +149,16 @@ def test_above_table7_the_schedule_runs_the_fast_row_with_its_gains_trim_and_sca
     assert c.scale_range == FAST_SCALE_RANGE and c.rows["loop_gains"][0, 7:].tolist() == list(FAST_SCALE_RANGE)
     given = ClosedLoopPronk(FOUR_BAR, fast.with_changes({"back_touchdown_offset": 0.0}),
                             gains=ServoGains(stance_kp=5.0))
-    assert given.back.touchdown_angle == FAST_BACK.touchdown_angle and given.gains.stance_kp == 5.0
+    assert given.back.touchdown_angle == FAST_BACK.touchdown_angle
+    assert (given.gains.stance_kp, given.gains.flight_kp) == (5.0, ServoGains().flight_kp)
+    landing = ClosedLoopPronk(FOUR_BAR, fast, gains=ServoGains(land_time=0.5)).gains
+    assert landing.land_time == 0.5 and landing.flight_kp == FAST_GAINS.flight_kp
+    for c, top in ((ClosedLoopPronk(FOUR_BAR, fast), FAST_SCALE_RANGE[1]), (ClosedLoopPronk(FOUR_BAR), SCALE_RANGE[1])):
+        r = c.rows
+        r["estimate"][0, 3] = 0.0                        # far below either command: the law asks for its most
+        scale, _ = _stride_feedback(0, 10.0, 0.0, r["command"], r["loop_gains"], r["estimate"], r["loop_state"],
+                                    np.full((1, 2), np.nan), MAX_STEER)
+        assert scale == top
     assert ClosedLoopPronk(FOUR_BAR).back.touchdown_angle == pytest.approx(TABLE7_BACK.touchdown_angle + BACK_TRIM)
 
 
@@ -248,6 +259,7 @@ def test_a_missed_command_fails_a_robustness_run():
 
 
 def test_a_batch_of_closed_loops_equals_its_runs_one_at_a_time():
+    """Two commands, one on each side of Table 7's 1 m/s: a batch of two gaits and two servo gains."""
     commands = (ClosedLoopSettings(speed=0.9), ClosedLoopSettings(speed=1.1, speed_kp=0.3))
     make = [lambda s=s: ClosedLoopPronk(FOUR_BAR, s, start_time=0.5 + 0.1 * i) for i, s in enumerate(commands)]
     batch = run_batch(FOUR_BAR, "sagittal", [Run(m(), 4.0, seed=i, gyro=GYRO) for i, m in enumerate(make)], workers=2)

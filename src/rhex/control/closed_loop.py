@@ -34,8 +34,8 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
 
 * speed toward ``speed`` (m/s), in two parts:
 
-  - the speed schedule (feedforward; ``SPEED_SCHEDULE``, ``speed_schedule``): the gait for the command, each value
-    linear in the speed between the schedule's rows. On Table 7's t_swp and alpha, the speed a gait pronks at
+  - the speed schedule (feedforward; ``SPEED_SCHEDULE``, ``speed_schedule``): the gait for the command, up to
+    Table 7's 1 m/s each value linear in the speed between the schedule's rows, above it the fast row (below). On Table 7's t_swp and alpha, the speed a gait pronks at
     follows phase I's protraction speed theta_dot_1, if theta_dot_2 falls with it. A screen of 281 such gaits
     (theta_dot_1 0.3-1.45 of Table 7's, theta_dot_2 0.1-2.2 of its, theta_td -9 to +5 deg off its; 4 runs of 15 s
     each on linoleum, this closed loop with its speed law off) found the 66 that pronked at 0.97 +- 0.06 m/s
@@ -50,19 +50,20 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
     stubs from about 1.05 m/s (its hops outgrow the retraction), and no faster gait of its kind was found (a screen
     of 69 with t_swp 0.6-0.95 of its, alpha 0.3-0.65 and theta_dot_1 up to 1.4 times: none faster than 1.12 m/s
     ran 4 of 4); the optimiser's efficient gait, with its own servo gains, sweeps in 88-98 ms against Table 7's
-    130 and pronks at 1.27 m/s. Every command above 1 m/s runs it (``FAST_FRONT``, ``FAST_BACK``, ``FAST_GAINS``;
-    gains other than the defaults are kept), its back group trimmed +1 deg (``FAST_BACK_TRIM``: of 8 runs of
-    30 s under the law off, 8 pronk without a stub, against 6 at 0 deg, 5 at -1 and at +2, 1 at -2), its
-    theta_dot_1 scale held to 0.85-1.0 (``FAST_SCALE_RANGE``: commanded 1.3 m/s with the scale allowed to 1.15,
-    3 runs of 20 s stubbed 16 times; held to 1.0, none) and its calibration 1.32, measured as the rows' (at 1.05-1.3
-    m/s every 0.05, the law then holds each command within 3.1 %);
+    130 and pronks at 1.27 m/s. Every command above 1 m/s runs it (``FAST_FRONT``, ``FAST_BACK``, and
+    ``FAST_GAINS``'s stance and flight gains unless others than the defaults are given), its back group trimmed +1 deg (``FAST_BACK_TRIM``: of 8 runs of
+    30 s under the law off, 8 pronk without a stub, against 6 at 0 deg, 5 at -1 and at +2, 1 at -2; at 1.2 m/s
+    under the law, 19, 19 and 18 of 25 at 0, +1 and +2 deg), its theta_dot_1 scale held to 0.85-1.0
+    (``FAST_SCALE_RANGE``: commanded 1.3 m/s with the scale allowed to 1.15, 3 runs of 20 s stubbed 16 times;
+    held to 1.0, none) and its calibration 1.32, measured as the rows' (at 1.05-1.3 m/s every 0.05, the law then
+    holds each command within 3.1 %);
   - a PI law on theta_dot_1 of both groups (the scheduled value times a scale). The raw kinematic estimate
     reads low (the sweep's end is not the liftoff, the detected touchdown comes late), by a ratio that depends
     on the gait (1.30-1.58 over the schedule's rows; ``SPEED_CALIBRATION``, Table 7's), and the filtered
     estimate still scatters by some 15 % a stride, so the law is mostly integral: ``speed_ki`` = 0.05 per m/s
     per stride and ``speed_kp`` = 0.2 per m/s, a twentieth and a fifth of the deadbeat gain 1 / (1.1 m/s)
     (theta_dot_1 at 0.9 and 1.1 of Table 7's moves the mean speed by -0.11 and +0.09 m/s on the model). The
-    scale is held to ``SCALE_RANGE``: about Table 7, at 0.8 and below (theta_dot_2 kept) the stance no longer
+    scale is held to ``SCALE_RANGE`` (on the fast row to its own): about Table 7, at 0.8 and below (theta_dot_2 kept) the stance no longer
     returns the hop's energy (no flights), at 1.2 the hops outgrow the retraction and toes stub; so without the
     schedule the speeds it can hold are about 0.85-0.95 m/s, and with it 0.4-1.3;
 * heading (3D), only when a yaw rate is commanded: the commanded heading advances at ``yaw_rate``
@@ -144,6 +145,7 @@ FAST_BACK = GaitParams(touchdown_angle=0.25208384511745763, speed_1=12.615467656
                        split=0.41657651482839564, sweep_time=0.09849227253396213)
 FAST_GAINS = ServoGains(stance_kp=5.888083625642068, stance_kd=0.02494289925553686, flight_kp=3.847516029702695,
                         flight_kd=0.06939591068088814)
+PHASE_GAINS = ("stance_kp", "stance_kd", "flight_kp", "flight_kd")   # the servo gains a row of its own brings
 FAST_BACK_TRIM = math.radians(1.0)  # rad: with it 8 of 8 runs of 30 s pronk without a stub, at -1 deg 5 (measured)
 FAST_SCALE_RANGE = (0.85, 1.0)      # of its theta_dot_1: above its own, its retraction stubs (module docstring)
 FAST_CALIBRATION = 1.32             # of its speed estimate, measured as the schedule's rows' (module docstring)
@@ -151,7 +153,8 @@ FAST_CALIBRATION = 1.32             # of its speed estimate, measured as the sch
 
 @dataclass(frozen=True)
 class ScheduledGait:
-    """What the speed schedule runs for a command: both groups' gaits, the servo gains (None: the controller's),
+    """What the speed schedule runs for a command: both groups' gaits, the stance and flight servo gains (None: the
+    controller's),
     the back group's touchdown angle trim (rad), the speed law's theta_dot_1 scale range and the calibration of the
     speed estimate."""
 
@@ -164,9 +167,9 @@ class ScheduledGait:
 
 
 def scheduled_gait(speed: float) -> ScheduledGait:
-    """The speed schedule's gait for a commanded ``speed`` (m/s): up to Table 7's row, Table 7's servo gains and
-    trim with the gaits and calibrations of the rows, each value linear in the speed between the two rows about it
-    (held below the first); above it, the fast row."""
+    """The speed schedule's gait for a commanded ``speed`` (m/s): up to Table 7's row, the rows' gaits and
+    calibrations, each value linear in the speed between the two rows about it (held below the first), with the
+    controller's servo gains and ``BACK_TRIM``; above it, the fast row."""
     if speed > SPEED_SCHEDULE[-1][0]:
         return ScheduledGait(FAST_FRONT, FAST_BACK, FAST_CALIBRATION, FAST_GAINS, FAST_BACK_TRIM, FAST_SCALE_RANGE)
     speeds = [row[0] for row in SPEED_SCHEDULE]
@@ -253,15 +256,15 @@ class ClosedLoopPronk(PronkController):
         if settings.speed_schedule and front == TABLE7_FRONT and back == TABLE7_BACK:
             plan = scheduled_gait(settings.speed)
         gains = kwargs.pop("gains", ServoGains())
-        if plan.gains is not None and gains == ServoGains():          # the row's gains, unless others are given
-            gains = plan.gains
+        if plan.gains is not None and all(getattr(gains, f) == getattr(ServoGains(), f) for f in PHASE_GAINS):
+            gains = gains.with_changes({f: getattr(plan.gains, f) for f in PHASE_GAINS})   # unless others are given
         self.calibration, self.scale_range, front = plan.calibration, plan.scale_range, plan.front
         trim = plan.back_trim if settings.back_touchdown_offset is None else settings.back_touchdown_offset
         try:
             back = plan.back.with_changes({"touchdown_angle": plan.back.touchdown_angle + trim})
         except InputError as error:
             raise InputError(f"{error} (the gait's {math.degrees(plan.back.touchdown_angle):g} deg plus the closed "
-                             f"loop's back_touchdown_offset, {math.degrees(trim):g} deg)") from None
+                             f"loop's back trim, {math.degrees(trim):g} deg: back_touchdown_offset)") from None
         self.settings, self.front, self.back = settings, front, back      # back: as the robot runs it, trimmed
         if settings.launch_angle is not None:
             gains = gains.with_changes({"crouch_time": settings.launch_crouch_time})

@@ -58,7 +58,9 @@ class PronkEnv(gym.Env):
     ``controller="closed-loop"`` the closed loop of ``rhex.control.closed_loop`` runs there instead, commanded
     ``target_speed``: the residual then acts on its set-points, theta_dot_1's on the base value its speed law
     scales (each group's theta_dot_1 is that times the scale the group took at its liftoff), and the back group's
-    theta_td on 14 deg (its ``back_touchdown_offset`` under the 15 deg above).
+    theta_td on 14 deg (the closed loop's back trim under the 15 deg above). Its speed schedule runs its own gait
+    for the command: below 1 m/s Table 7's slowed, above it the fast row's with its own servo gains; the residual
+    is on that gait's values.
 
     ``action_mode="duty"``: six PWM duties in [-1, 1] (``Box(-1, 1, (6,), float32)``, motors 1-6 as legs 1-6),
     each held for ``1 / control_rate`` s (default 100 Hz: ten 1 kHz periods) through the same drives and motors.
