@@ -9,6 +9,8 @@ Per model (``sagittal``, ``3d``), real-time factors (simulated robot-seconds per
 * ``pronk_rtf``: the runner with the pronking controller (Table 7), plant, sensors, checks and log;
 * ``batch_pronk_rtf``: 64 pronking robots in lockstep (seeds and start times differ), one thread;
 * ``batch_pronk_rtf_threads``: the same on 2 threads;
+* ``closed_pronk_rtf`` and ``batch_closed_rtf``: the closed-loop pronk (its launch, its VG941-3D gyro read
+  as it runs), one robot and 64 in lockstep on one thread;
 
 their ratios to ``raw_rtf``, and at the top level the wall time of ``rhex --help`` and of
 ``rhex slip --json`` (new processes, best of 3). Everything is measured in one run, so the ratios hold
@@ -30,12 +32,17 @@ import mujoco
 import numpy as np
 
 from rhex.control import HoldPosture
+from rhex.control.closed_loop import ClosedLoopPronk
 from rhex.control.pronk import PronkController
 from rhex.params import RobotParams
+from rhex.sensing.gyro import gyro_preset
 from rhex.simulation import InitialState, Run, Simulation, run_batch
 from rhex.simulation import runner
 
 TARGETS = {"pronk_rtf": 0.5, "batch_pronk_rtf": 0.8}    # of raw_rtf (issue 14)
+GYRO = gyro_preset("vg941-3d")                          # the closed loop's
+RATIOS = ("stand_rtf", "pronk_rtf", "batch_pronk_rtf", "batch_pronk_rtf_threads", "closed_pronk_rtf",
+          "batch_closed_rtf")
 
 
 def wall(f, repeats: int = 3) -> float:
@@ -91,10 +98,16 @@ def raw_rtf(params: RobotParams, kind: str, duration: float) -> float:
     return duration / elapsed
 
 
-def pronk_runs(params: RobotParams, robots: int, duration: float) -> list[Run]:
+def pronk_runs(params: RobotParams, robots: int, duration: float, closed: bool = False) -> list[Run]:
+    """Pronks of one kind; the closed loops stand 0.3 s longer first (their gyro bias) and carry their gyro."""
     rng = np.random.default_rng(0)
-    return [Run(PronkController(params, start_time=0.2 + 0.05 * rng.uniform(-1, 1)), duration,
-                InitialState(pitch=float(np.radians(1) * rng.uniform(-1, 1))), seed=i) for i in range(robots)]
+    runs = []
+    for i in range(robots):
+        start, pitch = 0.2 + 0.05 * rng.uniform(-1, 1), float(np.radians(1) * rng.uniform(-1, 1))
+        controller = (ClosedLoopPronk(params, start_time=start + 0.3) if closed else
+                      PronkController(params, start_time=start))
+        runs.append(Run(controller, duration, InitialState(pitch=pitch), seed=i, gyro=GYRO if closed else None))
+    return runs
 
 
 def startup(args: list[str]) -> float:
@@ -104,20 +117,22 @@ def startup(args: list[str]) -> float:
 
 def measure(kind: str, duration: float, robots: int) -> dict:
     params = RobotParams()
-    run_batch(params, kind, pronk_runs(params, 2, 0.05), workers=2)      # compile the kernels once
+    for closed in (False, True):                                          # compile the kernels once
+        run_batch(params, kind, pronk_runs(params, 2, 0.6, closed), workers=2)
     raw = raw_rtf(params, kind, duration)
     sim = Simulation(params, kind)
     out = {"raw_rtf": raw,
            "stand_rtf": duration / wall(lambda: sim.run(HoldPosture(), duration)),
-           "pronk_rtf": duration / wall(lambda: sim.run(PronkController(params), duration))}
-    for name, workers in (("batch_pronk_rtf", 1), ("batch_pronk_rtf_threads", 2)):
+           "pronk_rtf": duration / wall(lambda: sim.run(PronkController(params), duration)),
+           "closed_pronk_rtf": duration / wall(lambda: run_batch(params, kind, pronk_runs(params, 1, duration, True)))}
+    for name, workers, closed in (("batch_pronk_rtf", 1, False), ("batch_pronk_rtf_threads", 2, False),
+                                  ("batch_closed_rtf", 1, True)):
         logs = []
-        elapsed = wall(lambda: logs.append(run_batch(params, kind, pronk_runs(params, robots, duration),
+        elapsed = wall(lambda: logs.append(run_batch(params, kind, pronk_runs(params, robots, duration, closed),
                                                      workers=workers)), repeats=1)
         assert all(log.complete for log in logs[0])
         out[name] = robots * duration / elapsed
-    out.update({f"{name}_ratio": out[name] / raw for name in
-                ("stand_rtf", "pronk_rtf", "batch_pronk_rtf", "batch_pronk_rtf_threads")})
+    out.update({f"{name}_ratio": out[name] / raw for name in RATIOS})
     out["targets_met"] = all(out[f"{name}_ratio"] >= target for name, target in TARGETS.items())
     return out
 
@@ -135,7 +150,7 @@ def main() -> None:
     if args.json:
         print(json.dumps(result, indent=2))
         return
-    names = ("raw_rtf", "stand_rtf", "pronk_rtf", "batch_pronk_rtf", "batch_pronk_rtf_threads")
+    names = ("raw_rtf", *RATIOS)
     print(f"{'model':>9} " + " ".join(f"{n:>24}" for n in names))
     for kind in ("sagittal", "3d"):
         r = result[kind]
