@@ -35,37 +35,37 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
 * speed toward ``speed`` (m/s), in two parts:
 
   - the speed schedule (feedforward; ``SPEED_SCHEDULE``, ``speed_schedule``): the gait for the command, up to
-    Table 7's 1 m/s each value linear in the speed between the schedule's rows, above it the fast row (below). On Table 7's t_swp and alpha, the speed a gait pronks at
-    follows phase I's protraction speed theta_dot_1, if theta_dot_2 falls with it. A screen of 281 such gaits
-    (theta_dot_1 0.3-1.45 of Table 7's, theta_dot_2 0.1-2.2 of its, theta_td -9 to +5 deg off its; 4 runs of 15 s
-    each on linoleum, this closed loop with its speed law off) found the 66 that pronked at 0.97 +- 0.06 m/s
-    per unit of theta_dot_1's scale; at 0.3-0.5 of Table 7's theta_dot_1 with theta_dot_2 at 0.3-0.7 of its
-    and theta_td 0-4 deg steeper, 45 of 60 gaits ran 4 of 4, at 0.28-0.50 m/s, while of the 8 below 0.8 of
-    theta_dot_1 with theta_dot_2 kept near Table 7's (0.9-1.2) one pronked. Each row is
-    one of the screen's gaits that ran 11-12 of 12 runs of 30 s on linoleum under this closed loop with its speed
-    law off, at the row's speed; its calibration (below) is the one with which the law holds that speed
-    (3 runs of 20 s, to 1 %). Two rows at 0.75 and 0.80 m/s were dropped: with them, 2 of 10 runs commanded
-    0.8 stubbed after 8 hops; without, the gaits between 0.63 and 0.95 m/s are interpolated. The last row is
-    Table 7's: the default 1 m/s command runs it. Above it, the fast row. Table 7's gait, its theta_dot_1 raised,
+    Table 7's 1 m/s each value linear in the speed between the schedule's rows, above it the fast row (below). On
+    Table 7's t_swp and alpha, the speed a gait pronks at follows phase I's protraction speed theta_dot_1, if
+    theta_dot_2 falls with it. A screen of 281 such gaits (theta_dot_1 0.3-1.45 of Table 7's, theta_dot_2 0.1-2.2 of
+    its, theta_td -9 to +5 deg off its; 4 runs of 15 s each on linoleum, this closed loop with its speed law off)
+    found the 66 that pronked at 0.97 +- 0.06 m/s per unit of theta_dot_1's scale; at 0.3-0.5 of Table 7's
+    theta_dot_1 with theta_dot_2 at 0.3-0.7 of its and theta_td 0-4 deg steeper, 45 of 60 gaits ran 4 of 4, at
+    0.28-0.50 m/s, while of the 8 below 0.8 of theta_dot_1 with theta_dot_2 kept near Table 7's (0.9-1.2) one
+    pronked. Each row is one of the screen's gaits that ran 11-12 of 12 runs of 30 s on linoleum under this closed
+    loop with its speed law off, at the row's speed; its calibration (below) is the one with which the law holds
+    that speed (3 runs of 20 s, to 1 %). Two rows at 0.75 and 0.80 m/s were dropped: with them, 2 of 10 runs
+    commanded 0.8 stubbed after 8 hops; without, the gaits between 0.63 and 0.95 m/s are interpolated. The last row
+    is Table 7's: the default 1 m/s command runs it. Above it, the fast row. Table 7's gait, its theta_dot_1 raised,
     stubs from about 1.05 m/s (its hops outgrow the retraction), and no faster gait of its kind was found (a screen
-    of 69 with t_swp 0.6-0.95 of its, alpha 0.3-0.65 and theta_dot_1 up to 1.4 times: none faster than 1.12 m/s
-    ran 4 of 4); the optimiser's efficient gait, with its own servo gains, sweeps in 88-98 ms against Table 7's
-    130 and pronks at 1.27 m/s. Every command above 1 m/s runs it (``FAST_FRONT``, ``FAST_BACK``, and
-    ``FAST_GAINS``'s stance and flight gains unless others than the defaults are given), its back group trimmed +1 deg (``FAST_BACK_TRIM``: of 8 runs of
-    30 s under the law off, 8 pronk without a stub, against 6 at 0 deg, 5 at -1 and at +2, 1 at -2; at 1.2 m/s
-    under the law, 19, 19 and 18 of 25 at 0, +1 and +2 deg), its theta_dot_1 scale held to 0.85-1.0
-    (``FAST_SCALE_RANGE``: commanded 1.3 m/s with the scale allowed to 1.15, 3 runs of 20 s stubbed 16 times;
-    held to 1.0, none) and its calibration 1.32, measured as the rows' (at 1.05-1.3 m/s every 0.05, the law then
-    holds each command within 3.1 %);
-  - a PI law on theta_dot_1 of both groups (the scheduled value times a scale). The raw kinematic estimate
-    reads low (the sweep's end is not the liftoff, the detected touchdown comes late), by a ratio that depends
-    on the gait (1.30-1.58 over the schedule's rows; ``SPEED_CALIBRATION``, Table 7's), and the filtered
-    estimate still scatters by some 15 % a stride, so the law is mostly integral: ``speed_ki`` = 0.05 per m/s
-    per stride and ``speed_kp`` = 0.2 per m/s, a twentieth and a fifth of the deadbeat gain 1 / (1.1 m/s)
-    (theta_dot_1 at 0.9 and 1.1 of Table 7's moves the mean speed by -0.11 and +0.09 m/s on the model). The
-    scale is held to ``SCALE_RANGE`` (on the fast row to its own): about Table 7, at 0.8 and below (theta_dot_2 kept) the stance no longer
-    returns the hop's energy (no flights), at 1.2 the hops outgrow the retraction and toes stub; so without the
-    schedule the speeds it can hold are about 0.85-0.95 m/s, and with it 0.4-1.3;
+    of 69 with t_swp 0.6-0.95 of its, alpha 0.3-0.65 and theta_dot_1 up to 1.4 times: none faster than 1.12 m/s ran
+    4 of 4); the optimiser's efficient gait, with its own servo gains, sweeps in 88-98 ms against Table 7's 130 and
+    pronks at 1.27 m/s. Every command above 1 m/s runs it (``FAST_FRONT``, ``FAST_BACK``, and ``FAST_GAINS``'s
+    stance and flight gains unless others than the defaults are given), its back group trimmed +1 deg
+    (``FAST_BACK_TRIM``: of 8 runs of 30 s under the law off, 8 pronk without a stub, against 6 at 0 deg, 5 at -1
+    and at +2, 1 at -2; at 1.2 m/s under the law, 19, 19 and 18 of 25 at 0, +1 and +2 deg), its theta_dot_1 scale
+    held to 0.85-1.0 (``FAST_SCALE_RANGE``: commanded 1.3 m/s with the scale allowed to 1.15, 3 runs of 20 s stubbed
+    16 times; held to 1.0, none) and its calibration 1.32, measured as the rows' (at 1.05-1.3 m/s every 0.05, the
+    law then holds each command within 3.1 %);
+  - a PI law on theta_dot_1 of both groups (the scheduled value times a scale). The raw kinematic estimate reads low
+    (the sweep's end is not the liftoff, the detected touchdown comes late), by a ratio that depends on the gait
+    (1.30-1.58 over the schedule's rows; ``SPEED_CALIBRATION``, Table 7's), and the filtered estimate still scatters
+    by some 15 % a stride, so the law is mostly integral: ``speed_ki`` = 0.05 per m/s per stride and ``speed_kp`` =
+    0.2 per m/s, a twentieth and a fifth of the deadbeat gain 1 / (1.1 m/s) (theta_dot_1 at 0.9 and 1.1 of Table 7's
+    moves the mean speed by -0.11 and +0.09 m/s on the model). The scale is held to ``SCALE_RANGE`` (on the fast row
+    to its own): about Table 7, at 0.8 and below (theta_dot_2 kept) the stance no longer returns the hop's energy
+    (no flights), at 1.2 the hops outgrow the retraction and toes stub; so without the schedule the speeds it can
+    hold are about 0.85-0.95 m/s, and with it 0.4-1.3;
 * heading (3D), only when a yaw rate is commanded: the commanded heading advances at ``yaw_rate``
   (rad/s, + to the left) until it has turned ``turn_angle`` (None: without end); the steer, by where
   the legs land, offsets every set-point of the left legs by ``heading_gain`` times the heading error
@@ -154,9 +154,8 @@ FAST_CALIBRATION = 1.32             # of its speed estimate, measured as the sch
 @dataclass(frozen=True)
 class ScheduledGait:
     """What the speed schedule runs for a command: both groups' gaits, the stance and flight servo gains (None: the
-    controller's),
-    the back group's touchdown angle trim (rad), the speed law's theta_dot_1 scale range and the calibration of the
-    speed estimate."""
+    controller's), the back group's touchdown angle trim (rad), the speed law's theta_dot_1 scale range and the
+    calibration of the speed estimate."""
 
     front: GaitParams
     back: GaitParams
