@@ -53,9 +53,10 @@ def test_the_launch_start_leaves_at_the_gaits_upward_speed_and_settles_within_th
     """From standing, Table 7's first stance leaves at about 0.3 m/s upward and its toes stub; the closed loop's
     launch (the legs swung from a +-38 deg crouch to their touchdown angles) leaves at over 0.5 m/s, and over
     four seeded starts reaches the steady gait (StartUp: SETTLE_HOPS clean hops) within 3 hops, stubbing nowhere
-    before it."""
+    before it, at the default 1 m/s and on the speed schedule's fast row (1.2 m/s)."""
     starts = [trial_start(TrialSettings(), i, 0, "sagittal") for i in range(4)]
     make = {"launch": lambda t: ClosedLoopPronk(FOUR_BAR, start_time=t),
+            "launch at 1.2 m/s": lambda t: ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(speed=1.2), start_time=t),
             "table7": lambda t: ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(launch_angle=None), start_time=t)}
     logs = {name: run_batch(FOUR_BAR, "sagittal", [Run(m(t + 1.0), t + 3.5, initial, seed=i, gyro=GYRO)
                                                    for i, (t, initial) in enumerate(starts)])
@@ -67,7 +68,7 @@ def test_the_launch_start_leaves_at_the_gaits_upward_speed_and_settles_within_th
             stubs = toe_stubs(log)
             startup = StartUp.of(log, t + 1.0, cap=SETTLE_S, stubs=stubs)
             hops = sum(1 for a, _ in stances if a * log.period < startup.end)
-            if name == "launch":
+            if name.startswith("launch"):
                 assert rise > 0.5 and startup.settled and hops <= 3
                 assert not [k for k in stubs if k * log.period < startup.end]
             else:
