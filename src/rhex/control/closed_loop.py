@@ -254,8 +254,9 @@ class ClosedLoopPronk(PronkController):
         plan = ScheduledGait(front, back, SPEED_CALIBRATION)
         if settings.speed_schedule and front == TABLE7_FRONT and back == TABLE7_BACK:
             plan = scheduled_gait(settings.speed)
-        gains = kwargs.pop("gains", ServoGains())
-        if plan.gains is not None and all(getattr(gains, f) == getattr(ServoGains(), f) for f in PHASE_GAINS):
+        default = ServoGains()
+        gains = kwargs.pop("gains", default)
+        if plan.gains is not None and all(getattr(gains, f) == getattr(default, f) for f in PHASE_GAINS):
             gains = gains.with_changes({f: getattr(plan.gains, f) for f in PHASE_GAINS})   # unless others are given
         self.calibration, self.scale_range, front = plan.calibration, plan.scale_range, plan.front
         trim = plan.back_trim if settings.back_touchdown_offset is None else settings.back_touchdown_offset
