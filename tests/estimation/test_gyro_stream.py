@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rhex.sensing.gyro import ENC_03J, PRESETS, RD2100, VG941_3D, GyroUnit
-from rhex.sensing.gyro_stream import DRAW_BLOCK, ROBOT_UNIT_SEED, StreamingGyro
+from rhex.sensing.gyro_stream import DRAW_BLOCK, ROBOT_UNIT_SEED, StreamingGyros
 
 FS = 1000.0   # Hz, the control rate
 QUIET = dict(angle_random_walk_rad_s_per_sqrt_hz=0.0, bias_turn_on_rad_s=0.0, bias_instability_rad_s=0.0,
@@ -15,8 +15,9 @@ QUIET = dict(angle_random_walk_rad_s_per_sqrt_hz=0.0, bias_turn_on_rad_s=0.0, bi
 
 
 def stream(gyro, rates, seed):
-    g = StreamingGyro(gyro, 1.0 / FS, np.random.default_rng(seed))
-    return np.array([g.read(rate) for rate in rates])
+    g = StreamingGyros([gyro], 1.0 / FS)
+    g.power_up(0, np.random.default_rng(seed))
+    return np.array([g.read(rate[None])[0].copy() for rate in rates])
 
 
 def recording(spec, count=11_000):
@@ -95,10 +96,29 @@ def test_the_reported_rate_saturates_at_the_range_whatever_the_scale_factor():
     assert ENC_03J.input_range_rad_s - ENC_03J.quantisation_step_rad_s < unit.full_scale_rad_s <= ENC_03J.input_range_rad_s
 
 
-def test_readings_are_read_only_and_a_gyro_ahead_of_its_input_is_refused():
-    g = StreamingGyro(VG941_3D, 1.0 / FS, np.random.default_rng(0))
-    reading = g.read(np.array([0.1, 0.2, 0.3]))
-    with pytest.raises(ValueError):
-        reading[0] = 1.0                     # shared by the reads that hold the same gyro sample
+def test_a_batch_of_robots_reads_as_each_robot_alone_to_the_bit():
+    """Robots with their own units (digital and analog), seeds and turns to read: robot r's readings do not
+    depend on the others', nor on the periods it was not read in (its host samples are those it was read at)."""
+    specs = [VG941_3D, ENC_03J, FAST, VG941_3D]
+    units = [GyroUnit.draw(spec, unit_seed=r) for r, spec in enumerate(specs)]
+    rates = [recording(spec, count=3 * DRAW_BLOCK) * (1.0 + 0.1 * r) for r, spec in enumerate(specs)]
+    skip = [np.zeros(3 * DRAW_BLOCK, dtype=bool)] * 3 + [np.arange(3 * DRAW_BLOCK) % 3 == 1]
+    batch = StreamingGyros(units, 1.0 / FS)
+    for r in range(len(units)):
+        batch.power_up(r, np.random.default_rng(10 + r))
+    read = [[] for _ in units]
+    for k in range(3 * DRAW_BLOCK):
+        ids = np.array([r for r in range(len(units)) if not skip[r][k]])
+        now = batch.read(np.array([rates[r][k] for r in range(len(units))]), ids)
+        for r in ids:
+            read[r].append(now[r].copy())
+    for r, unit in enumerate(units):
+        alone = stream(unit, rates[r][~skip[r]], seed=10 + r)
+        np.testing.assert_array_equal(np.array(read[r]), alone)
+    with pytest.raises(ValueError, match="before its power-up"):
+        StreamingGyros([VG941_3D] * 2, 1.0 / FS).read(np.zeros((2, 3)))
+
+
+def test_a_gyro_ahead_of_its_input_is_refused():
     with pytest.raises(ValueError, match="latency"):
-        StreamingGyro(dataclasses.replace(RD2100, latency_s=-1e-3), 1.0 / FS, np.random.default_rng(0))
+        StreamingGyros([dataclasses.replace(RD2100, latency_s=-1e-3)], 1.0 / FS)

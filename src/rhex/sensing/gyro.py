@@ -19,11 +19,12 @@ what the unit reports at the same instants. The chain, in physical order:
    Gauss-Markov wander; white rate noise of the angle random walk;
 5. saturation of the reported rate at the input range and quantisation of it.
 
-:class:`rhex.sensing.gyro_stream.StreamingGyro` runs this same chain one host
-sample at a time (for controllers in the loop): the two share the filter
-coefficients (:func:`bandwidth_filter`), the clock (:class:`GyroClock`), the
-order of the random draws (:class:`GyroPowerUp`) and steps 4-5
-(:meth:`GyroUnit.report`), and give the same readings for the same generator state.
+:class:`rhex.sensing.gyro_stream.StreamingGyros` runs this same chain one host
+sample at a time (for controllers in the loop), compiled over a batch of robots: the
+two share the filter coefficients (:func:`bandwidth_filter`), the clock
+(:class:`GyroClock`), the order of the random draws (:class:`GyroPowerUp`) and the
+arithmetic of steps 4-5 (:meth:`GyroUnit.report`), and give the same readings for the
+same generator state (to rounding: the misalignment's sums are taken in another order).
 
 The nonlinearity is error = -NL·FS·(0.8 u³ + 0.2 u²), u = rate/FS: its peak
 over the range is Table 4's figure, it is compressive at both ends (like the
@@ -352,10 +353,6 @@ class GyroUnit(SensorUnit):
         return 1.0 + self.scale_factor_errors
 
     @cached_property
-    def _axis_gains(self) -> tuple[float, ...]:
-        return tuple(self._gain.tolist())
-
-    @cached_property
     def _nonlinearity(self) -> tuple[float, ...]:
         return tuple(float(c) for c in self.spec.nonlinearity_coefficients)
 
@@ -369,22 +366,16 @@ class GyroUnit(SensorUnit):
         """Step 1: the rate along each sensing axis, for body rates (..., 3, rad/s)."""
         return true_body_rate_rad_s @ self.misalignment_matrix.T
 
-    def report(self, sensed: Any, bias: Any, noise: Any, axis: int | None = None) -> Any:
+    def report(self, sensed: NDArray[np.float64], bias: NDArray[np.float64],
+               noise: NDArray[np.float64]) -> NDArray[np.float64]:
         """Steps 4 and 5 at the gyro's own samples: what it reports for the band-limited sensed rate
         ``sensed`` (rad/s) with its ``bias`` and white ``noise`` there: the scale-factor error and the
         nonlinearity, plus bias and noise, then that reported value saturated at the input range and
-        quantised (never beyond :attr:`full_scale_rad_s`). Arrays (..., 3) over the sensing axes, or, with
-        ``axis``, floats of that sensing axis (the streaming gyro's case: the same arithmetic, without
-        numpy's per-call cost on three numbers)."""
-        gain = self._gain if axis is None else self._axis_gains[axis]
-        reported = sensed * gain + power_series(sensed, self._nonlinearity) + bias + noise
+        quantised (never beyond :attr:`full_scale_rad_s`). Arrays (..., 3) over the sensing axes."""
+        reported = sensed * self._gain + power_series(sensed, self._nonlinearity) + bias + noise
         top, step = self.full_scale_rad_s, self.spec.quantisation_step_rad_s
-        if axis is None:
-            reported = np.minimum(np.maximum(reported, -top), top)
-            return np.round(reported / step) * step if step > 0 else reported
-        reported = min(max(reported, -top), top)
-        counts = reported / step if step > 0 else math.inf
-        return round(counts) * step if math.isfinite(counts) else reported
+        reported = np.minimum(np.maximum(reported, -top), top)
+        return np.round(reported / step) * step if step > 0 else reported
 
     def measure(
         self, true_body_rate_rad_s: ArrayLike, *, sample_rate_hz: float, rng: np.random.Generator
@@ -396,7 +387,7 @@ class GyroUnit(SensorUnit):
         between the gyro's own updates).
         ``rng`` draws this power-up's clock phase, bias, bias wander and noise
         (:class:`GyroPowerUp`); same generator state, same result, and the
-        same as :class:`rhex.sensing.gyro_stream.StreamingGyro` reading the
+        same as :class:`rhex.sensing.gyro_stream.StreamingGyros` reading the
         rates one at a time.
         Rates before the first sample are taken equal to it (the unit ran before the log began).
         """

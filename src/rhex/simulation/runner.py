@@ -43,7 +43,7 @@ from rhex.errors import InputError, Interrupted, RunInterrupted, RunStopped, Sim
 from rhex.model import RobotModel, build_model
 from rhex.params import RobotParams
 from rhex.sensing.gyro import GyroSpec
-from rhex.sensing.gyro_stream import StreamingGyro
+from rhex.sensing.gyro_stream import StreamingGyros
 from rhex.sensing.onboard import BusVoltmeter, Encoders, adc_reading, quantise_encoders
 from rhex.simulation.log import BatchLog, RunLog
 from rhex.simulation.kicks import Kick, check_kick, kick_body
@@ -139,7 +139,7 @@ class Simulation:
 
     def __init__(self, params: RobotParams, kind: str = "sagittal", *, seed: int = 0, gyro: GyroSpec | None = None):
         """``gyro``: fit this gyro (a Table 4 preset); the controller then gets its readings in
-        ``Sensors.gyro`` (rad/s, body axes) through :class:`rhex.sensing.gyro_stream.StreamingGyro`."""
+        ``Sensors.gyro`` (rad/s, body axes) through :class:`rhex.sensing.gyro_stream.StreamingGyros`."""
         self.params = params
         self.seed = seed
         self.gyro = gyro
@@ -318,7 +318,9 @@ class _Fleet:
         plant = Actuators(params, period, rob.motor_to_joint, substeps, robots=n_robots)
         encoders = Encoders(params, period, robots=n_robots)
         voltmeter = BusVoltmeter(params, rngs, self.n_steps)
-        gyros = [StreamingGyro(run.gyro, period, rng) for run, rng in zip(runs, rngs) if run.gyro is not None]
+        gyros = None if runs[0].gyro is None else StreamingGyros([run.gyro for run in runs], period)
+        for i, rng in enumerate(rngs if gyros is not None else ()):
+            gyros.power_up(i, rng)
         n_max = max(self.n_steps)
         log = BatchLog(rob, n_max, n_robots, period)
         controller = self.controller
@@ -327,8 +329,8 @@ class _Fleet:
         rate_dof, rate_axis = rob.body_rate_dofs
         qpos, qvel, ctrl, bias = ph.qpos, ph.qvel, ph.ctrl, ph.bias
         sensors = Sensors(leg_angle=encoders.angle, leg_speed=encoders.speed, bus_voltage=np.zeros(n_robots),
-                          duty=np.zeros((n_robots, 6)), gyro=np.zeros((n_robots, 3)) if gyros else None)
-        true_rate = np.zeros(3)
+                          duty=np.zeros((n_robots, 6)), gyro=None if gyros is None else np.zeros((n_robots, 3)))
+        true_rate = np.zeros((n_robots, 3))
         stops = [(i, run.stop, BodyState(rob, qpos[i], qvel[i], ph.geom_xpos[i]))
                  for i, run in enumerate(runs) if run.stop is not None]
         # per robot: still running, steps done, the last step; and the checks' constants (z address, energy at t = 0)
@@ -359,10 +361,9 @@ class _Fleet:
                 if kick_at and k in kick_at:
                     self._kick(k, controller, pushed_work)
                 _read_sensors(k, t, *reading)
-                if gyros:
-                    for i, gyro in enumerate(gyros):
-                        true_rate[rate_axis] = qvel[i, rate_dof]      # the body's rate at t, in body axes
-                        sensors.gyro[i] = gyro.read(true_rate)
+                if gyros is not None:
+                    true_rate[:, rate_axis] = qvel[:, rate_dof]      # the bodies' rates at t, in body axes
+                    sensors.gyro[:] = gyros.read(true_rate)
                 if k == 0:
                     controller.reset(sensors)
                 duty = controller.step(sensors)
@@ -501,8 +502,8 @@ class Stepper:
         self._noise = np.zeros((robots, horizon))
         self._noise_from = np.zeros(robots, dtype=np.int64)      # the period of each robot's noise[:, 0]
         self._rngs: list[np.random.Generator | None] = [None] * robots
-        self._gyros: list[StreamingGyro | None] = [None] * robots
-        self._true_rate = np.zeros(3)
+        self._gyros = None if gyro is None else StreamingGyros([gyro] * robots, self.period)
+        self._true_rate = np.zeros((robots, 3))
         self._pushes: list[dict[int, list[tuple[np.ndarray, float]]]] = [{} for _ in range(robots)]
         self._pushing = np.zeros(robots, dtype=np.bool_)
         self._unsound = np.zeros(robots, dtype=np.bool_)
@@ -549,7 +550,7 @@ class Stepper:
         self._draw_noise(i)
         if self.gyro is not None:
             s.gyro[i] = 0.0
-            self._gyros[i] = StreamingGyro(self.gyro, self.period, rng)
+            self._gyros.power_up(i, rng)
         self._pushes[i] = push_schedule(pushes, rob.kind.name, rob.kind.planar, self.horizon * self.period, seed,
                                         self.period)
         self._pushing[i] = False
@@ -577,9 +578,8 @@ class Stepper:
                 self._draw_noise(late)
         if self.gyro is not None:
             rate_dof, rate_axis = self._rate_dofs
-            for i in ids:
-                self._true_rate[rate_axis] = self.qvel[i, rate_dof]      # the body's rate now, in body axes
-                s.gyro[i] = self._gyros[i].read(self._true_rate)
+            self._true_rate[ids[:, None], rate_axis] = self.qvel[ids[:, None], rate_dof]  # the bodies' rates now
+            s.gyro[ids] = self._gyros.read(self._true_rate, ids)[ids]
         return s
 
     def act(self, ids: np.ndarray, duty: np.ndarray) -> bool:
