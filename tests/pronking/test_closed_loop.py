@@ -147,7 +147,7 @@ def test_above_table7_the_schedule_runs_the_fast_row_with_its_gains_trim_and_sca
     c = ClosedLoopPronk(FOUR_BAR, fast)
     assert c.back.touchdown_angle == pytest.approx(FAST_BACK.touchdown_angle + FAST_BACK_TRIM)
     assert c.gains == FAST_GAINS.with_changes({"crouch_time": fast.launch_crouch_time})    # the launch's crouch
-    assert c.scale_range == FAST_SCALE_RANGE and c.rows["loop_gains"][0, 7:].tolist() == list(FAST_SCALE_RANGE)
+    assert c.scale_range == FAST_SCALE_RANGE and c.rows["loop_gains"][0, 7:9].tolist() == list(FAST_SCALE_RANGE)
     given = ClosedLoopPronk(FOUR_BAR, fast.with_changes({"back_touchdown_offset": 0.0}),
                             gains=ServoGains(stance_kp=5.0))
     assert given.back.touchdown_angle == FAST_BACK.touchdown_angle
@@ -177,8 +177,8 @@ def test_a_pronk_records_the_gait_its_closed_loop_ran(speed):
 
 
 def test_a_commanded_yaw_rate_is_held_within_twenty_percent_and_the_heading_estimate_follows():
-    """1.5 deg/s to the left on the 3D model (within what the steer can do: at its largest offset, 1 deg, the
-    closed loop turns 1.6-1.9 deg/s): the mean yaw rate from 5 s on is within the issue's 20 % of it, and the
+    """1.5 deg/s to the left on the 3D model (within what the steer can do: at its most the closed loop turns
+    2.9-3.4 deg/s, module docstring): the mean yaw rate from 5 s on is within the issue's 20 % of it, and the
     heading integrated from the gyro's three calibrated rates (§3.5) follows the true heading within 3 %."""
     sim = Simulation(FOUR_BAR, "3d", seed=0, gyro=GYRO)
     controller = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(yaw_rate=math.radians(1.5)), start_time=1.0)
@@ -188,6 +188,28 @@ def test_a_commanded_yaw_rate_is_held_within_twenty_percent_and_the_heading_esti
     rate = (yaw[n - 1] - yaw[k5]) / ((n - 1 - k5) * log.period)
     assert rate == pytest.approx(math.radians(1.5), rel=0.20)
     assert controller.heading_estimate == pytest.approx(yaw[n - 1] - yaw[k1], rel=0.03)
+
+
+def test_the_back_pairs_sweeps_turn_the_steer_further_and_a_turn_is_measured_along_its_track():
+    """At the steer's most (a 20 deg/s command on the 3D model), scaling the back pair's stance sweeps apart, left
+    against right, turns the robot faster than the set-point offsets alone: the heading turns while the back pair
+    stands alone (module docstring). And a turning run's distance is its ground track's (the speed along the
+    body's heading, integrated), not its x."""
+    def turning(sweep):
+        settings = ClosedLoopSettings(yaw_rate=math.radians(20.0), back_sweep_steer=sweep)
+        return Run(ClosedLoopPronk(FOUR_BAR, settings, start_time=1.0), 16.0, seed=0, gyro=GYRO)
+    offsets_only, both = run_batch(FOUR_BAR, "3d", [turning(0.0), turning(ClosedLoopSettings().back_sweep_steer)])
+    k5 = int(round(5.0 / both.period))
+
+    def rate(log):
+        yaw = np.unwrap(log.body_pose()["yaw_rad"])
+        return (yaw[log.n - 1] - yaw[k5]) / ((log.n - 1 - k5) * log.period)
+    assert rate(both) > 1.3 * rate(offsets_only) > 0.0
+    pose = both.body_pose()
+    along = pose["vx_mps"] * np.cos(pose["yaw_rad"]) + pose["vy_mps"] * np.sin(pose["yaw_rad"])
+    track = both.travelled(k5, both.n)
+    assert track == pytest.approx(float(np.sum(along[k5:both.n - 1])) * both.period, rel=0.01)
+    assert both.forward_position[both.n - 1] - both.forward_position[k5] < 0.95 * track     # x reads the turn short
 
 
 def test_the_heading_is_the_yaw_of_the_integrated_attitude():

@@ -74,7 +74,20 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
   right by 2.0-3.5 deg/s, over 4 seeds with no stub, about G = 2.6 deg/s per deg; 2 deg yaws 1.6-4.6
   deg/s and stubs (measured on the open loop; the pronk's own sweep scaling, ``set_turn``, yawed -4 to
   +4.5 deg/s either way at +-0.4). ``heading_gain`` = 0.8 rad per rad is half the deadbeat gain
-  1 / (G T) at the 0.25 s stride T.
+  1 / (G T) at the 0.25 s stride T (of the offsets alone; with the back pair's sweeps below the closed loop's
+  saturated steer gives G = 2.9-3.4 deg/s per deg, and 0.8 is about 0.6 of its deadbeat gain).
+  The steer also sweeps the back pair apart: at each of its liftoffs the rear legs' next stance sweeps are scaled
+  by 1 -+ ``back_sweep_steer`` times the offset over ``MAX_STEER`` (the left leg sweeping less to yaw left). The
+  pronk's heading turns while the back pair stands alone: under a saturated steer (3D, 1 m/s, 3 seeds, 11 s) the
+  phases with the front four down alone or all six down turned it 0-0.1 and 0.5-2.9 deg, the back pair's own
+  stances (15-16 % of the time) 7.5-13 deg, and the flights, carrying that yaw rate, 7.8-13 deg; the toes slip
+  under 0.05 mm sideways a stance. Four toes on two lines across the body (the front and middle pairs) pin the
+  heading; two on one line let the body turn about their midpoint, its hips moving fore and aft, as the rear legs'
+  sweeps can drive them. Scaling them apart by +-u on the open loop yawed the 3D model -20 deg/s per unit of u
+  (u = 0.2: 3.7-4.7 deg/s, 2 seeds, no stub; 0.3: 6.6-7.8 deg/s, 7-12 stubs in 9 s). ``back_sweep_steer`` = 0.05 is
+  the best of a screen of the 90 deg turn at 20 deg/s (25 runs of 30 s each): 0, 0.05, 0.075, 0.1, 0.15 and 0.2
+  pronk 0, 12, 6, 7, 4 and 4 of them to the end within 10 deg of the turn (with 0, every run ends turned only
+  41-66 deg); more sweep stubs more toes. With it a saturated steer yaws 2.9-3.4 deg/s (6 seeds), against 1.7-2.1.
 
 Trim: the back group lands at the gait's touchdown angle plus ``back_touchdown_offset`` (none: ``BACK_TRIM``, on the
 fast row its own, above). ``BACK_TRIM`` is -1 deg, steeper, 14 deg for Table 7's 15, chosen by measurement about
@@ -202,7 +215,10 @@ class ClosedLoopSettings(Settings):
         "(Table 7's 15 deg: 14), and on the speed schedule's fast row +1 deg (module docstring)", edge="deg",
         optional=True, low=-math.radians(10), high=math.radians(10))
     heading_gain: float = setting(0.8, "1", "the steer's set-point offset per radian of heading error (module "
-                                  "docstring: half the deadbeat gain)", low=0.0, low_open=False)
+                                  "docstring: half the offsets' deadbeat gain)", low=0.0, low_open=False)
+    back_sweep_steer: float = setting(0.05, "1", "the steer's back-pair sweep: at the steer's largest offset the "
+                                      "rear legs' stance sweeps scaled by 1 -+ this, left and right (module "
+                                      "docstring)", low=0.0, low_open=False, high=0.5)
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
                                     "flight, ~150 ms on tile)", high=2.0)
     launch_angle: float | None = setting(math.radians(38.0), "rad", "the launch start's crouch: the front toes this "
@@ -278,7 +294,7 @@ class ClosedLoopPronk(PronkController):
             # speed m/s, yaw rate rad/s, turn angle rad (inf: none)
             "command": np.array([[s.speed, s.yaw_rate, math.inf if s.turn_angle is None else abs(s.turn_angle)]]),
             "loop_gains": np.array([[s.speed_kp, s.speed_ki, s.speed_filter, s.heading_gain, s.flight_timeout,
-                                     params.leg.length, self.calibration, *self.scale_range]]),
+                                     params.leg.length, self.calibration, *self.scale_range, s.back_sweep_steer]]),
             "base_speed": np.array([[g.speed_1 for g in (self.front, self.back)]]),
             "gyro_decoupling": np.asarray(self.gyro_calibration.decoupling_matrix, dtype=float)[None],  # §3.5
             "gyro_error": np.asarray(self.gyro_calibration.error_polynomials, dtype=float)[None],       # per axis
@@ -383,7 +399,8 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
                 scale, offset = _stride_feedback(r, time, _world_angle(angle, r, group_legs[0], estimate), command,
                                                loop_gains, estimate, loop_state, front_touchdown, max_steer)
                 pending[r, 0], pending[r, 1] = scale, offset
-            _take(r, g, pending[r, 0], pending[r, 1], gait, base_speed, steer, group_legs[g], side_sign)
+            _take(r, g, pending[r, 0], pending[r, 1], gait, base_speed, steer, group_legs[g], side_sign,
+                  loop_gains[r, 9] / max_steer, sweep_scale)
         for i in range(steer.shape[1] if command[r, 1] != 0.0 else 0):     # the steer, in every pronking phase
             if leg_state[r, i] == STANCE_1 or leg_state[r, i] == STANCE_2 or leg_state[r, i] == FLIGHT:
                 target[r, i] += steer[r, i]
@@ -459,9 +476,13 @@ def _stride_feedback(r, time, world, command, loop_gains, estimate, loop_state, 
 
 
 @njit(cache=True, nogil=True)
-def _take(r, g, scale, offset, gait, base_speed, steer, legs, side_sign):  # pragma: no cover - compiled
-    """Group ``g`` takes the stride's theta_dot_1 scale and steer, at its liftoff."""
+def _take(r, g, scale, offset, gait, base_speed, steer, legs, side_sign, sweep_steer,
+          sweep_scale):  # pragma: no cover - compiled
+    """Group ``g`` takes the stride's theta_dot_1 scale and steer, at its liftoff: every leg's set-point offset, and
+    the back group's (g 1) stance sweeps, scaled apart left and right by ``sweep_steer`` per radian of offset."""
     gait[r, g, 1] = base_speed[r, g] * scale
     for i in range(legs.size):
         if legs[i]:
             steer[r, i] = offset * side_sign[i]
+            if g == 1:
+                sweep_scale[r, i] = 1.0 - sweep_steer * offset * side_sign[i]

@@ -245,7 +245,7 @@ def gait_summary(log: RunLog, *, start: float | None = None, end: float | None =
     duration = (n - 1 - k0) * log.period
     stubs = toe_stubs(log)
     steady_stubs = stubs if startup is None else [k for k in stubs if round(startup.end / log.period) <= k < n]
-    speed = float((pose["x_m"][n - 1] - pose["x_m"][k0]) / duration) if duration > 0 else float("nan")
+    speed = log.travelled(k0, n) / duration if duration > 0 else float("nan")
     power = float(log.power[k0:n].mean()) if n > k0 else float("nan")
     stance, flight = hops.stance_times(log.period), hops.flight_times(log.period)
     lowest_toe = log.toe_clearance().min(axis=1)

@@ -190,8 +190,8 @@ def outcome(log: RunLog, start: float, params: RobotParams, case: Case | None = 
     found = failure(log, stubs_after=startup.end, stubs=stubs)      # falls from the start, stubs after the start-up
     why = describe_failure(found)
     kind, failed_at = ("", log.duration) if found is None else (found[1], found[0])
-    x, k0, window = log.forward_position, int(round(startup.end / log.period)), int(round(STALL_WINDOW / log.period))
-    if not why and log.n > window and (x[-1] - x[-window]) / STALL_WINDOW < STALL_SPEED:
+    k0, window = int(round(startup.end / log.period)), int(round(STALL_WINDOW / log.period))
+    if not why and log.n > window and log.travelled(log.n - window, log.n) / STALL_WINDOW < STALL_SPEED:
         why = kind = f"stall: under {STALL_SPEED:g} m/s over the last {STALL_WINDOW:g} s"
     out: dict = {}
     if not log.robot.kind.planar:
@@ -199,7 +199,7 @@ def outcome(log: RunLog, start: float, params: RobotParams, case: Case | None = 
         out["heading_deg"] = math.degrees(float(yaw[-1] - yaw[0]))
     if not why and log.n > k0 + 1:
         elapsed = (log.n - 1 - k0) * log.period
-        speed = float(x[-1] - x[k0]) / elapsed
+        speed = log.travelled(k0, log.n) / elapsed
         power = float(log.power[k0:].mean())
         out.update(speed_mps=speed, specific_resistance=specific_resistance(power, speed, params.total_mass,
                                                                                params.sim.gravity))

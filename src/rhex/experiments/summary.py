@@ -31,7 +31,7 @@ def run_summary(log: RunLog) -> dict:
         "complete": log.complete,
         "mean_body_height_m": float(pose["z_m"].mean()),
         "max_abs_pitch_deg": float(np.degrees(np.abs(pose["pitch_rad"]).max())),
-        "distance_m": float(pose["x_m"][-1] - pose["x_m"][0]),
+        "distance_m": log.travelled(0, n),
         "mean_spring_compression_second_half_m": float(compression.mean()),
         "static_compression_mg_over_nk_m": rob.static_compression(),
         "mean_power_w": float(power.mean()),

@@ -26,6 +26,7 @@ from rhex.sensing.onboard import Encoders
 
 
 GAP_MAX = 1.0     # m: clearances above this read as this (MuJoCo's distance query looks no further)
+TRACK_CHORD = 0.1  # s: the 3D ground track's chords (chosen: turning at 20 deg/s, each reads its arc 2e-4 short)
 
 
 @dataclass
@@ -143,6 +144,17 @@ class RunLog:
     def forward_position(self) -> np.ndarray:
         """(n,) body centre's forward (x) position, m."""
         return self.qpos[: self.n, self.robot.kind.x_qpos]
+
+    def travelled(self, start: int, stop: int) -> float:
+        """How far (m) the body's centre went forward from row ``start`` to row ``stop`` - 1: along x on the
+        sagittal model; in 3D along its ground track, each ``TRACK_CHORD`` of the horizontal path taken along the
+        body's heading at the chord's start (a turning run's way, not its x; backwards counts negative)."""
+        if self.robot.kind.planar or stop - start < 2:
+            return float(self.qpos[stop - 1, self.robot.kind.x_qpos] - self.qpos[start, self.robot.kind.x_qpos])
+        rows = np.unique(np.append(np.arange(start, stop, max(1, round(TRACK_CHORD / self.period))), stop - 1))
+        yaw = Rotation.from_quat(self.qpos[rows[:-1], 3:7], scalar_first=True).as_euler("ZYX")[:, 0]
+        chord = np.diff(self.qpos[rows, :2], axis=0)
+        return float(np.sum(chord[:, 0] * np.cos(yaw) + chord[:, 1] * np.sin(yaw)))
 
     @property
     def height(self) -> np.ndarray:
