@@ -210,6 +210,8 @@ def test_the_back_pairs_sweeps_turn_the_steer_further_and_a_turn_is_measured_alo
     track = both.travelled(k5, both.n)
     assert track == pytest.approx(float(np.sum(along[k5:both.n - 1])) * both.period, rel=0.01)
     assert both.forward_position[both.n - 1] - both.forward_position[k5] < 0.95 * track     # x reads the turn short
+    with pytest.raises(ValueError, match="not a window"):
+        both.travelled(k5, both.n + 1)
 
 
 def test_the_heading_is_the_yaw_of_the_integrated_attitude():

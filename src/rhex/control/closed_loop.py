@@ -83,8 +83,9 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
   stances (15-16 % of the time) 7.5-13 deg, and the flights, carrying that yaw rate, 7.8-13 deg; the toes slip
   under 0.05 mm sideways a stance. Four toes on two lines across the body (the front and middle pairs) pin the
   heading; two on one line let the body turn about their midpoint, its hips moving fore and aft, as the rear legs'
-  sweeps can drive them. Scaling them apart by +-u on the open loop yawed the 3D model -20 deg/s per unit of u
-  (u = 0.2: 3.7-4.7 deg/s, 2 seeds, no stub; 0.3: 6.6-7.8 deg/s, 7-12 stubs in 9 s). ``back_sweep_steer`` = 0.05 is
+  sweeps can drive them. Scaling the left one's by 1 + u and the right one's by 1 - u on the open loop yawed the
+  3D model -20 deg/s per unit of u (+ yaws right; |u| = 0.2: 3.7-4.7 deg/s either way, 2 seeds, no stub; 0.3:
+  6.6-7.8 deg/s, 7-12 stubs in 9 s). ``back_sweep_steer`` = 0.05 is
   the best of a screen of the 90 deg turn at 20 deg/s (25 runs of 30 s each): 0, 0.05, 0.075, 0.1, 0.15 and 0.2
   pronk 0, 12, 6, 7, 4 and 4 of them to the end within 10 deg of the turn (with 0, every run ends turned only
   41-66 deg); more sweep stubs more toes. With it a saturated steer yaws 2.9-3.4 deg/s (6 seeds), against 1.7-2.1.

@@ -388,7 +388,7 @@ class GyroUnit(SensorUnit):
         ``rng`` draws this power-up's clock phase, bias, bias wander and noise
         (:class:`GyroPowerUp`); same generator state, same result, and the
         same as :class:`rhex.sensing.gyro_stream.StreamingGyros` reading the
-        rates one at a time.
+        rates one at a time (to 1e-12: its misalignment sums round in another order).
         Rates before the first sample are taken equal to it (the unit ran before the log began).
         """
         from scipy import signal

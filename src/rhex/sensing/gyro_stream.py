@@ -14,8 +14,8 @@ the preset's angle random walk, and last the saturation of that *reported* rate
 at the input range and its quantisation (as :meth:`GyroUnit.report`). The random
 terms are drawn in the batch model's order (:class:`rhex.sensing.gyro.GyroPowerUp`),
 so a recording read sample by sample gives the batch model's output for the same
-generator state (tested, to 1e-12: the misalignment's sums are rounded in another
-order than the batch model's matrix product).
+generator state (tested to 1e-12: the misalignment's sums are rounded in another
+order than the batch model's matrix product, so they may differ in the last bit).
 
 One :class:`StreamingGyros` reads the gyros of a batch of robots at once, compiled:
 robot r carries its own unit and its own power-up, drawn from its own generator.
@@ -105,7 +105,7 @@ class StreamingGyros:
     def read(self, true_rates: NDArray[np.float64], ids: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
         """The readings (R, 3, rad/s, sensing axes) at this host sample of the robots ``ids`` (None: all), for their
         true body rates (R, 3, rad/s; the rows ``ids`` read) at its instant: ``readings``, whose rows ``ids`` are
-        updated (the others are as they were)."""
+        updated (the others are as they were). The array is the gyros' own: copy it to keep or change it."""
         ids = self._all if ids is None else ids
         if not self.powered[ids].all():
             raise ValueError(f"robot {int(ids[~self.powered[ids]][0])}'s gyro is read before its power-up")

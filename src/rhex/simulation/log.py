@@ -149,6 +149,8 @@ class RunLog:
         """How far (m) the body's centre went forward from row ``start`` to row ``stop`` - 1: along x on the
         sagittal model; in 3D along its ground track, each ``TRACK_CHORD`` of the horizontal path taken along the
         body's heading at the chord's start (a turning run's way, not its x; backwards counts negative)."""
+        if not 0 <= start < stop <= self.n:
+            raise ValueError(f"rows {start} to {stop} are not a window of the log's {self.n} rows")
         if self.robot.kind.planar or stop - start < 2:
             return float(self.qpos[stop - 1, self.robot.kind.x_qpos] - self.qpos[start, self.robot.kind.x_qpos])
         rows = np.unique(np.append(np.arange(start, stop, max(1, round(TRACK_CHORD / self.period))), stop - 1))
