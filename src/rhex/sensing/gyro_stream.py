@@ -70,16 +70,16 @@ class StreamingGyros:
         # previous host sample's minus the latency, so this many back always reach it.
         depth = [math.ceil(u.spec.latency_s * self.sample_rate_hz) + 3 for u in units]
         self._misalignment = np.array([u.misalignment_matrix for u in units]).reshape(n, 3, 3)
-        self._unit = np.zeros((n, _COEFFICIENTS + max(terms, default=1)))       # per robot: its unit's (_UNIT_*)
+        self._unit = np.zeros((n, _COEFFICIENTS + max(terms, default=1)))       # per robot: its unit's (the columns below)
         for r, u in enumerate(units):
             num, den, steady = bandwidth_filter(u.spec.bandwidth_hz, self.sample_rate_hz)  # 2nd order, den[0] = 1
             self._unit[r, :_COEFFICIENTS] = (*num, *den[1:], *steady, *(1.0 + u.scale_factor_errors),
                                              u.full_scale_rad_s, u.spec.quantisation_step_rad_s)
             self._unit[r, _COEFFICIENTS:_COEFFICIENTS + terms[r]] = u.spec.nonlinearity_coefficients
-        self._power = np.zeros((n, 9))               # per robot: its power-up's (_POWER_*)
-        self._count = np.zeros((n, 6), dtype=np.int64)                          # per robot: _COUNT_*
+        self._power = np.zeros((n, 9))               # per robot: its power-up's (below)
+        self._count = np.zeros((n, 6), dtype=np.int64)                          # per robot: the stream's counts (below)
         self._count[:, _DEPTH], self._count[:, _TERMS] = depth, terms
-        self._state = np.zeros((n, 12))              # per robot: _STATE_*
+        self._state = np.zeros((n, 12))              # per robot: its state (below)
         self._history = np.zeros((n, max(depth, default=1), 3))
         self._draws = np.zeros((n, DRAW_BLOCK, DRAWS_PER_SAMPLE))
         self._rngs: list[np.random.Generator | None] = [None] * n
