@@ -70,7 +70,7 @@ class StreamingGyros:
         # previous host sample's minus the latency, so this many back always reach it.
         depth = [math.ceil(u.spec.latency_s * self.sample_rate_hz) + 3 for u in units]
         self._misalignment = np.array([u.misalignment_matrix for u in units]).reshape(n, 3, 3)
-        self._unit = np.zeros((n, _COEFFICIENTS + max(terms, default=1)))       # per robot: its unit's (the columns below)
+        self._unit = np.zeros((n, _COEFFICIENTS + max(terms, default=1)))  # per robot: its unit's (columns below)
         for r, u in enumerate(units):
             num, den, steady = bandwidth_filter(u.spec.bandwidth_hz, self.sample_rate_hz)  # 2nd order, den[0] = 1
             self._unit[r, :_COEFFICIENTS] = (*num, *den[1:], *steady, *(1.0 + u.scale_factor_errors),
