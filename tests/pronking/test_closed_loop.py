@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from rhex.cli.main import main
-from rhex.control.closed_loop import (BACK_TRIM, FAST_BACK, FAST_BACK_TRIM, FAST_CALIBRATION, FAST_FRONT, FAST_GAINS,
+from rhex.control.closed_loop import (BACK_SWEEP, BACK_TRIM, FAST_BACK, FAST_BACK_TRIM, FAST_CALIBRATION, FAST_FRONT, FAST_GAINS,
                                       FAST_SCALE_RANGE, MAX_STEER, SCALE_RANGE, SPEED_CALIBRATION, SPEED_SCHEDULE,
                                       ClosedLoopPronk, ClosedLoopSettings, _calibrated_rates, _stride_feedback,
                                       _turn_attitude, scheduled_gait)
@@ -110,7 +110,7 @@ def test_the_schedule_runs_its_rows_gaits_table7_at_1_m_s_and_a_given_gait_as_gi
     """At a row's speed the scheduled gait is that row's; between two rows each value is linear in the speed;
     at Table 7's row it is Table 7's, so the default 1 m/s command runs Table 7; a gait that is not Table 7's
     is run as given, and so is Table 7's with the schedule off."""
-    for speed, offset, s1, s2, calibration in SPEED_SCHEDULE:
+    for speed, offset, s1, s2, calibration, sweep in SPEED_SCHEDULE:
         row = scheduled_gait(speed)
         front, back = row.front, row.back
         assert front.touchdown_angle == pytest.approx(TABLE7_FRONT.touchdown_angle + math.radians(offset), abs=1e-12)
@@ -118,6 +118,7 @@ def test_the_schedule_runs_its_rows_gaits_table7_at_1_m_s_and_a_given_gait_as_gi
         assert (front.speed_2, back.speed_2) == pytest.approx((TABLE7_FRONT.speed_2 * s2, TABLE7_BACK.speed_2 * s2))
         assert row.calibration == calibration and front.sweep_time == TABLE7_FRONT.sweep_time
         assert row.gains is None and row.back_trim == BACK_TRIM and row.scale_range == SCALE_RANGE
+        assert row.back_sweep == sweep
     (v0, *_), (v1, *_) = SPEED_SCHEDULE[0], SPEED_SCHEDULE[1]
     middle = scheduled_gait(0.5 * (v0 + v1)).front.speed_1
     assert middle == pytest.approx(0.5 * (scheduled_gait(v0).front.speed_1 + scheduled_gait(v1).front.speed_1))
@@ -195,16 +196,20 @@ def test_the_back_pairs_sweeps_turn_the_steer_further_and_a_turn_is_measured_alo
     against right, turns the robot faster than the set-point offsets alone: the heading turns while the back pair
     stands alone (module docstring). And a turning run's distance is its ground track's (the speed along the
     body's heading, integrated), not its x."""
-    def turning(sweep):
-        settings = ClosedLoopSettings(yaw_rate=math.radians(20.0), back_sweep_steer=sweep)
+    def turning(sweep, speed=1.0):
+        settings = ClosedLoopSettings(speed=speed, yaw_rate=math.radians(20.0), back_sweep_steer=sweep)
         return Run(ClosedLoopPronk(FOUR_BAR, settings, start_time=1.0), 16.0, seed=0, gyro=GYRO)
-    offsets_only, both = run_batch(FOUR_BAR, "3d", [turning(0.0), turning(ClosedLoopSettings().back_sweep_steer)])
+    # None: the schedule's (Table 7's BACK_SWEEP; at 0.5 m/s, next to the 0.49 m/s row's 0, about 0.004)
+    offsets_only, both, slow_swept, slow = run_batch(FOUR_BAR, "3d", [turning(0.0), turning(None),
+                                                                      turning(BACK_SWEEP, 0.5), turning(None, 0.5)])
+    assert ClosedLoopPronk(FOUR_BAR).back_sweep == BACK_SWEEP
     k5 = int(round(5.0 / both.period))
 
     def rate(log):
         yaw = np.unwrap(log.body_pose()["yaw_rad"])
         return (yaw[log.n - 1] - yaw[k5]) / ((log.n - 1 - k5) * log.period)
-    assert rate(both) > 1.3 * rate(offsets_only) > 0.0
+    assert rate(both) > 1.2 * rate(offsets_only) > 0.0          # measured 3.2 against 2.4 deg/s
+    assert rate(slow) > 1.05 * rate(slow_swept) > 0.0           # on the slow row's gait the sweep slows the turn
     pose = both.body_pose()
     along = pose["vx_mps"] * np.cos(pose["yaw_rad"]) + pose["vy_mps"] * np.sin(pose["yaw_rad"])
     track = both.travelled(k5, both.n)

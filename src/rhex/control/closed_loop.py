@@ -85,10 +85,14 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
   heading; two on one line let the body turn about their midpoint, its hips moving fore and aft, as the rear legs'
   sweeps can drive them. Scaling the left one's by 1 + u and the right one's by 1 - u on the open loop yawed the
   3D model -20 deg/s per unit of u (+ yaws right; |u| = 0.2: 3.7-4.7 deg/s either way, 2 seeds, no stub; 0.3:
-  6.6-7.8 deg/s, 7-12 stubs in 9 s). ``back_sweep_steer`` = 0.05 is
-  the best of a screen of the 90 deg turn at 20 deg/s (25 runs of 30 s each): 0, 0.05, 0.075, 0.1, 0.15 and 0.2
-  pronk 0, 12, 6, 7, 4 and 4 of them to the end within 10 deg of the turn (with 0, every run ends turned only
-  41-66 deg); more sweep stubs more toes. With it a saturated steer yaws 2.9-3.4 deg/s (6 seeds), against 1.7-2.1.
+  6.6-7.8 deg/s, 7-12 stubs in 9 s). On Table 7's gait ``BACK_SWEEP`` = 0.05 is the best of a screen of the 90 deg
+  turn at 20 deg/s (25 runs of 30 s each): 0, 0.05, 0.075, 0.1, 0.15 and 0.2 pronk 0, 12, 6, 7, 4 and 4 of them to
+  the end within 10 deg of the turn (with 0, every run ends turned only 41-66 deg); more sweep stubs more toes. With
+  it a saturated steer yaws 2.9-3.4 deg/s (6 seeds), against 1.7-2.1. The speed schedule's rows carry their own
+  (``back_sweep_steer`` none: the schedule's, linear between rows; the fast row and a given gait take 0.05): 0 on the
+  0.49 m/s row, whose gait the sweep slows (a saturated steer 3.0 deg/s with it off, 2.6 at 0.05, 2.4 at 0.2; 2
+  seeds), 0.05 on the others, whose turn it speeds (at 0.4, 0.63 and 0.8 m/s: 2.7 -> 2.8, 1.5 -> 2.0 and
+  1.4 -> 2.2 deg/s).
 
 Trim: the back group lands at the gait's touchdown angle plus ``back_touchdown_offset`` (none: ``BACK_TRIM``, on the
 fast row its own, above). ``BACK_TRIM`` is -1 deg, steeper, 14 deg for Table 7's 15, chosen by measurement about
@@ -135,6 +139,7 @@ SCALE_RANGE = (0.85, 1.15)        # of the scheduled theta_dot_1: where Table 7 
 SPEED_CALIBRATION = 1.47          # true stride speed / the stance kinematics' raw estimate (measured about Table 7)
 BACK_TRIM = math.radians(-1.0)    # rad: the back group's touchdown angle trim on Table 7's gaits (module docstring)
 MAX_STEER = math.radians(1.0)     # rad: the steer's largest left/right set-point offset; 2 deg stubs (docstring)
+BACK_SWEEP = 0.05                 # the steer's back-pair sweep at MAX_STEER, on Table 7's gait (module docstring)
 MIN_REST = 0.1                    # s: the shortest standing (chosen: its second half, the bias, 50 readings; §3.3: 1 s)
 
 # The speed schedule (module docstring): Table 7's gait with both groups' touchdown angles offset and their
@@ -142,12 +147,12 @@ MIN_REST = 0.1                    # s: the shortest standing (chosen: its second
 # it pronks at under this closed loop with its speed law off (sagittal, linoleum), with the calibration of its
 # speed estimate there (both measured, module docstring). Table 7 last, holding the speeds above.
 SPEED_SCHEDULE = (
-    # speed m/s, theta_td offset deg, theta_dot_1 x, theta_dot_2 x, calibration
-    (0.40, -0.17, 0.404, 0.512, 1.30),
-    (0.49, -0.05, 0.492, 0.551, 1.36),
-    (0.63, -0.63, 0.662, 0.522, 1.54),
-    (0.95, 0.47, 0.968, 0.758, 1.58),
-    (1.00, 0.0, 1.0, 1.0, SPEED_CALIBRATION),      # Table 7
+    # speed m/s, theta_td offset deg, theta_dot_1 x, theta_dot_2 x, calibration, back sweep steer (module docstring)
+    (0.40, -0.17, 0.404, 0.512, 1.30, BACK_SWEEP),
+    (0.49, -0.05, 0.492, 0.551, 1.36, 0.0),
+    (0.63, -0.63, 0.662, 0.522, 1.54, BACK_SWEEP),
+    (0.95, 0.47, 0.968, 0.758, 1.58, BACK_SWEEP),
+    (1.00, 0.0, 1.0, 1.0, SPEED_CALIBRATION, BACK_SWEEP),      # Table 7
 )
 
 # Above Table 7's row, the fast row (module docstring): the most efficient gait the optimiser found (README,
@@ -169,7 +174,7 @@ FAST_CALIBRATION = 1.32             # of its speed estimate, measured as the sch
 class ScheduledGait:
     """What the speed schedule runs for a command: both groups' gaits, the stance and flight servo gains (None: the
     controller's), the back group's touchdown angle trim (rad), the speed law's theta_dot_1 scale range and the
-    calibration of the speed estimate."""
+    calibration of the speed estimate, and the steer's back-pair sweep."""
 
     front: GaitParams
     back: GaitParams
@@ -177,6 +182,7 @@ class ScheduledGait:
     gains: ServoGains | None = None
     back_trim: float = BACK_TRIM
     scale_range: tuple[float, float] = SCALE_RANGE
+    back_sweep: float = BACK_SWEEP
 
 
 def scheduled_gait(speed: float) -> ScheduledGait:
@@ -186,13 +192,13 @@ def scheduled_gait(speed: float) -> ScheduledGait:
     if speed > SPEED_SCHEDULE[-1][0]:
         return ScheduledGait(FAST_FRONT, FAST_BACK, FAST_CALIBRATION, FAST_GAINS, FAST_BACK_TRIM, FAST_SCALE_RANGE)
     speeds = [row[0] for row in SPEED_SCHEDULE]
-    offset, s1, s2, calibration = (float(np.interp(speed, speeds, [row[k] for row in SPEED_SCHEDULE]))
-                                   for k in range(1, 5))
+    offset, s1, s2, calibration, sweep = (float(np.interp(speed, speeds, [row[k] for row in SPEED_SCHEDULE]))
+                                          for k in range(1, 6))
 
     def scaled(g: GaitParams) -> GaitParams:
         return g.with_changes({"touchdown_angle": g.touchdown_angle + math.radians(offset), "speed_1": g.speed_1 * s1,
                                "speed_2": g.speed_2 * s2})
-    return ScheduledGait(scaled(TABLE7_FRONT), scaled(TABLE7_BACK), calibration)
+    return ScheduledGait(scaled(TABLE7_FRONT), scaled(TABLE7_BACK), calibration, back_sweep=sweep)
 
 
 @dataclass(frozen=True)
@@ -217,9 +223,10 @@ class ClosedLoopSettings(Settings):
         optional=True, low=-math.radians(10), high=math.radians(10))
     heading_gain: float = setting(0.8, "1", "the steer's set-point offset per radian of heading error (module "
                                   "docstring: half the offsets' deadbeat gain)", low=0.0, low_open=False)
-    back_sweep_steer: float = setting(0.05, "1", "the steer's back-pair sweep: at the steer's largest offset the "
-                                      "rear legs' stance sweeps scaled by 1 -+ this, left and right (module "
-                                      "docstring)", low=0.0, low_open=False, high=0.5)
+    back_sweep_steer: float | None = setting(
+        None, "1", "the steer's back-pair sweep: at the steer's largest offset the rear legs' stance sweeps scaled by "
+        "1 -+ this, left and right; none: the speed schedule's (0.05 on Table 7's gait; module docstring)",
+        optional=True, low=0.0, low_open=False, high=0.5)
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
                                     "flight, ~150 ms on tile)", high=2.0)
     launch_angle: float | None = setting(math.radians(38.0), "rad", "the launch start's crouch: the front toes this "
@@ -276,6 +283,7 @@ class ClosedLoopPronk(PronkController):
         if plan.gains is not None and all(getattr(gains, f) == getattr(default, f) for f in PHASE_GAINS):
             gains = gains.with_changes({f: getattr(plan.gains, f) for f in PHASE_GAINS})   # unless others are given
         self.calibration, self.scale_range, front = plan.calibration, plan.scale_range, plan.front
+        self.back_sweep = plan.back_sweep if settings.back_sweep_steer is None else settings.back_sweep_steer
         trim = plan.back_trim if settings.back_touchdown_offset is None else settings.back_touchdown_offset
         try:
             back = plan.back.with_changes({"touchdown_angle": plan.back.touchdown_angle + trim})
@@ -295,7 +303,7 @@ class ClosedLoopPronk(PronkController):
             # speed m/s, yaw rate rad/s, turn angle rad (inf: none)
             "command": np.array([[s.speed, s.yaw_rate, math.inf if s.turn_angle is None else abs(s.turn_angle)]]),
             "loop_gains": np.array([[s.speed_kp, s.speed_ki, s.speed_filter, s.heading_gain, s.flight_timeout,
-                                     params.leg.length, self.calibration, *self.scale_range, s.back_sweep_steer]]),
+                                     params.leg.length, self.calibration, *self.scale_range, self.back_sweep]]),
             "base_speed": np.array([[g.speed_1 for g in (self.front, self.back)]]),
             "gyro_decoupling": np.asarray(self.gyro_calibration.decoupling_matrix, dtype=float)[None],  # §3.5
             "gyro_error": np.asarray(self.gyro_calibration.error_polynomials, dtype=float)[None],       # per axis
