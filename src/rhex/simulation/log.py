@@ -154,9 +154,10 @@ class RunLog:
         if self.robot.kind.planar or stop - start < 2:
             return float(self.qpos[stop - 1, self.robot.kind.x_qpos] - self.qpos[start, self.robot.kind.x_qpos])
         rows = np.unique(np.append(np.arange(start, stop, max(1, round(TRACK_CHORD / self.period))), stop - 1))
-        yaw = Rotation.from_quat(self.qpos[rows[:-1], 3:7], scalar_first=True).as_euler("ZYX")[:, 0]
-        chord = np.diff(self.qpos[rows, :2], axis=0)
-        return float(np.sum(chord[:, 0] * np.cos(yaw) + chord[:, 1] * np.sin(yaw)))
+        pose = self.body_pose()
+        yaw = pose["yaw_rad"][rows[:-1]]
+        dx, dy = np.diff(pose["x_m"][rows]), np.diff(pose["y_m"][rows])
+        return float(np.sum(dx * np.cos(yaw) + dy * np.sin(yaw)))
 
     @property
     def height(self) -> np.ndarray:
