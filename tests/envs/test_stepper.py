@@ -18,14 +18,30 @@ from rhex.simulation.pushes import parse_push
 P = load_params(legs="four-bar")
 
 
-@pytest.mark.parametrize("kind, gyro", [("sagittal", None), ("3d", "vg941-3d")])
-def test_a_stepped_robot_goes_through_a_runs_periods_to_the_bit(kind, gyro):
+class Recorder(PronkController):
+    """Table 7's pronk, keeping the gyro readings it was given."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.gyro = []
+
+    def step(self, sensors):
+        if sensors.gyro is not None:
+            self.gyro.append(np.array(sensors.gyro, copy=True))
+        return super().step(sensors)
+
+
+@pytest.mark.parametrize("kind, gyro, horizon", [("sagittal", None, 900), ("3d", "vg941-3d", 900),
+                                                  ("3d", "vg941-3d", 250)])
+def test_a_stepped_robot_goes_through_a_runs_periods_to_the_bit(kind, gyro, horizon):
+    """Also with its noise drawn in blocks shorter than the run (horizon 250 of 900 periods): the bus voltmeter's
+    and the gyro's streams are apart, so neither depends on when the other draws."""
     n, seed, start = 900, 5, InitialState(pitch=0.01, hip_angles=0.02)
     spec = None if gyro is None else gyro_preset(gyro)
     pushes = (parse_push("2@0.7"), parse_push("1@0.75:z"))
-    log = Simulation(P, kind, seed=seed, gyro=spec).run(PronkController(P, start_time=0.2), n * 0.001,
-                                                        initial=start, pushes=pushes)
-    stepper = Stepper(build_model(P, kind), 1, gyro=spec, horizon=n)
+    recorder = Recorder(P, start_time=0.2)
+    log = Simulation(P, kind, seed=seed, gyro=spec).run(recorder, n * 0.001, initial=start, pushes=pushes)
+    stepper = Stepper(build_model(P, kind), 1, gyro=spec, horizon=horizon)
     stepper.reset(0, start, seed=seed, pushes=pushes)
     pronk = PronkController.stack([PronkController(P, start_time=0.2)])
     ids = np.arange(1)
@@ -34,6 +50,8 @@ def test_a_stepped_robot_goes_through_a_runs_periods_to_the_bit(kind, gyro):
         sensors.time = stepper.time(0)
         assert np.array_equal(stepper.qpos[0], log.qpos[k]) and np.array_equal(stepper.qvel[0], log.qvel[k]), k
         assert sensors.bus_voltage[0] == log.measured_bus_voltage[k]
+        if gyro is not None:
+            assert np.array_equal(sensors.gyro[0], recorder.gyro[k]), k
         stepper.act(ids, pronk.step(sensors))
         assert np.array_equal(stepper.plant.batch_outputs[0], log.motor[k]), k
         assert np.array_equal(stepper.plant.batch_energy[0], log.energy[k]), k

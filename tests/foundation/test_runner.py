@@ -7,6 +7,7 @@ import numpy as np
 
 from rhex.control import HoldPosture, Sensors
 from rhex.params import RobotParams
+from rhex.sensing.gyro import gyro_preset
 from rhex.simulation import Simulation
 
 P = RobotParams()
@@ -19,6 +20,27 @@ def test_same_parameters_and_seed_give_an_identical_log(random_duty):
     assert all(np.array_equal(a[k], b[k]) for k in a)
     c = Simulation(P, "3d", seed=8).run(random_duty(seed=3), 0.5).columns()
     assert not np.array_equal(a["measured_bus_voltage_v"], c["measured_bus_voltage_v"])   # the seed drives the noise
+
+
+def test_a_shorter_run_is_the_start_of_a_longer_one():
+    """The bus voltmeter and the gyro draw from streams of the seed apart, so a run's readings and log over its
+    first second do not depend on how long it runs (the voltmeter draws a run's noise up front)."""
+    seen = {}
+
+    class Spy(HoldPosture):
+        def step(self, sensors):
+            seen.setdefault(self.key, []).append((sensors.bus_voltage, sensors.gyro.copy()))
+            return super().step(sensors)
+
+    logs = {}
+    for duration in (1.0, 1.5):
+        spy = Spy()
+        spy.key = duration
+        logs[duration] = Simulation(P, "3d", seed=7, gyro=gyro_preset("vg941-3d")).run(spy, duration).columns()
+    short, long = logs[1.0], logs[1.5]
+    assert all(np.array_equal(short[k], long[k][: len(short[k])]) for k in short)
+    assert len(seen[1.0]) == 1000 and all(a[0] == b[0] and np.array_equal(a[1], b[1])
+                                          for a, b in zip(seen[1.0], seen[1.5]))
 
 
 def test_divergence_stops_the_run_and_keeps_the_partial_log():

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from rhex.cli.main import main
+from rhex.control import HoldPosture
 from rhex.control.closed_loop import (BACK_SWEEP, BACK_TRIM, FAST_BACK, FAST_BACK_TRIM, FAST_CALIBRATION, FAST_FRONT, FAST_GAINS,
-                                      FAST_SCALE_RANGE, MAX_STEER, SCALE_RANGE, SPEED_CALIBRATION, SPEED_SCHEDULE,
-                                      ClosedLoopPronk, ClosedLoopSettings, _calibrated_rates, _stride_feedback,
+                                      FAST_SCALE_RANGE, MAX_STEER, PITCH_RATE_GAIN, SCALE_RANGE, SPEED_CALIBRATION,
+                                      SPEED_SCHEDULE, ClosedLoopPronk, ClosedLoopSettings, _calibrated_rates, _stride_feedback,
                                       _turn_attitude, scheduled_gait)
 from rhex.control.pronk import STATES, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController, ServoGains
 from rhex.errors import InputError
@@ -110,7 +111,7 @@ def test_the_schedule_runs_its_rows_gaits_table7_at_1_m_s_and_a_given_gait_as_gi
     """At a row's speed the scheduled gait is that row's; between two rows each value is linear in the speed;
     at Table 7's row it is Table 7's, so the default 1 m/s command runs Table 7; a gait that is not Table 7's
     is run as given, and so is Table 7's with the schedule off."""
-    for speed, offset, s1, s2, calibration, sweep in SPEED_SCHEDULE:
+    for speed, offset, s1, s2, calibration, sweep, pitch_gain in SPEED_SCHEDULE:
         row = scheduled_gait(speed)
         front, back = row.front, row.back
         assert front.touchdown_angle == pytest.approx(TABLE7_FRONT.touchdown_angle + math.radians(offset), abs=1e-12)
@@ -118,7 +119,7 @@ def test_the_schedule_runs_its_rows_gaits_table7_at_1_m_s_and_a_given_gait_as_gi
         assert (front.speed_2, back.speed_2) == pytest.approx((TABLE7_FRONT.speed_2 * s2, TABLE7_BACK.speed_2 * s2))
         assert row.calibration == calibration and front.sweep_time == TABLE7_FRONT.sweep_time
         assert row.gains is None and row.back_trim == BACK_TRIM and row.scale_range == SCALE_RANGE
-        assert row.back_sweep == sweep
+        assert row.back_sweep == sweep and row.pitch_rate_gain == pitch_gain
     (v0, *_), (v1, *_) = SPEED_SCHEDULE[0], SPEED_SCHEDULE[1]
     middle = scheduled_gait(0.5 * (v0 + v1)).front.speed_1
     assert middle == pytest.approx(0.5 * (scheduled_gait(v0).front.speed_1 + scheduled_gait(v1).front.speed_1))
@@ -320,3 +321,59 @@ def test_closed_loop_commands_are_refused_where_they_do_not_apply(capsys):
     assert "controller" in capsys.readouterr().err
     assert main(["pronk", "--controller", "closed-loop", "--speed", "3"]) == 2
     assert "speed" in capsys.readouterr().err
+
+
+class _Pushed(HoldPosture):
+    """The stand's servo, with ``extra`` duty on every hip from ``t0`` for 10 ms."""
+
+    def __init__(self, extra, t0=1.0):
+        super().__init__()
+        self.extra, self.t0 = extra, t0
+
+    def step(self, sensors):
+        duty = super().step(sensors)
+        return np.clip(duty + (self.extra if self.t0 <= sensors.time < self.t0 + 0.01 else 0.0), -1.0, 1.0)
+
+
+def test_a_stance_hips_push_turns_the_body_nose_up_as_its_reaction_says():
+    """The pitch-rate gain's premise (module docstring): more duty on the hips of legs on the ground turns the
+    body against them, nose up (- pitch), at most by the hips' reaction torque over the body's pitch inertia
+    (Table 9's 0.171 kg m^2; the legs and the toes' ground forces take the rest: measured 72 %); less, nose down."""
+    base = Simulation(FOUR_BAR, "sagittal").run(_Pushed(0.0), 1.05)
+    k0, k1 = 1000, 1010
+    for extra in (0.1, -0.1):
+        log = Simulation(FOUR_BAR, "sagittal").run(_Pushed(extra), 1.05)
+        rate = log.body_pose()["pitch_rate_radps"] - base.body_pose()["pitch_rate_radps"]
+        acceleration = (rate[k1] - rate[k0]) / ((k1 - k0) * log.period)
+        reaction = -(log.hip_torque[k0:k1] - base.hip_torque[k0:k1]).sum(axis=1).mean() / FOUR_BAR.body.pitch_inertia
+        assert np.sign(acceleration) == np.sign(reaction) == -np.sign(extra)
+        assert 0.5 < acceleration / reaction < 1.0
+
+
+class _Recorded(ClosedLoopPronk):
+    """The closed loop, keeping each period's duties, leg states and pitch-rate estimate."""
+
+    def step(self, sensors):
+        duty = super().step(sensors)
+        self.trace.append((np.ravel(duty).copy(), self.rows["leg_state"][0].copy(), float(self.rows["estimate"][0, 1])))
+        return duty
+
+
+def test_the_pitch_rate_gain_adds_its_duty_to_the_stance_legs_only():
+    """Up to the first stance the runs with and without the gain are the same; in its first period every stance
+    leg's duty is the gain times the pitch-rate estimate higher, the others' as they were."""
+    traces = []
+    for gain in (0.0, 0.025):
+        loop = _Recorded(FOUR_BAR, ClosedLoopSettings(pitch_rate_gain=gain), start_time=1.0)
+        loop.trace = []
+        Simulation(FOUR_BAR, "sagittal", gyro=GYRO).run(loop, 2.5)
+        traces.append(loop.trace)
+    stance = [STATES.index("stance_1"), STATES.index("stance_2")]
+    k = next(k for k, (_, states, _) in enumerate(traces[0]) if np.isin(states, stance).any())
+    assert all(np.array_equal(a[0], b[0]) for a, b in zip(traces[0][:k], traces[1][:k]))
+    (without, states, rate), (with_gain, _, _) = traces[0][k], traces[1][k]
+    on = np.isin(states, stance)
+    assert rate != 0.0 and np.allclose(with_gain[on] - without[on], 0.025 * rate, atol=1e-15)
+    assert np.array_equal(with_gain[~on], without[~on])
+    assert ClosedLoopPronk(FOUR_BAR).pitch_rate_gain == PITCH_RATE_GAIN
+    assert ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(speed=1.2)).pitch_rate_gain == 0.0      # the fast row

@@ -1,11 +1,15 @@
 """rhex robustness: the cases the issue lists, each case's row, and the open-loop gait's known limits."""
 
 import json
+import math
 
 import pytest
 
 from rhex.cli.main import main
-from rhex.experiments.robustness import CASES
+from rhex.control.closed_loop import ClosedLoopSettings
+from rhex.control.pronk import TABLE7_BACK
+from rhex.experiments.robustness import CASES, controller
+from rhex.params import load_params
 
 
 @pytest.fixture(scope="module")
@@ -71,3 +75,25 @@ def test_a_commanded_speed_applies_to_the_closed_loops_uncommanded_cases(tmp_pat
     assert record["settings"]["speed_mps"] == 0.5
     assert main(["robustness", "--speed", "0.5", "--runs", "1", "--out", str(tmp_path / "open")]) == 2
     assert "--speed commands the closed loop" in capsys.readouterr().err and not (tmp_path / "open").exists()
+
+
+def test_a_settings_files_closed_loop_gains_reach_every_case_under_its_commands(tmp_path, capsys):
+    """The closed loop's gains come from a settings file's [closed_loop]; the cases keep their commands. Its
+    commands there, and its gains with the open loop, are refused with nothing written."""
+    trimmed = ClosedLoopSettings(back_touchdown_offset=math.radians(-2.0), speed_kp=0.1)
+    turn = next(case for case in CASES if case.key == "3d-turn")
+    pronk = controller(load_params(legs="four-bar"), turn, 1.2, True, trimmed)
+    assert pronk.back.touchdown_angle == pytest.approx(TABLE7_BACK.touchdown_angle + math.radians(-2.0))
+    assert pronk.settings.speed_kp == 0.1 and pronk.settings.yaw_rate == turn.yaw_rate
+    assert pronk.settings.turn_angle == turn.turn and pronk.settings.speed == 1.0
+    good = tmp_path / "gains.toml"
+    good.write_text('controller = "closed-loop"\n[closed_loop]\nspeed_kp = 0.1\n')
+    assert main(["robustness", "--settings", str(good), "--cases", "linoleum", "--runs", "1", "--duration", "12.5",
+                 "--json", "--out", str(tmp_path / "gains")]) == 0
+    assert json.loads(capsys.readouterr().out)["settings"]["closed_loop"] == {"speed_kp": 0.1}
+    for text, why in (('controller = "closed-loop"\n[closed_loop]\nspeed = 0.7\n', "closed_loop.speed is a command"),
+                      ("[closed_loop]\nspeed_kp = 0.1\n", "closed_loop settings are the closed loop's")):
+        bad = tmp_path / "bad.toml"
+        bad.write_text(text)
+        assert main(["robustness", "--settings", str(bad), "--runs", "1", "--out", str(tmp_path / "bad")]) == 2
+        assert why in capsys.readouterr().err and not (tmp_path / "bad").exists()

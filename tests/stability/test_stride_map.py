@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex.control.closed_loop import ClosedLoopPronk
+from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings, scheduled_gait
 from rhex.control.pronk import PronkController
 from rhex.errors import ExperimentFailed, InputError
 from rhex.experiments import stability as st
@@ -135,3 +135,11 @@ def test_where_the_map_has_no_jacobian_the_analysis_says_so_and_still_measures_t
     assert 0.0 <= out["basin"]["fraction"] <= 1.0 and len(out["basin"]["slices"]) == 2
     assert [r["rough_cm"] for r in out["hops_to_failure"]] == [0.5, 1.0, 2.0]
     assert "no multipliers: " + why in result.report()
+
+
+def test_the_closed_loops_gains_reach_the_gait_analysed():
+    """``closed_loop`` (a settings file's) is the analysed controller's, with the analysis's speed on top."""
+    gait = st.Gait(P, "sagittal", True, 0.5, 0, 1, ClosedLoopSettings(speed_ki=0.1, back_touchdown_offset=0.0))
+    loop = gait.controller(P, 1.2)
+    assert loop.settings.speed_ki == 0.1 and loop.settings.speed == 0.5
+    assert loop.back.touchdown_angle == scheduled_gait(0.5).back.touchdown_angle       # no trim

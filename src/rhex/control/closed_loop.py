@@ -3,7 +3,8 @@
 It runs the Table 7 pronk's machine (:mod:`rhex.control.pronk`, Fig. 39) and wraps it in feedback
 that reads only what the robot's computer has: encoders, the measured bus voltage, its own duties,
 Eq. 10's current estimate with the touchdown detectors, and the VG941-3D gyro (§3.5, with its
-latency; the runner fits it with ``gyro=``).
+latency; the runner fits it with ``gyro=``). Each gain below comes with the measurement that chose it, made
+when it was chosen; the README gives the figures of the controller as it is.
 
 Estimates (per robot, compiled over the batch):
 
@@ -44,9 +45,11 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
     0.28-0.50 m/s, while of the 8 below 0.8 of theta_dot_1 with theta_dot_2 kept near Table 7's (0.9-1.2) one
     pronked. Each row is one of the screen's gaits that ran 11-12 of 12 runs of 30 s on linoleum under this closed
     loop with its speed law off, at the row's speed; its calibration (below) is the one with which the law holds
-    that speed (3 runs of 20 s, to 1 %). Two rows at 0.75 and 0.80 m/s were dropped: with them, 2 of 10 runs
-    commanded 0.8 stubbed after 8 hops; without, the gaits between 0.63 and 0.95 m/s are interpolated. The last row
-    is Table 7's: the default 1 m/s command runs it. Above it, the fast row. Table 7's gait, its theta_dot_1 raised,
+    that speed (3 runs of 20 s, to 1 %; measured again under the pitch-rate gain, below, which made the rows with
+    it pronk 2.4-5.2 % faster than their old calibrations said). Two rows at 0.75 and 0.80 m/s were dropped: with
+    them, 2 of 10 runs commanded 0.8 stubbed after 8 hops; without, the gaits between 0.63 and 0.95 m/s are
+    interpolated. The last row is Table 7's: the default 1 m/s command runs it. Above it, the fast row. Table 7's
+    gait, its theta_dot_1 raised,
     stubs from about 1.05 m/s (its hops outgrow the retraction), and no faster gait of its kind was found (a screen
     of 69 with t_swp 0.6-0.95 of its, alpha 0.3-0.65 and theta_dot_1 up to 1.4 times: none faster than 1.12 m/s ran
     4 of 4); the optimiser's efficient gait, with its own servo gains, sweeps in 88-98 ms against Table 7's 130 and
@@ -59,7 +62,7 @@ once (its next stance), the back group at its own next liftoff, so that no stanc
     law then holds each command within 3.1 %);
   - a PI law on theta_dot_1 of both groups (the scheduled value times a scale). The raw kinematic estimate reads low
     (the sweep's end is not the liftoff, the detected touchdown comes late), by a ratio that depends on the gait
-    (1.30-1.58 over the schedule's rows; ``SPEED_CALIBRATION``, Table 7's), and the filtered estimate still scatters
+    (1.33-1.62 over the schedule's rows; ``SPEED_CALIBRATION``, Table 7's), and the filtered estimate still scatters
     by some 15 % a stride, so the law is mostly integral: ``speed_ki`` = 0.05 per m/s per stride and ``speed_kp`` =
     0.2 per m/s, a twentieth and a fifth of the deadbeat gain 1 / (1.1 m/s) (theta_dot_1 at 0.9 and 1.1 of Table 7's
     moves the mean speed by -0.11 and +0.09 m/s on the model). The scale is held to ``SCALE_RANGE`` (on the fast row
@@ -99,6 +102,25 @@ fast row its own, above). ``BACK_TRIM`` is -1 deg, steeper, 14 deg for Table 7's
 Table 7 (the README's closed-loop section): with it the apex pitch scatters less and linoleum, pushes and slopes
 stub less; 13 deg does as well, at 17 deg every run stubs.
 
+Pitch: every period each leg in stance adds ``pitch_rate_gain`` k times the gyro's pitch-rate estimate q (+ nose
+down) to its duty (none: the speed schedule's, ``PITCH_RATE_GAIN`` on its rows but the 0.49 m/s one, 0 there and on
+the fast row). A stance hip's push turns the body against it: a duty of 1 drives a hip with Table 9's stall torque,
+6.3 N m at 24 V, at any hip speed (Eq. 9: the current is affine in the duty), and its reaction pitches the body nose
+up (measured on the standing robot: 72 % of the hips' reaction over the body's pitch inertia, 0.171 kg m^2, Table 9,
+the legs and the toes' forces taking the rest). With 3.1 of the six hips in stance on average (0.51-0.53 of the time
+each, 4 runs at 1 m/s), k = 0.025 turns the body against its pitch rate at some 0.72 x 3.1 x 6.3 x k / 0.171 = 2 per
+second, a time constant of two hops. What it does is not a damping of the steady gait: its pitch rate's RMS rises
+(1.8-1.9 against 1.5-1.7 rad/s, 4 runs at 1 m/s). It shortens the start instead. From the launch the gait first
+pronks in one phase at 0.9 m/s, pitch -1 to -2 deg, and then, 1-2 s on, turns into Table 7's steady gait, two
+flights a stride, the pitch swinging 0 to -6 deg; most of the closed loop's failures at 1 m/s are toe stubs in that
+turn, at 50-70 ms flights (11 of 13 failures in 100 runs on linoleum, 3.3-5.1 s into the run). The gain makes the
+turn sooner: on linoleum 99 of 100 runs succeed, against 87. Over every robustness case (25 runs of 30 s at 1 m/s),
+the twelve cases the closed loop ever succeeds on gave 211 successes with k = 0, 252 at 0.02, 252 at 0.025 and 254
+at 0.03; the other sign stubs (-0.02: 13 of 25 on linoleum), and 0.1 saturates the stance duties (0 of 25). On the
+0.49 m/s row it trades the 90 deg turn (25 -> 18 of 25: the turn slows) for the uphill slope (0 -> 7) at an equal
+sum (178 against 176), so it is off there; on the fast row it costs runs (50 at 1.2 m/s: 32 against 39 succeed) and
+efficiency (epsilon 1.41 against 1.36).
+
 Start: the launch (``launch_angle``; the pronk's ``launch``). Table 7's first hop is a stance swept from the
 crouch at the touchdown angles, from rest: it leaves at about 0.3 m/s upward, against the gait's 0.6-0.8, too
 low for the retraction to pass the toes under the hips, and they stub. The launch crouches instead, over
@@ -136,10 +158,11 @@ from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
 
 SCALE_RANGE = (0.85, 1.15)        # of the scheduled theta_dot_1: where Table 7 still hops and clears (module docstring)
-SPEED_CALIBRATION = 1.47          # true stride speed / the stance kinematics' raw estimate (measured about Table 7)
+SPEED_CALIBRATION = 1.49          # true stride speed / the stance kinematics' raw estimate (measured about Table 7)
 BACK_TRIM = math.radians(-1.0)    # rad: the back group's touchdown angle trim on Table 7's gaits (module docstring)
 MAX_STEER = math.radians(1.0)     # rad: the steer's largest left/right set-point offset; 2 deg stubs (docstring)
 BACK_SWEEP = 0.05                 # the steer's back-pair sweep at MAX_STEER, on Table 7's gait (module docstring)
+PITCH_RATE_GAIN = 0.025           # s/rad: stance duty per rad/s of pitch rate on Table 7's gait (module docstring)
 MIN_REST = 0.1                    # s: the shortest standing (chosen: its second half, the bias, 50 readings; §3.3: 1 s)
 
 # The speed schedule (module docstring): Table 7's gait with both groups' touchdown angles offset and their
@@ -147,12 +170,13 @@ MIN_REST = 0.1                    # s: the shortest standing (chosen: its second
 # it pronks at under this closed loop with its speed law off (sagittal, linoleum), with the calibration of its
 # speed estimate there (both measured, module docstring). Table 7 last, holding the speeds above.
 SPEED_SCHEDULE = (
-    # speed m/s, theta_td offset deg, theta_dot_1 x, theta_dot_2 x, calibration, back sweep steer (module docstring)
-    (0.40, -0.17, 0.404, 0.512, 1.30, BACK_SWEEP),
-    (0.49, -0.05, 0.492, 0.551, 1.36, 0.0),
-    (0.63, -0.63, 0.662, 0.522, 1.54, BACK_SWEEP),
-    (0.95, 0.47, 0.968, 0.758, 1.58, BACK_SWEEP),
-    (1.00, 0.0, 1.0, 1.0, SPEED_CALIBRATION, BACK_SWEEP),      # Table 7
+    # speed m/s, theta_td offset deg, theta_dot_1 x, theta_dot_2 x, calibration, back sweep steer, pitch rate gain
+    # s/rad (module docstring)
+    (0.40, -0.17, 0.404, 0.512, 1.33, BACK_SWEEP, PITCH_RATE_GAIN),
+    (0.49, -0.05, 0.492, 0.551, 1.36, 0.0, 0.0),
+    (0.63, -0.63, 0.662, 0.522, 1.62, BACK_SWEEP, PITCH_RATE_GAIN),
+    (0.95, 0.47, 0.968, 0.758, 1.60, BACK_SWEEP, PITCH_RATE_GAIN),
+    (1.00, 0.0, 1.0, 1.0, SPEED_CALIBRATION, BACK_SWEEP, PITCH_RATE_GAIN),      # Table 7
 )
 
 # Above Table 7's row, the fast row (module docstring): the most efficient gait the optimiser found (README,
@@ -168,6 +192,7 @@ PHASE_GAINS = ("stance_kp", "stance_kd", "flight_kp", "flight_kd")   # the servo
 FAST_BACK_TRIM = math.radians(1.0)  # rad: with it 8 of 8 runs of 30 s pronk without a stub, at -1 deg 5 (measured)
 FAST_SCALE_RANGE = (0.85, 1.0)      # of its theta_dot_1: above its own, its retraction stubs (module docstring)
 FAST_CALIBRATION = 1.32             # of its speed estimate, measured as the schedule's rows' (module docstring)
+FAST_PITCH_RATE_GAIN = 0.0          # s/rad: on the fast row it costs runs, 32 of 50 against 39 (module docstring)
 
 
 @dataclass(frozen=True)
@@ -183,6 +208,7 @@ class ScheduledGait:
     back_trim: float = BACK_TRIM
     scale_range: tuple[float, float] = SCALE_RANGE
     back_sweep: float = BACK_SWEEP
+    pitch_rate_gain: float = PITCH_RATE_GAIN
 
 
 def scheduled_gait(speed: float) -> ScheduledGait:
@@ -190,15 +216,17 @@ def scheduled_gait(speed: float) -> ScheduledGait:
     calibrations, each value linear in the speed between the two rows about it (held below the first), with the
     controller's servo gains and ``BACK_TRIM``; above it, the fast row."""
     if speed > SPEED_SCHEDULE[-1][0]:
-        return ScheduledGait(FAST_FRONT, FAST_BACK, FAST_CALIBRATION, FAST_GAINS, FAST_BACK_TRIM, FAST_SCALE_RANGE)
+        return ScheduledGait(FAST_FRONT, FAST_BACK, FAST_CALIBRATION, FAST_GAINS, FAST_BACK_TRIM, FAST_SCALE_RANGE,
+                             pitch_rate_gain=FAST_PITCH_RATE_GAIN)
     speeds = [row[0] for row in SPEED_SCHEDULE]
-    offset, s1, s2, calibration, sweep = (float(np.interp(speed, speeds, [row[k] for row in SPEED_SCHEDULE]))
-                                          for k in range(1, 6))
+    offset, s1, s2, calibration, sweep, pitch = (float(np.interp(speed, speeds, [row[k] for row in SPEED_SCHEDULE]))
+                                                 for k in range(1, 7))
 
     def scaled(g: GaitParams) -> GaitParams:
         return g.with_changes({"touchdown_angle": g.touchdown_angle + math.radians(offset), "speed_1": g.speed_1 * s1,
                                "speed_2": g.speed_2 * s2})
-    return ScheduledGait(scaled(TABLE7_FRONT), scaled(TABLE7_BACK), calibration, back_sweep=sweep)
+    return ScheduledGait(scaled(TABLE7_FRONT), scaled(TABLE7_BACK), calibration, back_sweep=sweep,
+                         pitch_rate_gain=pitch)
 
 
 @dataclass(frozen=True)
@@ -227,6 +255,10 @@ class ClosedLoopSettings(Settings):
         None, "1", "the steer's back-pair sweep: at the steer's largest offset the rear legs' stance sweeps scaled by "
         "1 -+ this, left and right; none: the speed schedule's (0.05 on Table 7's gait; module docstring)",
         optional=True, low=0.0, low_open=False, high=0.5)
+    pitch_rate_gain: float | None = setting(
+        None, "s/rad", "duty added to every stance leg's per rad/s of the gyro's pitch rate (+ nose down), the hips' "
+        "reaction turning the body against it; none: the speed schedule's (0.025 on Table 7's gait, 0 on the 0.49 "
+        "m/s row and the fast row; module docstring)", optional=True, low=0.0, low_open=False, high=0.2)
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
                                     "flight, ~150 ms on tile)", high=2.0)
     launch_angle: float | None = setting(math.radians(38.0), "rad", "the launch start's crouch: the front toes this "
@@ -284,6 +316,7 @@ class ClosedLoopPronk(PronkController):
             gains = gains.with_changes({f: getattr(plan.gains, f) for f in PHASE_GAINS})   # unless others are given
         self.calibration, self.scale_range, front = plan.calibration, plan.scale_range, plan.front
         self.back_sweep = plan.back_sweep if settings.back_sweep_steer is None else settings.back_sweep_steer
+        self.pitch_rate_gain = plan.pitch_rate_gain if settings.pitch_rate_gain is None else settings.pitch_rate_gain
         trim = plan.back_trim if settings.back_touchdown_offset is None else settings.back_touchdown_offset
         try:
             back = plan.back.with_changes({"touchdown_angle": plan.back.touchdown_angle + trim})
@@ -303,7 +336,8 @@ class ClosedLoopPronk(PronkController):
             # speed m/s, yaw rate rad/s, turn angle rad (inf: none)
             "command": np.array([[s.speed, s.yaw_rate, math.inf if s.turn_angle is None else abs(s.turn_angle)]]),
             "loop_gains": np.array([[s.speed_kp, s.speed_ki, s.speed_filter, s.heading_gain, s.flight_timeout,
-                                     params.leg.length, self.calibration, *self.scale_range, self.back_sweep]]),
+                                     params.leg.length, self.calibration, *self.scale_range, self.back_sweep,
+                                     self.pitch_rate_gain]]),
             "base_speed": np.array([[g.speed_1 for g in (self.front, self.back)]]),
             "gyro_decoupling": np.asarray(self.gyro_calibration.decoupling_matrix, dtype=float)[None],  # §3.5
             "gyro_error": np.asarray(self.gyro_calibration.error_polynomials, dtype=float)[None],       # per axis
@@ -356,7 +390,8 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
                    loop_gains, base_speed, gyro_decoupling, gyro_error, bias, rest, estimate, attitude, loop_state,
                    liftoff, front_touchdown, pending, steer):  # pragma: no cover - compiled
     """One period of every robot's closed-loop pronk: the estimates, touchdown sensing, the flight timeout,
-    the machines, each group's feedback at its liftoff, the servo (into ``out``)."""
+    the machines, each group's feedback at its liftoff, the servo and the stance legs' pitch-rate push (into
+    ``out``)."""
     rate = np.empty(3)
     for r in robots:                                         # gyro: calibrated; bias at rest, then pitch and rates
         if time < 0.5 * start[r]:                            # the standing's first half: the body still settles
@@ -414,6 +449,12 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
             if leg_state[r, i] == STANCE_1 or leg_state[r, i] == STANCE_2 or leg_state[r, i] == FLIGHT:
                 target[r, i] += steer[r, i]
     servo_duty(robots, angle, speed, bus, target, target_speed, kp, kd, back_emf, out)
+    for r in robots:                                         # the stance legs push against the pitch rate
+        push = loop_gains[r, 10] * estimate[r, 1]
+        for i in range(out.shape[1]):
+            if leg_state[r, i] == STANCE_1 or leg_state[r, i] == STANCE_2:
+                d = out[r, i] + push
+                out[r, i] = -1.0 if d < -1.0 else (1.0 if d > 1.0 else d)
     return code
 
 

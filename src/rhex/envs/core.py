@@ -34,8 +34,7 @@ from rhex.settings import Namer
 from rhex.simulation import InitialState, Stepper
 from rhex.simulation.pushes import pushes_of
 
-NOISE_BLOCK = 1000          # periods of bus-voltmeter noise drawn at a time (the gyro draws from the same generator,
-                            # so with one fitted the noise past the first block depends on it)
+NOISE_BLOCK = 1000          # periods of bus-voltmeter noise drawn at a time (the readings do not depend on it)
 FLAT, OTHER = 0, 1          # the fall kernel's terrain: flat floor (corners only), or any other (probes, heights)
 UPRIGHT, TILTED, STRUCK = 0, 1, 2
 

@@ -100,9 +100,12 @@ class RobustnessSettings(Settings):
                                             choices=CASE_KEYS, optional=True, sep=",", metavar="KEY,...")
     speed: float | None = setting(None, "m/s", "closed loop: the commanded speed of every case that commands none "
                                   "(default 1 m/s), its runs then judged on it too", optional=True, low=0.0, high=2.0)
+    closed_loop: ClosedLoopSettings = setting(doc="the closed loop's gains (rhex.control.closed_loop); the cases and "
+                                                  "--speed give its commands", default_factory=ClosedLoopSettings,
+                                              cli=False)
 
     def check(self, name: Namer) -> None:
-        speed_for_the_closed_loop(self, name)
+        closed_loop_only(self, name)
 
     def chosen(self) -> list[Case]:
         """The cases ``cases`` names (all of them when none), in ``CASES``'s order, each commanding ``speed`` if
@@ -116,11 +119,30 @@ class RobustnessSettings(Settings):
                              "allowed: flat (the default)")
 
 
-def speed_for_the_closed_loop(settings: Settings, name: Namer) -> None:
-    """Refuse a commanded ``speed`` unless ``controller`` is the closed loop: the open loop takes no command."""
+COMMANDS = ("speed", "yaw_rate", "turn_angle")     # the closed loop's settings that the cases and --speed give
+
+
+def changed_gains(loop: ClosedLoopSettings) -> dict:
+    """The closed loop's settings that differ from its defaults (SI), as a run's JSON records them."""
+    default = ClosedLoopSettings().to_dict()
+    return {key: value for key, value in loop.to_dict().items() if value != default[key]}
+
+
+def closed_loop_only(settings: Settings, name: Namer) -> None:
+    """Refuse a commanded ``speed`` unless ``controller`` is the closed loop and ``closed_loop`` gains unless it
+    runs the closed loop (the open loop takes neither), and ``closed_loop`` commands: the cases and ``speed`` give
+    them."""
     if settings.speed is not None and settings.controller != "closed-loop":
         raise InputError(f"{name.of('speed')} commands the closed loop; allowed with {name.of('controller')} "
                          "closed-loop only (the open loop takes no command)")
+    loop, default = settings.closed_loop, ClosedLoopSettings()
+    given = [f for f in COMMANDS if getattr(loop, f) != getattr(default, f)]
+    if given:
+        raise InputError(f"closed_loop.{given[0]} is a command: the cases give theirs, and {name.of('speed')} gives "
+                         "the speed; allowed in closed_loop: its gains and the start's settings only")
+    if loop != default and settings.controller == "table7":
+        raise InputError(f"closed_loop settings are the closed loop's; allowed with {name.of('controller')} "
+                         "closed-loop or both only (a settings file with them names its controller too)")
 
 
 def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSettings(), *, seed: int = 0,
@@ -133,17 +155,18 @@ def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSet
         before = c * settings.runs
         report = None if progress is None else (lambda done, before=before: progress(before + done, total))
         outcomes = case_outcomes(params, case, name, settings.runs, settings.duration, seed, workers=workers,
-                                 progress=report)
+                                 progress=report, loop=settings.closed_loop)
         rows.append(case_row(case, name, outcomes))
     return Robustness(rows, settings, seed)
 
 
 def case_outcomes(params: RobotParams, case: Case, controller_name: str, runs: int, duration: float, seed: int, *,
                   make: Callable[[RobotParams, float], PronkController] | None = None, workers: int = 1,
-                  progress: Callable[[float], None] | None = None) -> list[dict]:
+                  progress: Callable[[float], None] | None = None,
+                  loop: ClosedLoopSettings = ClosedLoopSettings()) -> list[dict]:
     """``runs`` seeded runs of one case (:func:`outcome` each), as batches of at most ``BATCH``. ``make(params,
-    start)``: the controller, instead of the named one's defaults with the case's commands; ``progress(done)``:
-    the runs simulated."""
+    start)``: the controller, instead of the named one with the case's commands (the closed loop's gains
+    ``loop``); ``progress(done)``: the runs simulated."""
     closed = controller_name == "closed-loop"
     rest = BIAS_REST if closed else 0.0
     p = on_leg_set(params, case.legs).with_overrides(case.overrides)
@@ -151,7 +174,7 @@ def case_outcomes(params: RobotParams, case: Case, controller_name: str, runs: i
     for first in range(0, runs, BATCH):
         indices = range(first, min(first + BATCH, runs))
         starts = [trial_start(trial, i, seed, case.model) for i in indices]
-        controllers = [controller(p, case, start + rest, closed) if make is None else make(p, start + rest)
+        controllers = [controller(p, case, start + rest, closed, loop) if make is None else make(p, start + rest)
                        for start, _ in starts]
         batch = [Run(c, duration + rest, initial, course_end, seed=seed * 1000 + i, pushes=pushes_of(case.pushes),
                      gyro=gyro_preset(GYRO) if closed else None)
@@ -167,12 +190,14 @@ def controllers_of(choice: str) -> tuple[str, ...]:
     return ("table7", "closed-loop") if choice == "both" else (choice,)
 
 
-def controller(params: RobotParams, case: Case, start: float, closed: bool) -> PronkController:
-    """The case's pronk: Table 7's open loop, or the closed loop with the case's commands (1 m/s by default)."""
+def controller(params: RobotParams, case: Case, start: float, closed: bool,
+               loop: ClosedLoopSettings = ClosedLoopSettings()) -> PronkController:
+    """The case's pronk: Table 7's open loop, or the closed loop of gains ``loop`` with the case's commands (1 m/s
+    by default)."""
     if not closed:
         return PronkController(params, start_time=start)
-    commands = ClosedLoopSettings(speed=1.0 if case.speed is None else case.speed,
-                                  yaw_rate=0.0 if case.yaw_rate is None else case.yaw_rate, turn_angle=case.turn)
+    commands = loop.with_changes({"speed": 1.0 if case.speed is None else case.speed,
+                                  "yaw_rate": 0.0 if case.yaw_rate is None else case.yaw_rate, "turn_angle": case.turn})
     return ClosedLoopPronk(params, commands, start_time=start)
 
 
@@ -259,7 +284,8 @@ class Robustness(Result):
         skipped = [case.name for case in s.chosen() if case.commanded] if s.controller != "closed-loop" else []
         return {"cases": self.cases, "skipped_cases": skipped,
                 "settings": {"controller": s.controller, "runs": s.runs, "duration_s": s.duration, "seed": self.seed,
-                             "cases": None if s.cases is None else list(s.cases), "speed_mps": s.speed}}
+                             "cases": None if s.cases is None else list(s.cases), "speed_mps": s.speed,
+                             "closed_loop": changed_gains(s.closed_loop)}}
 
     def rows(self) -> list[dict]:
         return self.cases

@@ -65,12 +65,13 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import theilslopes
 
+from rhex.control.closed_loop import ClosedLoopSettings
 from rhex.control.interface import Controller
 from rhex.errors import ExperimentFailed, InputError
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import Hops, describe_failure, failure
 from rhex.experiments.pronk import GYRO
-from rhex.experiments.robustness import BIAS_REST, Case, controller, outcome, speed_for_the_closed_loop
+from rhex.experiments.robustness import BIAS_REST, Case, closed_loop_only, controller, outcome
 from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
@@ -113,6 +114,8 @@ class StabilitySettings(Settings):
     model: str = setting("sagittal", "", "sagittal-plane (§4.9) or full 3D model", choices=MODEL_KINDS)
     speed: float | None = setting(None, "m/s", "closed loop: the commanded forward speed (default 1 m/s)",
                                   optional=True, low=0.0, high=2.0)
+    closed_loop: ClosedLoopSettings = setting(doc="the closed loop's gains (rhex.control.closed_loop); --speed gives "
+                                                  "its command", default_factory=ClosedLoopSettings, cli=False)
     warm_up: float = setting(5.0, "s", "the reference apex is the first after this much of the run (chosen: past "
                              "the start-up's 2.5 s cap)", low=3.0, low_open=False, high=60.0, metavar="S")
     newton: int = setting(6, "", "most Newton steps of the shooting (0: the map's fit at the reference apex only)",
@@ -128,7 +131,7 @@ class StabilitySettings(Settings):
     def check(self, name: Namer) -> None:
         if self.grid % 2 == 0:
             raise InputError(f"{name.of('grid')} = {self.grid}: allowed: an odd number (the fixed point on the grid)")
-        speed_for_the_closed_loop(self, name)
+        closed_loop_only(self, name)
 
     def check_robot(self, params: RobotParams, name: Namer) -> None:
         if params.ground.terrain != "flat":
@@ -146,10 +149,11 @@ class Gait:
     speed: float
     seed: int
     workers: int
+    loop: ClosedLoopSettings = ClosedLoopSettings()     # the closed loop's gains
 
     def controller(self, params: RobotParams, start: float) -> Controller:
         case = Case("stability", "stability", speed=self.speed if self.closed else None)
-        return controller(params, case, start, self.closed)
+        return controller(params, case, start, self.closed, self.loop)
 
     def run(self, params: RobotParams, duration: float, *, kick: Kick | None = None,
             stop: Callable[[BodyState, float], bool] | None = None, controller: Controller | None = None) -> Run:
@@ -470,7 +474,8 @@ def stability(params: RobotParams, settings: StabilitySettings = StabilitySettin
               progress: Progress | None = None, workers: int = 1) -> Stability:
     """The analysis of one gait (module docstring)."""
     closed = settings.controller == "closed-loop"
-    gait = Gait(params, settings.model, closed, 1.0 if settings.speed is None else settings.speed, seed, workers)
+    gait = Gait(params, settings.model, closed, 1.0 if settings.speed is None else settings.speed, seed, workers,
+                settings.closed_loop)
     wall: dict[str, float] = {}
     began = time.perf_counter()
 

@@ -49,6 +49,13 @@ ROBOT_UNIT_SEED = 0   # the unit fitted when only a spec is given (the attitude 
 DRAW_BLOCK = 1000     # gyro samples whose standard normals are drawn from the generator at once
 
 
+def gyro_generator(seed: int) -> np.random.Generator:
+    """A run's gyro noise generator: the first child of its ``seed``'s stream (``SeedSequence.spawn``), apart from
+    the seed's own, which the bus voltmeter draws. Neither stream depends on how many draws the other made, so a
+    run's readings do not depend on its length: a shorter run's are the first of a longer one's."""
+    return np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
+
+
 class StreamingGyros:
     """The gyros of R robots read at the control rate: each :meth:`read` is one host sample of
     :meth:`GyroUnit.measure` for each robot read (module docstring)."""

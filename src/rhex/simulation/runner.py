@@ -43,7 +43,7 @@ from rhex.errors import InputError, Interrupted, RunInterrupted, RunStopped, Sim
 from rhex.model import RobotModel, build_model
 from rhex.params import RobotParams
 from rhex.sensing.gyro import GyroSpec
-from rhex.sensing.gyro_stream import StreamingGyros
+from rhex.sensing.gyro_stream import StreamingGyros, gyro_generator
 from rhex.sensing.onboard import BusVoltmeter, Encoders, adc_reading, quantise_encoders
 from rhex.simulation.log import BatchLog, RunLog
 from rhex.simulation.kicks import Kick, check_kick, kick_body
@@ -319,8 +319,8 @@ class _Fleet:
         encoders = Encoders(params, period, robots=n_robots)
         voltmeter = BusVoltmeter(params, rngs, self.n_steps)
         gyros = None if runs[0].gyro is None else StreamingGyros([run.gyro for run in runs], period)
-        for i, rng in enumerate(rngs if gyros is not None else ()):
-            gyros.power_up(i, rng)
+        for i, run in enumerate(runs if gyros is not None else ()):
+            gyros.power_up(i, gyro_generator(run.seed))
         n_max = max(self.n_steps)
         log = BatchLog(rob, n_max, n_robots, period)
         controller = self.controller
@@ -469,9 +469,10 @@ class Stepper:
     and must be reset before it steps again.
 
     The bus voltmeter's noise is drawn from the robot's seed ``horizon`` periods at a time, the first block at
-    :meth:`reset`, then the gyro's power-up from the same generator: a robot reset with the seed, start and
-    pushes of a :class:`Run` of ``horizon`` periods, and driven by the run's controller, goes through the run's
-    periods to the bit (tested).
+    :meth:`reset`, and the gyro's from its own stream of the seed (:func:`rhex.sensing.gyro_stream.gyro_generator`),
+    as a run draws them: a robot reset with the seed, start and pushes of a :class:`Run`, and driven by the run's
+    controller, goes through the run's periods to the bit, whatever the ``horizon`` (tested; a ``@random`` push
+    is timed over ``horizon`` periods, so with one the run must be ``horizon`` periods long).
     """
 
     _diagnose = _Fleet._diagnose             # a robot's divergence named as a batch run names it
@@ -545,12 +546,12 @@ class Stepper:
         self.encoders.angle[i] = self.encoders.speed[i] = 0.0
         s = self.sensors
         s.duty[i] = s.bus_voltage[i] = 0.0
-        rng = self._rngs[i] = np.random.default_rng(seed)
+        self._rngs[i] = np.random.default_rng(seed)
         self._noise_from[i] = 0
         self._draw_noise(i)
         if self.gyro is not None:
             s.gyro[i] = 0.0
-            self._gyros.power_up(i, rng)
+            self._gyros.power_up(i, gyro_generator(seed))
         self._pushes[i] = push_schedule(pushes, rob.kind.name, rob.kind.planar, self.horizon * self.period, seed,
                                         self.period)
         self._pushing[i] = False
