@@ -25,17 +25,16 @@ def test_same_parameters_and_seed_give_an_identical_log(random_duty):
 def test_a_shorter_run_is_the_start_of_a_longer_one():
     """The bus voltmeter and the gyro draw from streams of the seed apart, so a run's readings and log over its
     first second do not depend on how long it runs (the voltmeter draws a run's noise up front)."""
-    seen = {}
+    seen, logs = {}, {}
 
     class Spy(HoldPosture):
         def step(self, sensors):
-            seen.setdefault(self.key, []).append((sensors.bus_voltage, sensors.gyro.copy()))
+            self.seen.append((sensors.bus_voltage, sensors.gyro.copy()))
             return super().step(sensors)
 
-    logs = {}
     for duration in (1.0, 1.5):
         spy = Spy()
-        spy.key = duration
+        spy.seen = seen[duration] = []
         logs[duration] = Simulation(P, "3d", seed=7, gyro=gyro_preset("vg941-3d")).run(spy, duration).columns()
     short, long = logs[1.0], logs[1.5]
     assert all(np.array_equal(short[k], long[k][: len(short[k])]) for k in short)

@@ -251,13 +251,17 @@ def test_the_gyro_rates_pass_the_robots_calibration():
     assert np.abs(expected - reported).max() > math.radians(20.0)      # the correction matters at such rates
 
 
-class _PitchTrace(ClosedLoopPronk):
-    """The closed loop, recording its pitch estimate each period."""
+class _Traced(ClosedLoopPronk):
+    """The closed loop, keeping each period's duties, leg states and estimates (pitch, pitch rate, ...)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.trace = []
 
     def step(self, sensors):
-        out = super().step(sensors)
-        self.trace.append(float(self.rows["estimate"][0, 0]))
-        return out
+        duty = super().step(sensors)
+        self.trace.append((np.ravel(duty).copy(), self.rows["leg_state"][0].copy(), self.rows["estimate"][0].copy()))
+        return duty
 
 
 def test_the_pitch_estimate_follows_the_body_over_twenty_seconds_of_pronking():
@@ -266,11 +270,11 @@ def test_the_pitch_estimate_follows_the_body_over_twenty_seconds_of_pronking():
     delay): the calibrated rates and the bias of the still half of the standing keep it from drifting (without
     either it drifted 8-15 deg by then)."""
     start, initial = trial_start(TrialSettings(), 1, 0, "sagittal")
-    controller = _PitchTrace(FOUR_BAR, ClosedLoopSettings(speed=0.8), start_time=start + 1.0)
-    controller.trace = []
+    controller = _Traced(FOUR_BAR, ClosedLoopSettings(speed=0.8), start_time=start + 1.0)
     log = Simulation(FOUR_BAR, "sagittal", seed=1, gyro=GYRO).run(controller, start + 21.0, initial=initial)
     delay = int(round(0.011 / log.period))
-    estimate, truth = np.array(controller.trace)[delay:], log.body_pose()["pitch_rad"][: len(controller.trace) - delay]
+    pitch = np.array([estimates[0] for _, _, estimates in controller.trace])
+    estimate, truth = pitch[delay:], log.body_pose()["pitch_rad"][: len(pitch) - delay]
     assert not toe_stubs(log)
     assert np.degrees(np.abs(estimate - truth)).max() < 3.0
 
@@ -350,28 +354,19 @@ def test_a_stance_hips_push_turns_the_body_nose_up_as_its_reaction_says():
         assert 0.5 < acceleration / reaction < 1.0
 
 
-class _Recorded(ClosedLoopPronk):
-    """The closed loop, keeping each period's duties, leg states and pitch-rate estimate."""
-
-    def step(self, sensors):
-        duty = super().step(sensors)
-        self.trace.append((np.ravel(duty).copy(), self.rows["leg_state"][0].copy(), float(self.rows["estimate"][0, 1])))
-        return duty
-
-
 def test_the_pitch_rate_gain_adds_its_duty_to_the_stance_legs_only():
     """Up to the first stance the runs with and without the gain are the same; in its first period every stance
     leg's duty is the gain times the pitch-rate estimate higher, the others' as they were."""
     traces = []
     for gain in (0.0, 0.025):
-        loop = _Recorded(FOUR_BAR, ClosedLoopSettings(pitch_rate_gain=gain), start_time=1.0)
-        loop.trace = []
+        loop = _Traced(FOUR_BAR, ClosedLoopSettings(pitch_rate_gain=gain), start_time=1.0)
         Simulation(FOUR_BAR, "sagittal", gyro=GYRO).run(loop, 2.5)
         traces.append(loop.trace)
     stance = [STATES.index("stance_1"), STATES.index("stance_2")]
     k = next(k for k, (_, states, _) in enumerate(traces[0]) if np.isin(states, stance).any())
     assert all(np.array_equal(a[0], b[0]) for a, b in zip(traces[0][:k], traces[1][:k]))
-    (without, states, rate), (with_gain, _, _) = traces[0][k], traces[1][k]
+    (without, states, estimates), (with_gain, _, _) = traces[0][k], traces[1][k]
+    rate = estimates[1]
     on = np.isin(states, stance)
     assert rate != 0.0 and np.allclose(with_gain[on] - without[on], 0.025 * rate, atol=1e-15)
     assert np.array_equal(with_gain[~on], without[~on])
