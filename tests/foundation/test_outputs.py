@@ -273,11 +273,16 @@ def _cpu_seconds(pid: int) -> float:
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to see how far the run got")
 def test_real_ctrl_c_of_pronk(tmp_path):
     """SIGINT to ``python -m rhex pronk``, sent once the run has used 2 s of CPU past making its folder (the
-    machine may be busy; wall time says little): exit 130, one line, run.json incomplete beside its log."""
+    machine may be busy; wall time says little): exit 130, one line, run.json incomplete beside its log. A short
+    pronk first fills the compiled kernels' cache, so that those 2 s are the run's own and not its compiling (on a
+    fresh install compiling alone took longer), and the run is long enough not to end in them (2 s of CPU took a
+    60 s run to 40-51 s)."""
     out = tmp_path / "pronk"
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(rhex.__file__).parents[1]),
                                                         os.environ.get("PYTHONPATH", "")])}
-    child = subprocess.Popen([sys.executable, "-m", "rhex", "pronk", "--duration", "60", "--out", str(out)],
+    subprocess.run([sys.executable, "-m", "rhex", "pronk", "--duration", "4", "--out", str(tmp_path / "warm")],
+                   capture_output=True, env=env, check=True, timeout=300)
+    child = subprocess.Popen([sys.executable, "-m", "rhex", "pronk", "--duration", "150", "--out", str(out)],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:

@@ -10,7 +10,7 @@ from rhex.control.interface import Sensors
 from rhex.control.pronk import STATES, PronkController, ServoGains
 from rhex.experiments.drop_test import DropSettings, drop_test
 from rhex.experiments.pronk import SETTLE_S
-from rhex.experiments.gait import STUB_WHY, Hops, StartUp, toe_stubs
+from rhex.experiments.gait import STUB_WHY, Hops, StartUp, retraction_clearance, toe_stubs
 from rhex.experiments.speed_trials import SpeedTrials, SpeedTrialSettings, speed_trials, trial_statistics
 from rhex.experiments.stance_energy import stance_energy
 from rhex.experiments.surfaces import SurfaceSettings, surface_row
@@ -47,6 +47,25 @@ def test_ten_seconds_of_pronking_stay_upright_and_stop_standing():
     assert np.abs(pose["z_m"][-200:] - standing).max() < 2e-3
     assert np.abs(pose["vx_mps"][-200:]).max() < 0.06
     assert log.contact()[-200:].all()
+
+
+def test_retraction_clearance_covers_the_ground_travelled():
+    """A toe stands still on the ground in stance, so each leg's path over the ground spans the distance the body
+    travelled, less at most the toe's reach about the body at the two ends; the front toes slide little (measured
+    +2.7 %). The fractions below 1 and 2 cm nest, and the rear toes pass under their hips lowest (measured 12 mm,
+    against 32 and 52 mm: the body pitches nose up as they retract)."""
+    log = Simulation(P, "sagittal").run(PronkController(P), 8.0)
+    k0 = 3000
+    travelled = log.travelled(k0, log.n)
+    reach = P.leg.length + P.body.length / 2                             # a toe's farthest from the body's centre
+    found = retraction_clearance(log, k0)
+    assert list(found) == ["front", "middle", "rear"]
+    for leg in found.values():
+        assert travelled - 2 * reach <= leg["ground_m"]
+        assert 0.0 <= leg["below_1cm"] <= leg["below_2cm"] <= 1.0
+        assert leg["passes"] >= 15                                       # one a stride, ~4 a second for 5 s
+    assert found["front"]["ground_m"] < 1.1 * travelled
+    assert found["rear"]["under_hip_m"] < found["middle"]["under_hip_m"] < found["front"]["under_hip_m"]
 
 
 @pytest.mark.parametrize("gait, words", [

@@ -29,6 +29,12 @@ the start-up ends there, so a gait that never settles is judged as a steady
 gait. Stubs, falls and missed touchdowns before the start-up's end (standing,
 before the gait starts, included) are start-up events; a pronking run's
 ``failure`` is one of its steady gait.
+
+A leg's *retraction clearance* (:func:`retraction_clearance`) is how far its toe stays off the ground while the
+leg swings forward in a flight of its own: its height as it passes under the hip, and how much of the ground it
+passes over lower than a step. A toe is fixed on the ground in stance, so a leg's flights pass over the whole
+course, and the fraction of that ground the toe passes lower than h is the chance that a step h high, at a
+random place, meets that toe below its top.
 """
 
 from __future__ import annotations
@@ -51,6 +57,8 @@ STUB_SPEED_LOSS = 0.15               # m/s lost during a retracting toe's contac
 FALL_GAP = 0.1                       # s: the body touching the floor again sooner is the same fall (chosen: half a hop)
 SETTLE_HOPS = 5                      # clean hops in a row end the start-up (chosen: ~1 s, a cycle of the gait's hops)
 SETTLE_STANCE = 3.0                  # of Eq. 20's stance time: a clean hop's longest (settled <= 2.8, start-up >= 3.1)
+LOW_TRACK = (0.01, 0.02)             # m: the heights the retraction clearance's ground fractions are below (the
+                                     # robustness cases' 1 cm RMS rough ground and 2 cm steps)
 
 
 def crossing_time(time: np.ndarray, values: np.ndarray, k: int, level: float = 0.0) -> float:
@@ -259,6 +267,7 @@ def gait_summary(log: RunLog, *, start: float | None = None, end: float | None =
         "stance_time_ms": mean_std(stance * 1e3),
         "flight_time_ms": mean_std(flight * 1e3),
         "ground_clearance_m": mean_std(clearance),
+        "retraction_clearance": retraction_clearance(log, k0, n),
         "pitch_deg": value_range(np.degrees(pose["pitch_rad"][k0:n])),
         **(_lateral(pose, k0, n, duration) if not log.robot.kind.planar else {}),
         **({} if hops.stance else {"note": NO_HOPS}),
@@ -267,6 +276,34 @@ def gait_summary(log: RunLog, *, start: float | None = None, end: float | None =
                     else steady_failure(log, startup, steady_stubs) or ("" if hops.stance else NO_HOPS)),
         "toe_stubs": len(steady_stubs),                      # as the failure: the whole run's, or after the start-up
     }
+
+
+def retraction_clearance(log: RunLog, start: int = 0, stop: int | None = None) -> dict:
+    """Per leg position (front, middle, rear: the 3D model's left and right legs pooled), over rows ``start`` to
+    ``stop`` (module docstring): ``passes``, how often a toe passed under its hip swinging forward (the hip angle
+    falling through zero), ``under_hip_m``, its median clearance there, ``ground_m``, the ground a toe passed over
+    (per leg: its horizontal path, about the distance travelled, more where it slid), and ``below_1cm`` and
+    ``below_2cm``, the fractions of that ground it passed lower than LOW_TRACK's heights (on it, in stance or
+    dragging, counts as 0); NaN where there are none."""
+    stop = log.n if stop is None else min(stop, log.n)
+    gap = np.maximum(log.toe_clearance()[start:stop], 0.0)
+    angle = log.leg_hip_angle[start:stop]
+    toes = log.toe_positions()[start:stop, :, :1 if log.robot.kind.planar else 2]
+    step = np.linalg.norm(np.diff(toes, axis=0), axis=2)          # (rows - 1, legs) m
+    height = 0.5 * (gap[1:] + gap[:-1])
+    passing = (angle[:-1] > 0.0) & (angle[1:] <= 0.0)             # under the hip, swinging forward
+    names = [name.split("_")[-1] for name in log.robot.kind.leg_names]
+    out = {}
+    for position in dict.fromkeys(names):
+        legs = [j for j, name in enumerate(names) if name == position]
+        under = np.concatenate([gap[1:, j][passing[:, j]] for j in legs])
+        ground = float(step[:, legs].sum())
+        low = [float(step[:, legs][height[:, legs] < h].sum()) / ground if ground > 0.0 else float("nan")
+               for h in LOW_TRACK]
+        out[position] = {"passes": int(under.size), "under_hip_m": float(np.median(under)) if under.size else
+                         float("nan"), "ground_m": ground / len(legs),
+                         **{f"below_{h * 100:g}cm": f for h, f in zip(LOW_TRACK, low)}}
+    return out
 
 
 def steady_failure(log: RunLog, startup: StartUp, stubs: list[int] | None = None) -> str:

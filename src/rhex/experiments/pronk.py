@@ -177,6 +177,13 @@ class PronkRun(SimulationRun):
             {"quantity": "hops", "value": s["hops"], "unit": ""},
             {"quantity": "pitch min / max", "value": f"{s['pitch_deg']['min']:.1f} / {s['pitch_deg']['max']:.1f}", "unit": "deg"},
         ]
+        rc = s["retraction_clearance"]
+        rows += [
+            {"quantity": f"retracting toe under its hip, {' / '.join(rc)}", "unit": "mm",
+             "value": _legs(rc, "under_hip_m", 1e3)},
+            {"quantity": f"ground a toe passes lower than 2 cm, {' / '.join(rc)}", "unit": "%",
+             "value": _legs(rc, "below_2cm", 100.0)},
+        ]
         td = s["touchdown_detection"]
         rows += [
             {"quantity": "touchdown detection latency, median / 95 %", "unit": "ms",
@@ -221,6 +228,12 @@ class PronkRun(SimulationRun):
 
 
 NO_HOPS_CELL = "no hops"   # a table cell where there is nothing to average
+
+
+def _legs(clearance: dict, key: str, scale: float) -> str:
+    """A retraction clearance's ``key`` per leg position, ``"front / middle / rear"``, times ``scale`` to 1, ``-``
+    where there is none (NaN)."""
+    return " / ".join("-" if math.isnan(leg[key]) else f"{leg[key] * scale:.0f}" for leg in clearance.values())
 
 
 def _pair(a: float | None, b: float | None) -> str:
