@@ -11,6 +11,7 @@ import pytest
 from rhex.control.pronk import PronkController
 from rhex.model import build_model
 from rhex.params import load_params
+from rhex.sensing.accelerometer import accelerometer_preset
 from rhex.sensing.gyro import gyro_preset
 from rhex.simulation import InitialState, Simulation, Stepper
 from rhex.simulation.pushes import parse_push
@@ -19,29 +20,34 @@ P = load_params(legs="four-bar")
 
 
 class Recorder(PronkController):
-    """Table 7's pronk, keeping the gyro readings it was given."""
+    """Table 7's pronk, keeping the gyro and accelerometer readings it was given."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self.gyro = []
+        self.gyro, self.accelerometer = [], []
 
     def step(self, sensors):
         if sensors.gyro is not None:
             self.gyro.append(np.array(sensors.gyro, copy=True))
+        if sensors.accelerometer is not None:
+            self.accelerometer.append(np.array(sensors.accelerometer, copy=True))
         return super().step(sensors)
 
 
-@pytest.mark.parametrize("kind, gyro, horizon", [("sagittal", None, 900), ("3d", "vg941-3d", 900),
-                                                  ("3d", "vg941-3d", 250)])
-def test_a_stepped_robot_goes_through_a_runs_periods_to_the_bit(kind, gyro, horizon):
-    """Also with its noise drawn in blocks shorter than the run (horizon 250 of 900 periods): the bus voltmeter's
-    and the gyro's streams are apart, so neither depends on when the other draws."""
+@pytest.mark.parametrize("kind, gyro, accelerometer, horizon", [
+    ("sagittal", None, None, 900), ("3d", "vg941-3d", None, 900), ("3d", "vg941-3d", "mems-10g", 250),
+    ("sagittal", None, "mems-2g", 900)])
+def test_a_stepped_robot_goes_through_a_runs_periods_to_the_bit(kind, gyro, accelerometer, horizon):
+    """Also with its noise drawn in blocks shorter than the run (horizon 250 of 900 periods): the bus voltmeter's,
+    the gyro's and the accelerometer's streams are apart, so none depends on when the others draw."""
     n, seed, start = 900, 5, InitialState(pitch=0.01, hip_angles=0.02)
     spec = None if gyro is None else gyro_preset(gyro)
+    accel = None if accelerometer is None else accelerometer_preset(accelerometer)
     pushes = (parse_push("2@0.7"), parse_push("1@0.75:z"))
     recorder = Recorder(P, start_time=0.2)
-    log = Simulation(P, kind, seed=seed, gyro=spec).run(recorder, n * 0.001, initial=start, pushes=pushes)
-    stepper = Stepper(build_model(P, kind), 1, gyro=spec, horizon=horizon)
+    log = Simulation(P, kind, seed=seed, gyro=spec, accelerometer=accel).run(recorder, n * 0.001, initial=start,
+                                                                              pushes=pushes)
+    stepper = Stepper(build_model(P, kind), 1, gyro=spec, accelerometer=accel, horizon=horizon)
     stepper.reset(0, start, seed=seed, pushes=pushes)
     pronk = PronkController.stack([PronkController(P, start_time=0.2)])
     ids = np.arange(1)
@@ -52,6 +58,8 @@ def test_a_stepped_robot_goes_through_a_runs_periods_to_the_bit(kind, gyro, hori
         assert sensors.bus_voltage[0] == log.measured_bus_voltage[k]
         if gyro is not None:
             assert np.array_equal(sensors.gyro[0], recorder.gyro[k]), k
+        if accelerometer is not None:
+            assert np.array_equal(sensors.accelerometer[0], recorder.accelerometer[k]), k
         stepper.act(ids, pronk.step(sensors))
         assert np.array_equal(stepper.plant.batch_outputs[0], log.motor[k]), k
         assert np.array_equal(stepper.plant.batch_energy[0], log.energy[k]), k

@@ -53,7 +53,7 @@ def test_divergence_stops_the_run_and_keeps_the_partial_log():
 
 def test_controller_sees_only_the_robot_computers_readings():
     fields = set(Sensors.__dataclass_fields__)
-    assert fields == {"time", "leg_angle", "leg_speed", "bus_voltage", "duty", "gyro"}
+    assert fields == {"time", "leg_angle", "leg_speed", "bus_voltage", "duty", "gyro", "accelerometer"}
     seen = []
 
     class Spy(HoldPosture):

@@ -23,8 +23,10 @@ from rhex.experiments.pronk import SETTLE_S, PronkSettings, pronk
 from rhex.experiments.robustness import CASES, case_outcomes, case_row
 from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.params import load_params, on_leg_set
+from rhex.sensing.accelerometer import accelerometer_preset
 from rhex.sensing.gyro import gyro_preset
 from rhex.simulation import Run, Simulation, run_batch
+from rhex.simulation.kicks import Kick
 
 GYRO = gyro_preset("vg941-3d")
 FOUR_BAR = on_leg_set(load_params(), "four-bar")
@@ -277,6 +279,40 @@ def test_the_pitch_estimate_follows_the_body_over_twenty_seconds_of_pronking():
     estimate, truth = pitch[delay:], log.body_pose()["pitch_rad"][: len(pitch) - delay]
     assert not toe_stubs(log)
     assert np.degrees(np.abs(estimate - truth)).max() < 3.0
+
+
+@pytest.mark.parametrize("fusion", [None, 2.0])
+def test_the_accelerometers_gravity_pulls_a_wrong_pitch_estimate_back(fusion):
+    """5 deg put into the pitch estimate at 5 s: the gyro alone keeps it (its stride mean within 1.5 deg of 5 at
+    10 s), while fused with the accelerometer at tau = 2 s it decays as a critically damped loop, 5 (1 + t) e^-t
+    deg with t in s (0.2 deg at 10 s), to within 1 deg. Unkicked, both stay within 2.5 deg of the body's (the
+    fused one pulled off by the start's acceleration: 1.6-1.9 deg from 2 to 5 s, measured)."""
+    accelerometer = accelerometer_preset("mems-10g") if fusion else None
+    settings = ClosedLoopSettings(pitch_fusion_time=fusion)
+    kick = Kick(5.0, (), (("pitch_estimate", math.radians(5.0)),))
+    for kicked in (False, True):
+        controller = _Traced(FOUR_BAR, settings, start_time=1.2)
+        log, = run_batch(FOUR_BAR, "sagittal", [Run(controller, 10.0, seed=0, gyro=GYRO, accelerometer=accelerometer,
+                                                    kick=kick if kicked else None)])
+        pitch = np.array([estimates[0] for _, _, estimates in controller.trace])
+        error = np.degrees(pitch - log.body_pose()["pitch_rad"][: len(pitch)])
+        stride_mean = np.convolve(error, np.ones(250) / 250, mode="valid")     # over 0.25 s, a stride
+        assert not toe_stubs(log)
+        if not kicked:
+            assert np.abs(stride_mean).max() < 2.5
+        elif fusion:
+            assert abs(stride_mean[-1]) < 1.0
+        else:
+            assert abs(stride_mean[-1] - 5.0) < 1.5
+
+
+def test_the_pitch_fusion_needs_an_accelerometer_and_carries_its_average():
+    fused = ClosedLoopSettings(pitch_fusion_time=2.0)
+    with pytest.raises(InputError, match="needs an accelerometer"):
+        Simulation(FOUR_BAR, "sagittal", gyro=GYRO).run(ClosedLoopPronk(FOUR_BAR, fused), 0.01)
+    plain, fusing = ClosedLoopPronk(FOUR_BAR), ClosedLoopPronk(FOUR_BAR, fused)
+    assert fusing.CARRIED == plain.CARRIED + ("level_force_x", "level_force_z")
+    assert not fusing.stacks_with(plain)                     # their stride maps carry different states
 
 
 def test_a_missed_command_fails_a_robustness_run():

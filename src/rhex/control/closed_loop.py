@@ -19,7 +19,18 @@ Estimates (per robot, compiled over the batch):
   the body turns level within 0.3 s, and that turn, averaged over the whole standing, biased the rate by
   some 0.6 deg/s, 15-23 deg of pitch over 30 s (3 trial starts, measured);
 * pitch p (+ nose down) and pitch rate q: the bias-free y rate, integrated from the level stand
-  (to second order the quaternion's pitch, :mod:`rhex.control.pitch_pronk`); yaw rate, the z rate;
+  (to second order the quaternion's pitch, :mod:`rhex.control.pitch_pronk`), and, with ``pitch_fusion_time``
+  tau, corrected toward gravity by the accelerometer (§3.8's "fusion of attitude estimation data with
+  accelerometer data"). Its specific force, turned level by p, is averaged over ``FUSION_AVERAGE`` (a
+  first-order filter over two strides): over whole strides the body's mean acceleration is nil in a steady
+  gait, so the average is gravity, and its tilt from the vertical, atan2(f_x, f_z), is p's error. Each period
+  p moves by that tilt over tau; the error then decays as a second-order loop of damping
+  0.5 sqrt(tau / FUSION_AVERAGE), critically damped at tau = 2 s. A mean acceleration a tilts the vertical by
+  a / g, so the correction waits while the speed estimate changes by more than ``FUSION_ACCELERATION`` over a
+  stride (at the front liftoffs; the start's 0.25 -> 1 m/s in some four strides tilted it 4-5 deg). Summed
+  stride by stride instead (front liftoff to front liftoff), the strides' own scatter of speed moved the
+  estimate by 2-3 deg. Off by default (none), so that the gyro's estimate alone is the one measured below;
+  yaw rate, the z rate;
   heading (under a commanded yaw rate): the yaw of the attitude quaternion integrated from the three
   bias-free rates (§3.6's method, each period's rotation exact), since the body's z rate is not the
   heading's rate once the body rolls and pitches (on the 3D model its integral misses a 6 s turn by a
@@ -164,6 +175,8 @@ MAX_STEER = math.radians(1.0)     # rad: the steer's largest left/right set-poin
 BACK_SWEEP = 0.05                 # the steer's back-pair sweep at MAX_STEER, on Table 7's gait (module docstring)
 PITCH_RATE_GAIN = 0.025           # s/rad: stance duty per rad/s of pitch rate on Table 7's gait (module docstring)
 MIN_REST = 0.1                    # s: the shortest standing (chosen: its second half, the bias, 50 readings; §3.3: 1 s)
+FUSION_AVERAGE = 0.5              # s: the accelerometer's level specific force averaged over two strides (docstring)
+FUSION_ACCELERATION = 0.2         # m/s^2: while the speed estimate changes faster, no fusion (a / g: 1.2 deg)
 
 # The speed schedule (module docstring): Table 7's gait with both groups' touchdown angles offset and their
 # protraction speeds scaled (t_swp and alpha Table 7's), each row an open-loop gait found by a screen and the speed
@@ -259,6 +272,9 @@ class ClosedLoopSettings(Settings):
         None, "s/rad", "duty added to every stance leg's per rad/s of the gyro's pitch rate (+ nose down), the hips' "
         "reaction turning the body against it; none: the speed schedule's (0.025 on Table 7's gait, 0 on the 0.49 "
         "m/s row and the fast row; module docstring)", optional=True, low=0.0, low_open=False, high=0.2)
+    pitch_fusion_time: float | None = setting(
+        None, "s", "the accelerometer's gravity corrects the gyro's pitch estimate with this time constant (module "
+        "docstring); none: the gyro alone, no accelerometer", optional=True, high=60.0)
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
                                     "flight, ~150 ms on tile)", high=2.0)
     launch_angle: float | None = setting(math.radians(38.0), "rad", "the launch start's crouch: the front toes this "
@@ -277,14 +293,15 @@ class ClosedLoopSettings(Settings):
 
 # Per robot, the closed loop's own arrays (robot axis first), after the pronk's.
 LOOP_ARRAYS = ("command", "loop_gains", "base_speed", "gyro_decoupling", "gyro_error", "bias", "rest", "estimate",
-               "attitude", "loop_state", "liftoff", "front_touchdown", "pending", "steer")
+               "attitude", "loop_state", "liftoff", "front_touchdown", "pending", "steer", "fusion")
 
 
 class ClosedLoopPronk(PronkController):
     """The Table 7 pronk's machine under speed and yaw-rate feedback on its own sensors (module docstring).
     Needs ``Sensors.gyro``, which it corrects with ``gyro_calibration`` (None: the robot's own unit's, module
-    docstring). Vectorised like the pronk: :meth:`stack` makes one controller of many. Under the
-    launch start, its crouch takes ``launch_crouch_time`` in place of the gains' ``crouch_time``."""
+    docstring), and with ``pitch_fusion_time`` ``Sensors.accelerometer``. Vectorised like the pronk: :meth:`stack`
+    makes one controller of many. Under the launch start, its crouch takes ``launch_crouch_time`` in place of the
+    gains' ``crouch_time``."""
 
     name = "pronk-closed-loop"
     ROW_ARRAYS = PronkController.ROW_ARRAYS + LOOP_ARRAYS
@@ -296,6 +313,8 @@ class ClosedLoopPronk(PronkController):
                   "pitch_estimate": ("estimate", (0,)), "front_speed_1": ("gait", (0, 1)),
                   "back_speed_1": ("gait", (1, 1)), "pending_scale": ("pending", (0,))}
     CARRIED = tuple(CARRIED_AT)
+    # with the accelerometer's fusion, its average of the level specific force (m/s^2, forward and up) too
+    FUSED_AT = {"level_force_x": ("fusion", (0,)), "level_force_z": ("fusion", (1,))}
 
     def __init__(self, params: RobotParams, settings: ClosedLoopSettings = ClosedLoopSettings(), *,
                  front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, start_time: float = 0.2,
@@ -324,6 +343,9 @@ class ClosedLoopPronk(PronkController):
             raise InputError(f"{error} (the gait's {math.degrees(plan.back.touchdown_angle):g} deg plus the closed "
                              f"loop's back trim, {math.degrees(trim):g} deg: back_touchdown_offset)") from None
         self.settings, self.front, self.back = settings, front, back      # back: as the robot runs it, trimmed
+        if settings.pitch_fusion_time is not None:
+            self.CARRIED_AT = {**self.CARRIED_AT, **self.FUSED_AT}
+            self.CARRIED = tuple(self.CARRIED_AT)
         if settings.launch_angle is not None:
             gains = gains.with_changes({"crouch_time": settings.launch_crouch_time})
             kwargs.update(launch=(-settings.launch_angle, settings.launch_angle))
@@ -337,7 +359,8 @@ class ClosedLoopPronk(PronkController):
             "command": np.array([[s.speed, s.yaw_rate, math.inf if s.turn_angle is None else abs(s.turn_angle)]]),
             "loop_gains": np.array([[s.speed_kp, s.speed_ki, s.speed_filter, s.heading_gain, s.flight_timeout,
                                      params.leg.length, self.calibration, *self.scale_range, self.back_sweep,
-                                     self.pitch_rate_gain]]),
+                                     self.pitch_rate_gain,
+                                     0.0 if s.pitch_fusion_time is None else 1.0 / s.pitch_fusion_time]]),
             "base_speed": np.array([[g.speed_1 for g in (self.front, self.back)]]),
             "gyro_decoupling": np.asarray(self.gyro_calibration.decoupling_matrix, dtype=float)[None],  # §3.5
             "gyro_error": np.asarray(self.gyro_calibration.error_polynomials, dtype=float)[None],       # per axis
@@ -351,6 +374,8 @@ class ClosedLoopPronk(PronkController):
             "front_touchdown": np.full((1, 2), np.nan),  # the front group's last touchdown: s, world leg angle rad
             "pending": np.array([[1.0, 0.0]]),       # for the back group's next liftoff: theta_dot_1 scale, steer rad
             "steer": np.zeros((1, 6)),               # per leg: its set-point offset, rad (+ on the left: yaws left)
+            "fusion": np.array([[np.nan, np.nan, 0.0]]),  # the level specific force's average m/s^2, forward, up (NaN:
+                                                          # none yet); 1 while the speed is steady enough to fuse
         }
 
     def _estimate(self, column: int) -> float | np.ndarray:
@@ -365,7 +390,7 @@ class ClosedLoopPronk(PronkController):
     flight_time_estimate = property(lambda self: self._estimate(5), doc="the front group's last flight, s")
 
     def stacks_with(self, first: PronkController) -> bool:
-        return type(self) is type(first) and self.same_constants(first)
+        return type(self) is type(first) and self.same_constants(first) and self.CARRIED == first.CARRIED
 
     def set_turn(self, turn: float) -> None:
         raise InputError("the closed-loop pronk steers itself toward its commanded yaw rate")
@@ -373,25 +398,30 @@ class ClosedLoopPronk(PronkController):
     def step(self, sensors: Sensors) -> np.ndarray:
         if sensors.gyro is None:
             raise InputError("the closed-loop pronk needs a gyro: run it with gyro=gyro_preset('vg941-3d')")
+        if self.settings.pitch_fusion_time is not None and sensors.accelerometer is None:
+            raise InputError("the closed-loop pronk's pitch fusion needs an accelerometer: run it with "
+                             "accelerometer=accelerometer_preset('mems-10g'), or pitch_fusion_time none")
         one, angle, speed, duty, bus = batch_readings(sensors)
         gyro = sensors.gyro[None] if one else sensors.gyro
-        out = _closed_period(self.driving, sensors.time, duty, bus, angle, speed, gyro, *self._constants,
-                             SIDE_SIGN, MAX_STEER, *self._arrays)
+        force = sensors.accelerometer
+        force = gyro if force is None else (force[None] if one else force)     # without one: unread, any (R, 3)
+        out = _closed_period(self.driving, sensors.time, duty, bus, angle, speed, gyro, force, *self._constants,
+                             SIDE_SIGN, MAX_STEER, FUSION_AVERAGE, FUSION_ACCELERATION, *self._arrays)
         if out >= 0:
             self._no_transition(out)
         return self.rows["duty"][0] if one else self.rows["duty"]
 
 
 @njit(cache=True, nogil=True)
-def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blanking_time, low_current, settle_time,
-                   high_current, samples, period, back_emf, next_state, clocks, lifts, group_legs, side_sign,
-                   max_steer, state, t0, gait, gains, start, stop, sweep_scale, target,
-                   target_speed, kp, kd, leg_state, detector, timer, count, fired, first, current, out, command,
-                   loop_gains, base_speed, gyro_decoupling, gyro_error, bias, rest, estimate, attitude, loop_state,
-                   liftoff, front_touchdown, pending, steer):  # pragma: no cover - compiled
-    """One period of every robot's closed-loop pronk: the estimates, touchdown sensing, the flight timeout,
-    the machines, each group's feedback at its liftoff, the servo and the stance legs' pitch-rate push (into
-    ``out``)."""
+def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator, blanking_time, low_current,
+                   settle_time, high_current, samples, period, back_emf, next_state, clocks, lifts, group_legs,
+                   side_sign, max_steer, fusion_average, fusion_acceleration, state, t0, gait, gains, start, stop,
+                   sweep_scale, target, target_speed, kp, kd, leg_state, detector, timer, count, fired, first, current,
+                   out, command, loop_gains, base_speed, gyro_decoupling, gyro_error, bias, rest, estimate, attitude,
+                   loop_state, liftoff, front_touchdown, pending, steer, fusion):  # pragma: no cover - compiled
+    """One period of every robot's closed-loop pronk: the estimates (with the accelerometer's pitch fusion, its
+    specific force ``force``, when its rate is not 0), touchdown sensing, the flight timeout, the machines, each
+    group's feedback at its liftoff, the servo and the stance legs' pitch-rate push (into ``out``)."""
     rate = np.empty(3)
     for r in robots:                                         # gyro: calibrated; bias at rest, then pitch and rates
         if time < 0.5 * start[r]:                            # the standing's first half: the body still settles
@@ -408,6 +438,16 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
             rest[r, 3] = 0.0
         estimate[r, 1] = rate[1] - bias[r, 1]
         estimate[r, 0] += estimate[r, 1] * period
+        if loop_gains[r, 11] > 0.0:                          # gravity corrects the pitch (module docstring)
+            p, f = estimate[r, 0], force[r]
+            fx, fz = f[0] * math.cos(p) + f[2] * math.sin(p), f[2] * math.cos(p) - f[0] * math.sin(p)
+            if np.isnan(fusion[r, 0]):
+                fusion[r, 0], fusion[r, 1] = fx, fz
+            else:
+                fusion[r, 0] += period / fusion_average * (fx - fusion[r, 0])
+                fusion[r, 1] += period / fusion_average * (fz - fusion[r, 1])
+            if fusion[r, 2] > 0.0:
+                estimate[r, 0] -= loop_gains[r, 11] * period * math.atan2(fusion[r, 0], fusion[r, 1])
         estimate[r, 2] = rate[2] - bias[r, 2]
         if command[r, 1] != 0.0:                             # the heading, for the heading law only
             yaw = _turn_attitude(attitude[r], rate[0] - bias[r, 0], estimate[r, 1], estimate[r, 2], period)
@@ -438,11 +478,14 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, estimator, blank
                 liftoff[r, g] = time
             if not (before[k, g] == STANCE_2 and state[r, g] == FLIGHT):      # a liftoff
                 continue
-            liftoff[r, g] = time
+            stride, liftoff[r, g] = time - liftoff[r, g], time                 # since the group's last liftoff
             if g == 0:
+                speed_before = estimate[r, 3]
                 scale, offset = _stride_feedback(r, time, _world_angle(angle, r, group_legs[0], estimate), command,
                                                loop_gains, estimate, loop_state, front_touchdown, max_steer)
                 pending[r, 0], pending[r, 1] = scale, offset
+                steady = abs(estimate[r, 3] - speed_before) <= fusion_acceleration * stride   # NaN: not yet
+                fusion[r, 2] = 1.0 if steady else 0.0
             _take(r, g, pending[r, 0], pending[r, 1], gait, base_speed, steer, group_legs[g], side_sign,
                   loop_gains[r, 9] / max_steer, sweep_scale)
         for i in range(steer.shape[1] if command[r, 1] != 0.0 else 0):     # the steer, in every pronking phase

@@ -2,9 +2,9 @@
 
 As in RHexLib, a controller sees only what the robot's computer sees: encoder
 angle and speed of each hip, the measured bus voltage, its own last duty
-commands and, when fitted, the gyro. It never sees the plant's true current or
-the true contact state. Nothing here imports MuJoCo, so the same controller
-could drive a real robot through another backend.
+commands and, when fitted, the gyro and the accelerometer. It never sees the
+plant's true current or the true contact state. Nothing here imports MuJoCo,
+so the same controller could drive a real robot through another backend.
 
 Legs and motors are numbered as in the thesis (§4.6): index 0-2 are legs 1-3
 (left front, middle, rear), 3-5 are legs 4-6 (right front, middle, rear). Hip
@@ -27,7 +27,7 @@ class Sensors:
     """One control period's readings. The runner reuses this object: copy what you keep.
 
     For one robot the per-leg arrays are (6,) and the bus voltage a float; for a batch of R robots
-    (a controller with ``robots = R``) they are (R, 6), the bus voltage (R,) and the gyro (R, 3)."""
+    (a controller with ``robots = R``) they are (R, 6), the bus voltage (R,), the gyro and the accelerometer (R, 3)."""
 
     time: float = 0.0                                                           # s
     leg_angle: np.ndarray = field(default_factory=lambda: np.zeros(N_LEGS))     # rad, encoder
@@ -35,11 +35,13 @@ class Sensors:
     bus_voltage: float | np.ndarray = 0.0                                       # V, measured
     duty: np.ndarray = field(default_factory=lambda: np.zeros(N_LEGS))          # last duty commands
     gyro: np.ndarray | None = None                                              # rad/s body rates, if a gyro is fitted
+    accelerometer: np.ndarray | None = None                                     # m/s^2 specific force, if one is fitted
 
     def row(self, i: int) -> "Sensors":
         """Robot ``i``'s readings of a batch's, as one robot's (views of its rows)."""
         return Sensors(self.time, self.leg_angle[i], self.leg_speed[i], float(self.bus_voltage[i]), self.duty[i],
-                       None if self.gyro is None else self.gyro[i])
+                       None if self.gyro is None else self.gyro[i],
+                       None if self.accelerometer is None else self.accelerometer[i])
 
 
 class Controller:

@@ -28,7 +28,7 @@ from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
 from rhex.experiments.contract import Experiment, Progress, SimulationRun, register
 from rhex.experiments.gait import MIN_FLIGHT, SETTLE_HOPS, StartUp, gait_summary
-from rhex.experiments.speed_trials import TABLE6
+from rhex.experiments.speed_trials import TABLE6, accelerometer_of
 from rhex.experiments.stance_energy import stance_energy
 from rhex.experiments.touchdown_eval import touchdown_performance
 from rhex.model import MODEL_KINDS
@@ -48,6 +48,7 @@ FIG45_PLATEAU = -0.57  # m/s: Fig. 45's stance plateau "of constant velocity nea
 SWEEP_END_FIG37 = math.radians(-18 + 39.7)   # rad: Fig. 37's sweep, 39.7 deg from -theta_td (control.pronk docstring)
 SETTLE_S = 2.5   # s: the longest start-up (gait.StartUp; chosen: a dozen hops; they settle 1.2-2.0 s after the start)
 MEASURE_S = 1.0  # s of pronking at least to measure (chosen: about five hops)
+
 
 
 @dataclass(frozen=True)
@@ -123,9 +124,10 @@ class PronkSettings(Settings):
 def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, seed: int = 0,
           progress: Progress | None = None) -> PronkRun:
     """Pronk for ``settings.duration`` s and summarise the steady gait (module docstring)."""
-    gyro = gyro_preset(GYRO) if settings.controller == "closed-loop" else None
-    sim = Simulation(params, settings.model, seed=seed, gyro=gyro)
     controller = settings.make_controller(params)
+    sim = Simulation(params, settings.model, seed=seed,
+                     gyro=gyro_preset(GYRO) if settings.controller == "closed-loop" else None,
+                     accelerometer=accelerometer_of(controller))
     log = sim.run(controller, settings.duration, pushes=pushes_of(settings.push),
                   progress=None if progress is None else lambda t: progress(t, settings.duration))
     startup = StartUp.of(log, settings.start, cap=SETTLE_S, end=settings.stop)

@@ -34,6 +34,7 @@ from rhex.experiments.statistics import mean_std
 from rhex.model import MODEL_KINDS, slip
 from rhex.model.kinds import model_kind
 from rhex.params import RobotParams
+from rhex.sensing.accelerometer import AccelerometerSpec, accelerometer_preset
 from rhex.sensing.gyro import GyroSpec, gyro_preset
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import BATCH, BodyState, InitialState, Run, RunLog, run_batch
@@ -41,6 +42,7 @@ from rhex.tables import format_table
 
 CONTROLLERS = ("table7", "closed-loop")
 GYRO = "vg941-3d"     # the closed loop's gyro (§3.5)
+ACCELEROMETER = "mems-10g"   # its accelerometer, when it fuses gravity (±10 g: the pronk's 2.9 g peaks unclipped)
 TABLE6 = {"speed_mps": 0.97, "power_w": 140.0, "specific_resistance": 1.85, "runs": 25, "successes": 20}  # §4.6
 
 
@@ -123,6 +125,13 @@ class TimedRun:
                            # stall), "" for a success
 
 
+def accelerometer_of(controller: Controller) -> AccelerometerSpec | None:
+    """The accelerometer a controller reads: ``ACCELEROMETER`` for a closed loop that fuses gravity into its pitch
+    estimate (``pitch_fusion_time``), else none."""
+    fuses = isinstance(controller, ClosedLoopPronk) and controller.settings.pitch_fusion_time is not None
+    return accelerometer_preset(ACCELEROMETER) if fuses else None
+
+
 def trial_start(settings: TrialSettings, index: int, seed: int, kind: str) -> tuple[float, InitialState]:
     """Run ``index``'s seeded start (module docstring): when its gait starts (s), and its initial state."""
     rng = np.random.default_rng([seed, index])
@@ -147,8 +156,9 @@ def timed_runs(params: RobotParams, indices: Sequence[int], settings: TrialSetti
 
     for index in indices:
         start, initial = trial_start(settings, index, seed, kind)
-        runs.append(Run(make_controller(params, start), settings.timeout, initial, past_finish,
-                        seed=seed * 1000 + index, gyro=gyro))
+        controller = make_controller(params, start)
+        runs.append(Run(controller, settings.timeout, initial, past_finish, seed=seed * 1000 + index, gyro=gyro,
+                        accelerometer=accelerometer_of(controller)))
         starts.append(start)
     logs = run_batch(params, kind, runs, workers=workers, progress=progress)
     return [_timed(params, index, settings, start, log, run.controller)

@@ -72,7 +72,7 @@ from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import Hops, describe_failure, failure
 from rhex.experiments.pronk import GYRO
 from rhex.experiments.robustness import BIAS_REST, Case, closed_loop_only, controller, outcome
-from rhex.experiments.speed_trials import TrialSettings, trial_start
+from rhex.experiments.speed_trials import TrialSettings, accelerometer_of, trial_start
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
 from rhex.sensing.gyro import GyroSpec, gyro_preset
@@ -86,7 +86,8 @@ CONTROLLERS = ("table7", "closed-loop")
 STEPS = {"height": 0.002, "forward_speed": 0.4 / 15, "lateral_speed": 0.4 / 15, "roll": math.radians(10) / 15,
          "pitch": math.radians(10) / 15, "roll_rate": math.radians(100) / 15, "pitch_rate": math.radians(100) / 15,
          "yaw_rate": math.radians(100) / 15, "speed_estimate": 0.01, "speed_integral": 0.003,
-         "pitch_estimate": 0.003, "front_speed_1": 0.05, "back_speed_1": 0.05, "pending_scale": 0.003}
+         "pitch_estimate": 0.003, "front_speed_1": 0.05, "back_speed_1": 0.05, "pending_scale": 0.003,
+         "level_force_x": 0.03, "level_force_z": 0.03}      # the fusion's, m/s^2: about g times the pitch estimate's
 SLICES = ((("height", 0.03), ("forward_speed", 0.4)), (("pitch", math.radians(10)), ("pitch_rate", math.radians(100))))
 OFFSETS = ((-3, -2, -1, 1, 2, 3), (-6, -4, -2, 2, 4, 6))   # kicks per coordinate, in steps, of the fits at h and 2h
 EARLIEST = 0.75         # of the reference stride: an apex sooner after the kick is a flight within the stride
@@ -161,7 +162,8 @@ class Gait:
         stopped."""
         start, initial = self.start
         c = self.controller(params, start) if controller is None else controller
-        return Run(c, duration, initial, stop, seed=self.seed, kick=kick, gyro=self.gyro)
+        return Run(c, duration, initial, stop, seed=self.seed, kick=kick, gyro=self.gyro,
+                   accelerometer=accelerometer_of(c))
 
     @property
     def gyro(self) -> GyroSpec | None:
@@ -424,8 +426,9 @@ def hops_to_failure(gait: Gait, settings: StabilitySettings) -> list[dict]:
     for rms in ROUGH_CM:
         for seed in range(settings.rough_runs):
             p = gait.params.with_overrides({"ground.terrain": f"rough:{rms:g}:{seed}"})
-            run = Run(gait.controller(p, start), settings.rough_duration, initial, seed=gait.seed * 1000 + seed,
-                      gyro=gait.gyro)
+            c = gait.controller(p, start)
+            run = Run(c, settings.rough_duration, initial, seed=gait.seed * 1000 + seed, gyro=gait.gyro,
+                      accelerometer=accelerometer_of(c))
             groups.append((p, gait.model, [run]))
             keys.append((rms, p))
     logs = run_groups(groups, workers=gait.workers)

@@ -42,6 +42,8 @@ from rhex.control.interface import Controller, PerRobot, Sensors
 from rhex.errors import InputError, Interrupted, RunInterrupted, RunStopped, SimulationDiverged
 from rhex.model import RobotModel, build_model
 from rhex.params import RobotParams
+from rhex.sensing.accelerometer import AccelerometerSpec
+from rhex.sensing.accelerometer_stream import StreamingAccelerometers, accelerometer_generator
 from rhex.sensing.gyro import GyroSpec
 from rhex.sensing.gyro_stream import StreamingGyros, gyro_generator
 from rhex.sensing.onboard import BusVoltmeter, Encoders, adc_reading, quantise_encoders
@@ -121,7 +123,8 @@ mujoco.set_mju_user_warning(lambda message: None)
 class Run:
     """One robot's run in a batch: its controller (of one robot), how long (s), from where, when to stop
     (``stop(state, t)``, ``state`` a :class:`BodyState`), its seed (sensor noise), gyro (a Table 4
-    preset: the controller then gets its readings in ``Sensors.gyro``), pushes on its body
+    preset: the controller then gets its readings in ``Sensors.gyro``), accelerometer (a preset of
+    :mod:`rhex.sensing.accelerometer`: its readings in ``Sensors.accelerometer``), pushes on its body
     (:mod:`rhex.simulation.pushes`) and a kick to its state (:mod:`rhex.simulation.kicks`)."""
 
     controller: Controller
@@ -132,17 +135,21 @@ class Run:
     gyro: GyroSpec | None = None
     pushes: tuple[Push, ...] = ()
     kick: Kick | None = None
+    accelerometer: AccelerometerSpec | None = None
 
 
 class Simulation:
     """One robot in one scene, run by a controller at the control rate: the batch of one."""
 
-    def __init__(self, params: RobotParams, kind: str = "sagittal", *, seed: int = 0, gyro: GyroSpec | None = None):
+    def __init__(self, params: RobotParams, kind: str = "sagittal", *, seed: int = 0, gyro: GyroSpec | None = None,
+                 accelerometer: AccelerometerSpec | None = None):
         """``gyro``: fit this gyro (a Table 4 preset); the controller then gets its readings in
-        ``Sensors.gyro`` (rad/s, body axes) through :class:`rhex.sensing.gyro_stream.StreamingGyros`."""
+        ``Sensors.gyro`` (rad/s, body axes) through :class:`rhex.sensing.gyro_stream.StreamingGyros`;
+        ``accelerometer`` likewise, in ``Sensors.accelerometer``
+        (:class:`rhex.sensing.accelerometer_stream.StreamingAccelerometers`)."""
         self.params = params
         self.seed = seed
-        self.gyro = gyro
+        self.gyro, self.accelerometer = gyro, accelerometer
         self.robot: RobotModel = build_model(params, kind)
         self.model = self.robot.model
         self.data = mujoco.MjData(self.model)
@@ -157,7 +164,7 @@ class Simulation:
         and the cause in ``log.failure``. Ctrl-C raises :class:`rhex.errors.RunInterrupted` carrying
         the log so far, likewise marked incomplete.
         """
-        run = Run(controller, duration, initial, stop, self.seed, self.gyro, pushes)
+        run = Run(controller, duration, initial, stop, self.seed, self.gyro, pushes, accelerometer=self.accelerometer)
         report = None if progress is None else (lambda done: progress(done * duration))
         return _Fleet(self.robot, [run], data=self.data).run(report)[0]
 
@@ -291,8 +298,9 @@ class _Fleet:
             if n < 1:
                 raise InputError(f"duration = {run.duration} s is shorter than one control period ({self.period} s)")
             self.n_steps.append(n)
-        if len({run.gyro is None for run in runs}) > 1:
-            raise ValueError("a batch's robots either all carry a gyro or none does")
+        for sensor, article in (("gyro", "a"), ("accelerometer", "an")):
+            if len({getattr(run, sensor) is None for run in runs}) > 1:
+                raise ValueError(f"a batch's robots either all carry {article} {sensor} or none does")
         self.pushes: dict[int, list[tuple[int, np.ndarray, float]]] = {}     # period -> (robot, force N, work bound J)
         for i, (run, n) in enumerate(zip(runs, self.n_steps)):
             schedule = push_schedule(run.pushes, robot.kind.name, robot.kind.planar, run.duration, run.seed,
@@ -321,6 +329,10 @@ class _Fleet:
         gyros = None if runs[0].gyro is None else StreamingGyros([run.gyro for run in runs], period)
         for i, run in enumerate(runs if gyros is not None else ()):
             gyros.power_up(i, gyro_generator(run.seed))
+        accels = (None if runs[0].accelerometer is None else
+                  StreamingAccelerometers([run.accelerometer for run in runs], period))
+        for i, run in enumerate(runs if accels is not None else ()):
+            accels.power_up(i, accelerometer_generator(run.seed))
         n_max = max(self.n_steps)
         log = BatchLog(rob, n_max, n_robots, period)
         controller = self.controller
@@ -329,7 +341,8 @@ class _Fleet:
         rate_dof, rate_axis = rob.body_rate_dofs
         qpos, qvel, ctrl, bias = ph.qpos, ph.qvel, ph.ctrl, ph.bias
         sensors = Sensors(leg_angle=encoders.angle, leg_speed=encoders.speed, bus_voltage=np.zeros(n_robots),
-                          duty=np.zeros((n_robots, 6)), gyro=None if gyros is None else np.zeros((n_robots, 3)))
+                          duty=np.zeros((n_robots, 6)), gyro=None if gyros is None else np.zeros((n_robots, 3)),
+                          accelerometer=None if accels is None else np.zeros((n_robots, 3)))
         true_rate = np.zeros((n_robots, 3))
         stops = [(i, run.stop, BodyState(rob, qpos[i], qvel[i], ph.geom_xpos[i]))
                  for i, run in enumerate(runs) if run.stop is not None]
@@ -346,6 +359,7 @@ class _Fleet:
         wired = plant.wired(qvel, hip_v, ctrl, bias)
         step, leg_state, measured = ph.step, controller.leg_state, sensors.bus_voltage
         imu_now = ph.sensordata[:, imu:imu + 6]
+        force_now = ph.sensordata[:, imu + 3:imu + 6]   # the newest forward pass's: one substep before t (at k 0, t)
         log_rows = (log.qpos, log.qvel, log.scalars)
         pushed_work = np.zeros(n_robots)         # J, what pushes may have added to the mechanical energy
         checks = (ph.energy, self.energy0, pushed_work, rob.height_qpos, rob.terrain.lowest, leg_state, ends, done,
@@ -364,6 +378,8 @@ class _Fleet:
                 if gyros is not None:
                     true_rate[:, rate_axis] = qvel[:, rate_dof]      # the bodies' rates at t, in body axes
                     sensors.gyro[:] = gyros.read(true_rate)
+                if accels is not None:
+                    sensors.accelerometer[:] = accels.read(force_now)
                 if k == 0:
                     controller.reset(sensors)
                 duty = controller.step(sensors)
@@ -469,22 +485,26 @@ class Stepper:
     and must be reset before it steps again.
 
     The bus voltmeter's noise is drawn from the robot's seed ``horizon`` periods at a time, the first block at
-    :meth:`reset`, and the gyro's from its own stream of the seed (:func:`rhex.sensing.gyro_stream.gyro_generator`),
-    as a run draws them: a robot reset with the seed, start and pushes of a :class:`Run`, and driven by the run's
-    controller, goes through the run's periods to the bit, whatever the ``horizon`` (tested; a ``@random`` push
-    is timed over ``horizon`` periods, so with one the run must be ``horizon`` periods long).
+    :meth:`reset`, and the gyro's and the accelerometer's from their own streams of the seed
+    (:func:`rhex.sensing.gyro_stream.gyro_generator`,
+    :func:`rhex.sensing.accelerometer_stream.accelerometer_generator`), as a run draws them: a robot reset with
+    the seed, start and pushes of a :class:`Run`, and driven by the run's controller, goes through the run's
+    periods to the bit, whatever the ``horizon`` (tested; a ``@random`` push is timed over ``horizon`` periods,
+    so with one the run must be ``horizon`` periods long).
     """
 
     _diagnose = _Fleet._diagnose             # a robot's divergence named as a batch run names it
 
-    def __init__(self, robot: RobotModel, robots: int = 1, *, gyro: GyroSpec | None = None, workers: int = 1,
-                 horizon: int = 1000):
+    def __init__(self, robot: RobotModel, robots: int = 1, *, gyro: GyroSpec | None = None,
+                 accelerometer: AccelerometerSpec | None = None, workers: int = 1, horizon: int = 1000):
         """``gyro``: fit every robot with this gyro (a Table 4 preset; its readings in ``sensors.gyro``, rad/s,
-        body axes); ``workers``: MuJoCo's threads for a batch; ``horizon``: periods of noise drawn at a time."""
+        body axes), ``accelerometer`` with this accelerometer (in ``sensors.accelerometer``, m/s^2); ``workers``:
+        MuJoCo's threads for a batch; ``horizon``: periods of noise drawn at a time."""
         if robots < 1 or horizon < 1:
             raise ValueError(f"a stepper needs robots >= 1 and horizon >= 1, got {robots} and {horizon}")
         params = robot.params
         self.robot, self.params, self.gyro, self.horizon = robot, params, gyro, horizon
+        self.accelerometer = accelerometer
         self.period = 1.0 / params.sim.control_rate
         self.substeps = round(self.period / params.sim.timestep)
         ph = self.physics = _Physics(robot, [InitialState()] * robots, None, workers)
@@ -494,7 +514,8 @@ class Stepper:
         self.encoders = Encoders(params, self.period, robots=robots)
         self.sensors = Sensors(leg_angle=self.encoders.angle, leg_speed=self.encoders.speed,
                                bus_voltage=np.zeros(robots), duty=np.zeros((robots, 6)),
-                               gyro=None if gyro is None else np.zeros((robots, 3)))
+                               gyro=None if gyro is None else np.zeros((robots, 3)),
+                               accelerometer=None if accelerometer is None else np.zeros((robots, 3)))
         self.wired = self.plant.wired(ph.qvel, robot.hip_dof, ph.ctrl, ph.bias)
         self.steps = np.zeros(robots, dtype=np.int64)            # periods each robot has run since its reset
         self.failure: list[RunStopped | None] = [None] * robots
@@ -505,6 +526,8 @@ class Stepper:
         self._rngs: list[np.random.Generator | None] = [None] * robots
         self._gyros = None if gyro is None else StreamingGyros([gyro] * robots, self.period)
         self._true_rate = np.zeros((robots, 3))
+        self._accels = None if accelerometer is None else StreamingAccelerometers([accelerometer] * robots, self.period)
+        self._force = ph.sensordata[:, robot.imu_adr + 3:robot.imu_adr + 6]   # as a run reads it (its run())
         self._pushes: list[dict[int, list[tuple[np.ndarray, float]]]] = [{} for _ in range(robots)]
         self._pushing = np.zeros(robots, dtype=np.bool_)
         self._unsound = np.zeros(robots, dtype=np.bool_)
@@ -552,6 +575,10 @@ class Stepper:
         if self.gyro is not None:
             s.gyro[i] = 0.0
             self._gyros.power_up(i, gyro_generator(seed))
+        if self.accelerometer is not None:
+            ph.forward(i)                                    # its sensors at the start, as a run's
+            s.accelerometer[i] = 0.0
+            self._accels.power_up(i, accelerometer_generator(seed))
         self._pushes[i] = push_schedule(pushes, rob.kind.name, rob.kind.planar, self.horizon * self.period, seed,
                                         self.period)
         self._pushing[i] = False
@@ -566,8 +593,8 @@ class Stepper:
             self._noise[i] = self._rngs[i].normal(0.0, sigma, self.horizon)
 
     def sense(self, ids: np.ndarray) -> Sensors:
-        """The robots ``ids``' readings at their times (encoders, bus voltage, gyro), in their rows of ``sensors``,
-        which is returned (its ``time`` is the caller's to set)."""
+        """The robots ``ids``' readings at their times (encoders, bus voltage, gyro, accelerometer), in their rows of
+        ``sensors``, which is returned (its ``time`` is the caller's to set)."""
         rob, enc, s = self.robot, self.encoders, self.sensors
         late = 0
         while late >= 0:            # a robot past its noise block: its next block, then the readings again
@@ -581,6 +608,8 @@ class Stepper:
             rate_dof, rate_axis = self._rate_dofs
             self._true_rate[ids[:, None], rate_axis] = self.qvel[ids[:, None], rate_dof]  # the bodies' rates now
             s.gyro[ids] = self._gyros.read(self._true_rate, ids)[ids]
+        if self.accelerometer is not None:
+            s.accelerometer[ids] = self._accels.read(self._force, ids)[ids]
         return s
 
     def act(self, ids: np.ndarray, duty: np.ndarray) -> bool:
