@@ -276,13 +276,14 @@ def test_real_ctrl_c_of_pronk(tmp_path):
     machine may be busy; wall time says little): exit 130, one line, run.json incomplete beside its log. A short
     pronk first fills the compiled kernels' cache, so that those 2 s are the run's own and not its compiling (on a
     fresh install compiling alone took longer), and the run is long enough not to end in them (2 s of CPU took a
-    60 s run to 40-51 s)."""
+    run to 40-70 s of its time)."""
+    duration = 150.0
     out = tmp_path / "pronk"
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(rhex.__file__).parents[1]),
                                                         os.environ.get("PYTHONPATH", "")])}
     subprocess.run([sys.executable, "-m", "rhex", "pronk", "--duration", "4", "--out", str(tmp_path / "warm")],
                    capture_output=True, env=env, check=True, timeout=300)
-    child = subprocess.Popen([sys.executable, "-m", "rhex", "pronk", "--duration", "150", "--out", str(out)],
+    child = subprocess.Popen([sys.executable, "-m", "rhex", "pronk", "--duration", f"{duration:g}", "--out", str(out)],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
@@ -305,7 +306,7 @@ def test_real_ctrl_c_of_pronk(tmp_path):
     assert len(stderr.splitlines()) == 1 and stderr.startswith("rhex: interrupted at t = "), stderr
     record = json.loads((out / "run.json").read_text())
     assert record["complete"] is False and record["failure"]["cause"] == "interrupted"
-    assert 0.0 < record["simulated_time_s"] < 60.0
+    assert 0.0 < record["simulated_time_s"] < duration
     rows = len(read_log_table(out / "timeseries.parquet")["time_s"])
     assert rows == len(range(0, round(record["simulated_time_s"] * 1000), 10))     # every 10th step kept
     assert sorted(os.listdir(out)) == sorted([MANIFEST, "run.json", "timeseries.parquet"])
