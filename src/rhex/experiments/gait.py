@@ -30,11 +30,11 @@ gait. Stubs, falls and missed touchdowns before the start-up's end (standing,
 before the gait starts, included) are start-up events; a pronking run's
 ``failure`` is one of its steady gait.
 
-A leg's *retraction clearance* (:func:`retraction_clearance`) is how far its toe stays off the ground while the
-leg swings forward in a flight of its own: its height as it passes under the hip, and how much of the ground it
-passes over lower than a step. A toe is fixed on the ground in stance, so a leg's flights pass over the whole
-course, and the fraction of that ground the toe passes lower than h is the chance that a step h high, at a
-random place, meets that toe below its top.
+A leg's *retraction clearance* (:func:`retraction_clearance`) is how far its toe stays off the ground as the leg
+swings forward: its height as it passes under the hip, and how much of the ground it passes over lower than a
+step. A toe stands on the ground through its stance, so its path covers the whole course, and the fraction of
+that ground it passes lower than h (on the ground, dragging or sliding, counting as 0) is the chance that a step
+h high, at a random place, meets that toe below its top.
 """
 
 from __future__ import annotations
