@@ -526,7 +526,8 @@ class Stepper:
         self._rngs: list[np.random.Generator | None] = [None] * robots
         self._gyros = None if gyro is None else StreamingGyros([gyro] * robots, self.period)
         self._true_rate = np.zeros((robots, 3))
-        self._accels = None if accelerometer is None else StreamingAccelerometers([accelerometer] * robots, self.period)
+        self._accels = (None if accelerometer is None else
+                        StreamingAccelerometers([accelerometer] * robots, self.period))
         self._force = ph.sensordata[:, robot.imu_adr + 3:robot.imu_adr + 6]   # as a run reads it (its run())
         self._pushes: list[dict[int, list[tuple[np.ndarray, float]]]] = [{} for _ in range(robots)]
         self._pushing = np.zeros(robots, dtype=np.bool_)
