@@ -46,7 +46,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
 import rhex.envs  # noqa: F401  (registers rhex/Pronk-v0)
 from rhex.control.pronk import PronkController
 from rhex.envs.core import robot_params
-from rhex.envs.policy import policy_controller, policy_gyro
+from rhex.envs.policy import policy_controller
 from rhex.experiments.speed_trials import TrialSettings, timed_runs, trial_statistics
 from rhex.jsonable import dumps_json
 from rhex.tables import format_table
@@ -129,7 +129,7 @@ def speed_trials(policy, runs: int) -> list[dict]:
         params = robot_params(settings.with_changes({"surface": surface}), None)
         for name, make in (("learned", policy_controller(policy, settings)),
                            ("table7", lambda p, start: PronkController(p, start_time=start))):
-            results = timed_runs(params, range(runs), trials, make, gyro=policy_gyro(settings))
+            results = timed_runs(params, range(runs), trials, make)      # with the gyro the policy observes
             stats = trial_statistics([r.row for r in results])
             timed = stats["all_timed_runs"]
             rows.append({"surface": surface, "controller": name, "runs": runs, "successes": stats["successes"],

@@ -14,7 +14,7 @@ from rhex.envs import EnvSettings
 from rhex.errors import InputError
 from rhex.model.kinds import model_kind
 from rhex.params import RobotParams
-from rhex.sensing.gyro import gyro_preset
+from rhex.experiments.speed_trials import sensors_of
 from rhex.simulation import InitialState, Simulation
 
 DURATION = 3.0
@@ -36,21 +36,27 @@ def _episode(env, action, seed):
 
 
 def test_a_zero_residual_is_the_closed_loops_own_run_to_the_bit():
-    env = gym.make("rhex/Pronk-v0", controller="closed-loop", target_speed=0.9, params=QUIET)
-    states, times, terminated = _episode(env, np.zeros(10, dtype=np.float32), seed=3)
-    assert len(states) >= 5 and not terminated
-    rng, spread = seeding.np_random(3)[0], EnvSettings().reset_noise_scale       # the reset's draws
-    initial = InitialState(hip_angles=tuple(rng.uniform(-1, 1, model_kind("sagittal").n_legs) * spread),
-                           pitch=float(rng.uniform(-1, 1) * spread))
-    settings = env.unwrapped.settings
-    loop = ClosedLoopPronk(env.unwrapped.params, ClosedLoopSettings(speed=0.9), front=settings.gait.front,
-                           back=settings.gait.back, start_time=settings.start_time)
-    log = Simulation(env.unwrapped.params, seed=int(rng.integers(2 ** 31)), gyro=gyro_preset("vg941-3d")).run(
-        loop, DURATION, initial=initial)
-    rows = [round(t / log.period) for t in times]
-    liftoffs = np.flatnonzero((log.leg_state[:-1, 0] == STANCE_2) & (log.leg_state[1:, 0] == FLIGHT)) + 1
-    assert np.array_equal(liftoffs[1:len(rows) + 1] + 1, rows)     # each stride ends the period after a liftoff
-    assert all(np.array_equal(log.qpos[k], q) for k, q in zip(rows, states))
+    """With the gyro alone, and with the accelerometer's gravity fused into the pitch estimate (which moves it)."""
+    ends = []
+    for fusion in (None, 2.0):
+        env = gym.make("rhex/Pronk-v0", controller="closed-loop", target_speed=0.9, params=QUIET,
+                       pitch_fusion_time=fusion)
+        states, times, terminated = _episode(env, np.zeros(10, dtype=np.float32), seed=3)
+        assert len(states) >= 5 and not terminated
+        rng, spread = seeding.np_random(3)[0], EnvSettings().reset_noise_scale       # the reset's draws
+        initial = InitialState(hip_angles=tuple(rng.uniform(-1, 1, model_kind("sagittal").n_legs) * spread),
+                               pitch=float(rng.uniform(-1, 1) * spread))
+        settings = env.unwrapped.settings
+        loop = ClosedLoopPronk(env.unwrapped.params, ClosedLoopSettings(speed=0.9, pitch_fusion_time=fusion),
+                               front=settings.gait.front, back=settings.gait.back, start_time=settings.start_time)
+        log = Simulation(env.unwrapped.params, seed=int(rng.integers(2 ** 31)), **sensors_of(loop)).run(
+            loop, DURATION, initial=initial)
+        rows = [round(t / log.period) for t in times]
+        liftoffs = np.flatnonzero((log.leg_state[:-1, 0] == STANCE_2) & (log.leg_state[1:, 0] == FLIGHT)) + 1
+        assert np.array_equal(liftoffs[1:len(rows) + 1] + 1, rows)     # each stride ends the period after a liftoff
+        assert all(np.array_equal(log.qpos[k], q) for k, q in zip(rows, states))
+        ends.append(log.qpos[log.n - 1])
+    assert not np.array_equal(*ends)
 
 
 def test_a_residual_on_theta_dot_1_moves_the_base_its_speed_law_scales():
@@ -84,6 +90,9 @@ def test_a_residual_on_theta_dot_1_moves_the_base_its_speed_law_scales():
 
 @pytest.mark.parametrize("arguments, words", [
     ({"controller": "closed-loop", "gyro": None}, "reads the gyro"),
+    ({"controller": "closed-loop", "gyro": "enc-03j"}, "its calibration is of; allowed with gyro = 'vg941-3d'"),
+    ({"pitch_fusion_time": 2.0}, "allowed with controller = 'closed-loop'"),
+    ({"controller": "closed-loop", "pitch_fusion_time": 0.0}, "pitch_fusion_time"),
     ({"controller": "closed-loop", "action_mode": "duty"}, "gait mode's residual"),
     ({"controller": "closed-loop", "start_time": 0.05}, "0.1 s or more"),
     ({"controller": "raibert"}, "controller"),

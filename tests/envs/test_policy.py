@@ -14,7 +14,7 @@ from rhex.envs import EnvSettings
 from rhex.envs.core import robot_params
 from rhex.envs.policy import PolicyPronk, policy_controller, policy_gyro
 from rhex.errors import InputError
-from rhex.experiments.speed_trials import TrialSettings, timed_runs
+from rhex.experiments.speed_trials import TrialSettings, sensors_of, timed_runs
 from rhex.model.kinds import model_kind
 from rhex.simulation import InitialState, Simulation
 
@@ -41,10 +41,9 @@ def front_liftoffs(leg_state):
 def test_a_zero_residual_is_table7_to_the_bit_in_the_speed_trials(surface):
     settings = EnvSettings(surface=surface)
     params = robot_params(settings, None)
-    gyro = policy_gyro(settings)
-    table7 = timed_runs(params, range(TRIALS.runs), TRIALS, lambda p, t: PronkController(p, start_time=t), gyro=gyro)
+    table7 = timed_runs(params, range(TRIALS.runs), TRIALS, lambda p, t: PronkController(p, start_time=t))
     policy = Recording(lambda obs: np.zeros(10))
-    learned = timed_runs(params, range(TRIALS.runs), TRIALS, policy_controller(policy, settings), gyro=gyro)
+    learned = timed_runs(params, range(TRIALS.runs), TRIALS, policy_controller(policy, settings))
     for a, b in zip(table7, learned):
         assert a.log.n == b.log.n and np.array_equal(a.log.qpos, b.log.qpos)
         assert np.array_equal(a.log.leg_state, b.log.leg_state) and repr(a.row) == repr(b.row)
@@ -117,10 +116,8 @@ def test_the_residual_moves_the_gait_in_the_trials():
     params = robot_params(settings, None)
     action = np.zeros(10)
     action[[0, 5]] = math.radians(5)
-    runs = timed_runs(params, [0], TRIALS, policy_controller(lambda obs: action, settings),
-                      gyro=policy_gyro(settings))
-    table7 = timed_runs(params, [0], TRIALS, lambda p, t: PronkController(p, start_time=t),
-                        gyro=policy_gyro(settings))
+    runs = timed_runs(params, [0], TRIALS, policy_controller(lambda obs: action, settings))
+    table7 = timed_runs(params, [0], TRIALS, lambda p, t: PronkController(p, start_time=t))
     gait = runs[0].controller.pronk.rows["gait"][0]
     assert gait[0, 0] == pytest.approx(math.radians(23)) and gait[1, 0] == pytest.approx(math.radians(20))
     assert not np.array_equal(runs[0].log.qpos[-1], table7[0].log.qpos[-1])
@@ -139,8 +136,11 @@ def test_a_policy_pronk_needs_gait_mode_and_the_robot_computers_readings(setting
 def test_a_policy_observing_the_gyro_needs_it_fitted_and_a_bad_action_is_refused():
     settings = EnvSettings()
     params = robot_params(settings, None)
-    with pytest.raises(InputError, match="vg941-3d gyro"):
-        timed_runs(params, [0], TRIALS, policy_controller(lambda obs: np.zeros(10), settings))
+    policy = policy_controller(lambda obs: np.zeros(10), settings)(params, TRIALS.start_delay)
+    assert policy.reads() == {"gyro": "vg941-3d"}
+    with pytest.raises(InputError, match="reads a gyro, which run 0 does not fit"):
+        Simulation(params).run(policy, 0.01)
+    other = policy_controller(lambda obs: np.zeros(10), EnvSettings(gyro="enc-03j"))(params, TRIALS.start_delay)
+    assert sensors_of(other)["gyro"].slug == "enc-03j"                 # the trials fit the gyro it observes
     with pytest.raises(ValueError, match="10 finite numbers"):
-        timed_runs(params, [0], TRIALS, policy_controller(lambda obs: np.zeros(6), settings),
-                   gyro=policy_gyro(settings))
+        timed_runs(params, [0], TRIALS, policy_controller(lambda obs: np.zeros(6), settings))

@@ -21,7 +21,7 @@ from rhex.estimation.gyro_interface import GyroInterface
 from rhex.experiments.gait import Hops, StartUp, toe_stubs
 from rhex.experiments.pronk import SETTLE_S, PronkSettings, pronk
 from rhex.experiments.robustness import CASES, case_outcomes, case_row
-from rhex.experiments.speed_trials import TrialSettings, trial_start
+from rhex.experiments.speed_trials import TrialSettings, sensors_of, trial_start
 from rhex.params import load_params, on_leg_set
 from rhex.sensing.accelerometer import accelerometer_preset
 from rhex.sensing.gyro import gyro_preset
@@ -170,7 +170,7 @@ def test_above_table7_the_schedule_runs_the_fast_row_with_its_gains_trim_and_sca
 @pytest.mark.parametrize("speed", [0.5, 1.2])
 def test_a_pronk_records_the_gait_its_closed_loop_ran(speed):
     """The run's summary names the gait the robot ran, SI: the schedule's, the back group trimmed, with the servo
-    gains (at 1.2 m/s the fast row's; the launch's crouch time in them)."""
+    gains (at 1.2 m/s the fast row's; the launch's crouch time in them), and the sensors fitted."""
     run = pronk(FOUR_BAR, PronkSettings(controller="closed-loop", speed=speed, duration=4.0))
     row = scheduled_gait(speed)
     trimmed = row.back.touchdown_angle + row.back_trim
@@ -178,6 +178,7 @@ def test_a_pronk_records_the_gait_its_closed_loop_ran(speed):
     assert run.summary["gait_run"] == {"front": row.front.to_dict(),
                                        "back": row.back.with_changes({"touchdown_angle": trimmed}).to_dict(),
                                        "gains": gains.to_dict()}
+    assert run.summary["sensors"] == {"gyro": "vg941-3d", "accelerometer": None}
 
 
 def test_a_commanded_yaw_rate_is_held_within_twenty_percent_and_the_heading_estimate_follows():
@@ -308,9 +309,15 @@ def test_the_accelerometers_gravity_pulls_a_wrong_pitch_estimate_back(fusion):
 
 def test_the_pitch_fusion_needs_an_accelerometer_and_carries_its_average():
     fused = ClosedLoopSettings(pitch_fusion_time=2.0)
-    with pytest.raises(InputError, match="needs an accelerometer"):
-        Simulation(FOUR_BAR, "sagittal", gyro=GYRO).run(ClosedLoopPronk(FOUR_BAR, fused), 0.01)
     plain, fusing = ClosedLoopPronk(FOUR_BAR), ClosedLoopPronk(FOUR_BAR, fused)
+    assert (PronkController(FOUR_BAR).reads(), plain.reads(), fusing.reads()) == (
+        {}, {"gyro": "vg941-3d"}, {"gyro": "vg941-3d", "accelerometer": "mems-10g"})
+    assert {name: spec and spec.slug for name, spec in sensors_of(fusing).items()} == {
+        "gyro": "vg941-3d", "accelerometer": "mems-10g"}
+    with pytest.raises(InputError, match="reads an accelerometer, which run 0 does not fit"):
+        Simulation(FOUR_BAR, "sagittal", gyro=GYRO).run(fusing, 0.01)
+    with pytest.raises(InputError, match="reads a gyro, which run 0 does not fit"):
+        Simulation(FOUR_BAR, "sagittal").run(plain, 0.01)
     assert fusing.CARRIED == plain.CARRIED + ("level_force_x", "level_force_z")
     assert not fusing.stacks_with(plain)                     # their stride maps carry different states
 
@@ -343,8 +350,6 @@ def test_a_batch_of_closed_loops_equals_its_runs_one_at_a_time():
 def test_the_closed_loop_needs_a_gyro_and_a_standing_start(capsys, tmp_path):
     with pytest.raises(InputError, match="at least 0.1 s"):
         ClosedLoopPronk(FOUR_BAR, start_time=0.05)
-    with pytest.raises(InputError, match="needs a gyro"):
-        Simulation(FOUR_BAR, "sagittal").run(ClosedLoopPronk(FOUR_BAR), 0.01)
     out = tmp_path / "early"
     assert main(["pronk", "--controller", "closed-loop", "--start", "0.05", "--out", str(out)]) == 2
     assert "--start = 0.05 s is too early" in capsys.readouterr().err and not out.exists()

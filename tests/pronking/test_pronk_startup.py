@@ -72,6 +72,7 @@ def test_a_body_too_heavy_to_pronk_says_no_hops_and_writes_no_nan(run, tmp_path)
     td = summary["touchdown_detection"]
     assert td["latency_ms"] == {"median": None, "p95": None} and td["missed_per_100_hops"] is None
     assert summary["stance_energy"] == {"stances": 0}
+    assert summary["sensors"] == {"gyro": None, "accelerometer": None}      # Table 7's open loop reads neither
     assert math.isfinite(summary["power_w"]) and abs(summary["speed_mps"]) < 0.05   # measurable: it stays put
     assert not summary["startup"]["settled"]                           # never settled: cut at the cap
     assert status == 3 and summary["failure"], stderr

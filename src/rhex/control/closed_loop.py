@@ -177,6 +177,7 @@ PITCH_RATE_GAIN = 0.025           # s/rad: stance duty per rad/s of pitch rate o
 MIN_REST = 0.1                    # s: the shortest standing (chosen: its second half, the bias, 50 readings; §3.3: 1 s)
 FUSION_AVERAGE = 0.5              # s: the accelerometer's level specific force averaged over two strides (docstring)
 FUSION_ACCELERATION = 0.2         # m/s^2: while the speed estimate changes faster, no fusion (a / g: 1.2 deg)
+FUSION_ACCELEROMETER = "mems-10g"  # the accelerometer it fuses: ±10 g, the pronk's 2.9 g peaks unclipped
 
 # The speed schedule (module docstring): Table 7's gait with both groups' touchdown angles offset and their
 # protraction speeds scaled (t_swp and alpha Table 7's), each row an open-loop gait found by a screen and the speed
@@ -388,6 +389,12 @@ class ClosedLoopPronk(PronkController):
     heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left; "
                                 "kept only under a commanded yaw rate, else 0)")
     flight_time_estimate = property(lambda self: self._estimate(5), doc="the front group's last flight, s")
+
+    def reads(self) -> dict[str, str]:
+        """The gyro its calibration is of, and ``FUSION_ACCELEROMETER`` when it fuses gravity into its pitch
+        estimate (``pitch_fusion_time``)."""
+        fused = {} if self.settings.pitch_fusion_time is None else {"accelerometer": FUSION_ACCELEROMETER}
+        return {"gyro": self.gyro_calibration.gyro, **fused}
 
     def stacks_with(self, first: PronkController) -> bool:
         return type(self) is type(first) and self.same_constants(first) and self.CARRIED == first.CARRIED

@@ -259,11 +259,15 @@ class PitchControlledPronk(PronkController):
                              f"averaged over that long standing, §3.3); got start_time = {self.start_time:g} s")
         self.method = method
         gains = PitchGains.of(params) if gains is None else gains
-        calibration = robot_calibration() if gyro_calibration is None else gyro_calibration
+        self.gyro_calibration = calibration = robot_calibration() if gyro_calibration is None else gyro_calibration
         interface = GyroInterface.from_calibration(calibration)
         self.pitch = (PlaneFeedback(params, gains, interface, front.touchdown_angle) if method == "plane" else
                       KinematicFeedback(params, gains, interface) if method == "kinematic" else
                       PitchFeedback(params, gains, interface))
+
+    def reads(self) -> dict[str, str]:
+        """The gyro its calibration is of."""
+        return {"gyro": self.gyro_calibration.gyro}
 
     feedback = property(lambda self: self.pitch.gains)
     gyro = property(lambda self: self.pitch.gyro)

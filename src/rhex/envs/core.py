@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
+from rhex.control.closed_loop import FUSION_ACCELEROMETER, ClosedLoopPronk
 from rhex.control.pronk import FLIGHT, STANCE_1, STANCE_2, PronkController
 from rhex.control.touchdown import ARMED, BLANKED, TouchdownDetector, advance_detectors
 from rhex.envs.settings import EnvSettings, residual_limits
@@ -29,6 +29,7 @@ from rhex.errors import InputError
 from rhex.estimation.motor_current import MotorCurrentEstimator
 from rhex.model import build_model
 from rhex.params import RobotParams, on_leg_set
+from rhex.sensing.accelerometer import accelerometer_preset
 from rhex.sensing.gyro import gyro_preset
 from rhex.settings import Namer
 from rhex.simulation import InitialState, Stepper
@@ -59,7 +60,10 @@ class Robots:
         self.closed = settings.controller == "closed-loop"
         self.robot = build_model(params, settings.model)
         gyro = None if settings.gyro is None else gyro_preset(settings.gyro)
-        self.stepper = st = Stepper(self.robot, n, gyro=gyro, workers=workers, horizon=NOISE_BLOCK)
+        fused = self.closed and settings.pitch_fusion_time is not None
+        accelerometer = accelerometer_preset(FUSION_ACCELEROMETER) if fused else None
+        self.stepper = st = Stepper(self.robot, n, gyro=gyro, accelerometer=accelerometer, workers=workers,
+                                    horizon=NOISE_BLOCK)
         self.period = st.period
         self.pushes = pushes_of(settings.pushes, "pushes", planar=self.robot.kind.planar)
         self.estimator = MotorCurrentEstimator(params)
@@ -104,7 +108,7 @@ class Robots:
     def _pronk(self) -> PronkController:
         s = self.settings
         if self.closed:
-            return ClosedLoopPronk(self.params, ClosedLoopSettings(speed=s.target_speed), front=s.gait.front,
+            return ClosedLoopPronk(self.params, s.loop_settings(), front=s.gait.front,
                                    back=s.gait.back, gains=s.gains, touchdown=s.touchdown, start_time=s.start_time)
         return PronkController(self.params, s.gait.front, s.gait.back, gains=s.gains, touchdown=s.touchdown,
                                start_time=s.start_time)

@@ -6,7 +6,8 @@ policy's residual on both groups' Table 7 values, from the observation the envir
 robot computer's readings, Eq. 10's current estimate, the touchdowns detected during the stride). The front
 group takes its values at once (its flight), the back group at its own next liftoff, or at once if in flight.
 It needs no MuJoCo, only :class:`rhex.control.Sensors`, so it runs in :func:`rhex.experiments.speed_trials.timed_runs`
-(``make_controller``: :func:`policy_controller`; the gyro the observation holds fitted: :func:`policy_gyro`).
+(``make_controller``: :func:`policy_controller`, whose runs fit the gyro the observation holds, as its
+:meth:`PolicyPronk.reads` says; :func:`policy_gyro` is that gyro).
 """
 
 from __future__ import annotations
@@ -62,6 +63,10 @@ class PolicyPronk(Controller):
         self._stride = (rows["state"], self.was, self.pending, self.staged, rows["gait"], rows["fired"], self.flags,
                         self.ended)
         self.strides = 0                                      # the policy's actions so far
+
+    def reads(self) -> dict[str, str]:
+        """The gyro its observation holds (``settings.gyro``), if any."""
+        return {} if self.settings.gyro is None else {"gyro": self.settings.gyro}
 
     def reset(self, sensors: Sensors) -> None:
         self.pronk.reset(sensors)

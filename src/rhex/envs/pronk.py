@@ -126,7 +126,7 @@ class PronkEnv(gym.Env):
     |-----------|------|---------|-------------|
     | `model` | **str** | `"sagittal"` | `"sagittal"` or `"3d"` (`rhex/Pronk3D-v0` sets it) |
     | `action_mode` | **str** | `"gait"` | `"gait"` (a residual on Table 7 per stride) or `"duty"` (six duties) |
-    | `controller` | **str** | `"table7"` | gait mode: the pronk underneath, `"table7"` (the thesis's open loop) or `"closed-loop"` (commanded `target_speed`; needs `gyro`, `start_time` >= 0.1 s) |
+    | `controller` | **str** | `"table7"` | gait mode: the pronk underneath, `"table7"` (the thesis's open loop) or `"closed-loop"` (commanded `target_speed`; needs `gyro` `"vg941-3d"`, its calibration's, and `start_time` >= 0.1 s) |
     | `control_rate` | **float** | `100.0` | duty mode: actions per second, dividing the 1 kHz loop (Hz) |
     | `legs` | **str** | `"four-bar"` | the leg set (`rhex.params.LEG_SETS`: `"four-bar"`, RHex's pronking legs, or `"radial"`) |
     | `surface` | **str** | `"linoleum"` | the floor (§4.7): `"linoleum"`, `"tile"`, `"carpet"`, `"snow"` |
@@ -139,6 +139,7 @@ class PronkEnv(gym.Env):
     | `touchdown` | **TouchdownSettings** | the pronk's | the touchdown detectors' thresholds (§4.5, Fig. 36) |
     | `start_time` | **float** | `0.2` | gait mode: standing time before the pronk starts (s) |
     | `gyro` | **str \| None** | `"vg941-3d"` | the gyro fitted (Table 4: `"enc-03j"`, `"env-05h"`, `"rd2100"`, `"vg941-3d"`), or None |
+    | `pitch_fusion_time` | **float \| None** | `None` | closed loop: its pitch estimate corrected toward the accelerometer's gravity with this time constant (s; the `mems-10g` accelerometer then fitted, not observed), or None: the gyro alone |
     | `privileged` | **bool** | `False` | add the body's true state to the observation |
     | `target_speed` | **float** | `0.97` | the forward speed rewarded up to (m/s) |
     | `forward_weight` | **float** | `1.0` | weight of reward_forward (1/m) |
@@ -166,7 +167,7 @@ class PronkEnv(gym.Env):
                  gait: PronkGait = DEFAULTS.gait, residual: GaitResidual = DEFAULTS.residual,
                  gains: ServoGains = DEFAULTS.gains, touchdown: TouchdownSettings = DEFAULTS.touchdown,
                  start_time: float = DEFAULTS.start_time, gyro: str | None = DEFAULTS.gyro,
-                 privileged: bool = DEFAULTS.privileged, target_speed: float = DEFAULTS.target_speed,
+                 pitch_fusion_time: float | None = DEFAULTS.pitch_fusion_time, privileged: bool = DEFAULTS.privileged, target_speed: float = DEFAULTS.target_speed,
                  forward_weight: float = DEFAULTS.forward_weight, energy_weight: float = DEFAULTS.energy_weight,
                  survive_weight: float = DEFAULTS.survive_weight, max_tilt: float = DEFAULTS.max_tilt,
                  stride_timeout: float = DEFAULTS.stride_timeout,

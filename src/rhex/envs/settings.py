@@ -16,6 +16,7 @@ from rhex.control.closed_loop import MIN_REST, ClosedLoopSettings
 from rhex.control.pronk import PronkGait, ServoGains
 from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
+from rhex.estimation.calibration_file import robot_calibration
 from rhex.experiments.gait import FLIP_PITCH
 from rhex.model.kinds import MODEL_KINDS
 from rhex.model.terrain import parse_terrain
@@ -71,6 +72,9 @@ class EnvSettings(Settings):
                                 low_open=False, high=10.0)
     gyro: str | None = setting("vg941-3d", "", "the gyro fitted (a Table 4 preset), or none", choices=tuple(PRESETS),
                                optional=True)
+    pitch_fusion_time: float | None = setting(None, "s", "closed loop: its pitch estimate corrected toward the "
+                                              "accelerometer's gravity with this time constant (the accelerometer "
+                                              "then fitted), or none: the gyro alone", optional=True, high=60.0)
     privileged: bool = setting(False, "", "add the body's true state to the observation")
     target_speed: float = setting(0.97, "m/s", "forward speed the progress term rewards up to (Table 6), and the "
                                   "closed loop's command", low=0.0,
@@ -86,15 +90,20 @@ class EnvSettings(Settings):
                                        "each leg's angle (the speed trials')", edge="deg", low=0.0, low_open=False,
                                        high=math.radians(10))
 
+    def loop_settings(self) -> ClosedLoopSettings:
+        """The closed loop's settings: ``target_speed`` its command, ``pitch_fusion_time`` its fusion."""
+        return ClosedLoopSettings(speed=self.target_speed, pitch_fusion_time=self.pitch_fusion_time)
+
     def check(self, name: Namer) -> None:
         parse_terrain(self.terrain, name.of("terrain"))
         if self.controller == "closed-loop":
             if self.action_mode != "gait":
                 raise InputError(f"{name.of('controller')} = 'closed-loop' runs under gait mode's residual; allowed "
                                  f"with {name.of('action_mode')} = 'gait'")
-            if self.gyro is None:
-                raise InputError(f"{name.of('controller')} = 'closed-loop' reads the gyro; allowed with a "
-                                 f"{name.of('gyro')} fitted (e.g. 'vg941-3d')")
+            if self.gyro != robot_calibration().gyro:
+                raise InputError(f"{name.of('controller')} = 'closed-loop' reads the gyro its calibration is of; "
+                                 f"allowed with {name.of('gyro')} = {robot_calibration().gyro!r} fitted, not "
+                                 f"{self.gyro!r}")
             try:
                 ClosedLoopSettings(speed=self.target_speed).validate()
             except InputError as exc:
@@ -103,6 +112,9 @@ class EnvSettings(Settings):
             if self.start_time < MIN_REST:
                 raise InputError(f"{name.of('start_time')} = {self.start_time:g} s: the closed loop averages its "
                                  f"gyro's bias standing; allowed: {MIN_REST:g} s or more")
+        elif self.pitch_fusion_time is not None:
+            raise InputError(f"{name.of('pitch_fusion_time')} = {self.pitch_fusion_time:g} s is the closed loop's; "
+                             f"allowed with {name.of('controller')} = 'closed-loop', or none")
         pushes = pushes_of(self.pushes, name.of("pushes"), planar=self.model == "sagittal")
         for text, push in zip(self.pushes, pushes):
             if push.time is None:

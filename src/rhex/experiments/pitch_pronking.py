@@ -53,12 +53,10 @@ from rhex.experiments.speed_trials import TABLE6, TimedRun, TrialSettings, timed
 from rhex.experiments.statistics import mean_std
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
-from rhex.sensing.gyro import gyro_preset
 from rhex.settings import Namer, setting
 from rhex.simulation import BATCH, RunLog
 from rhex.tables import format_table, write_csv
 
-GYRO = "vg941-3d"
 START_DELAY = 1.4                  # s: 0.4 s settling + §3.3's 1 s bias average (module docstring)
 SKID_SLIP = 0.005                  # m, chosen: half the toe sphere's radius; rolling error is a fraction of a mm
 REVERSAL_SPEED = 1.0               # rad/s, chosen: a tenth of Table 7's 560 deg/s phase I sweep speed
@@ -116,9 +114,9 @@ def factory(settings: PitchPronkSettings, method: str, feedback: PitchGains | No
 def timed_trials(params: RobotParams, indices: Sequence[int], settings: PitchPronkSettings, make: ControllerFactory,
                  *, seed: int = 0, workers: int = 1, progress: Callable[[float], None] | None = None) -> list[TimedRun]:
     """:func:`rhex.experiments.speed_trials.timed_runs` with the controller from ``make(params, start)``
-    and the gyro fitted, each row diagnosed over the timed 2 m (or the whole run after the start)."""
-    runs = timed_runs(params, indices, settings, make, seed=seed, kind=settings.model, gyro=gyro_preset(GYRO),
-                      workers=workers, progress=progress)
+    and the gyro it reads fitted, each row diagnosed over the timed 2 m (or the whole run after the start)."""
+    runs = timed_runs(params, indices, settings, make, seed=seed, kind=settings.model, workers=workers,
+                      progress=progress)
     for run in runs:
         window = run.window or (int(run.row["start_s"] / run.log.period), run.log.n)
         run.row.update(diagnose(run.log, run.controller, window))
@@ -215,6 +213,11 @@ class PitchPronking(Result):
     stem = "pitch_pronk"
     columns = TRIAL_COLUMNS
 
+    @property
+    def gyro(self) -> str:
+        """The gyro the controllers read (the preset their calibration is of)."""
+        return next(iter(self.examples.values()))[1].reads()["gyro"]
+
     def to_json(self) -> dict:
         s, g = self.settings, self.feedback
         return {
@@ -222,7 +225,7 @@ class PitchPronking(Result):
             "gains": {"kp_nm_per_rad": g.kp, "kd_nms_per_rad": g.kd, "plane_rad_per_rad": g.plane,
                       "scale": s.gain_scale},
             "signs": "pitch and N about +y, positive nose down (the thesis's gamma = -pitch); plane + = front toes lower",
-            "gyro": GYRO, "thesis_table6": TABLE6,
+            "gyro": self.gyro, "thesis_table6": TABLE6,
             "settings": {"runs": s.runs, "run_up_m": s.run_up, "distance_m": s.distance, "timeout_s": s.timeout,
                          "start_delay_s": s.start_delay, "start_spread_s": s.start_spread, "seed": self.seed,
                          "model": s.model, "skid_slip_m": SKID_SLIP, "reversal_speed_radps": REVERSAL_SPEED},
@@ -241,7 +244,7 @@ class PitchPronking(Result):
     def figures(self, out: Path | None) -> list[Path]:
         from rhex.plotting.pitch import plot_pitch
 
-        plot_pitch(self.examples, out / "pitch_pronk.png", f"Run 1 per method ({self.settings.model}; gyro {GYRO})")
+        plot_pitch(self.examples, out / "pitch_pronk.png", f"Run 1 per method ({self.settings.model}; gyro {self.gyro})")
         return [out / "pitch_pronk.png"]
 
     def report(self) -> str:

@@ -2,8 +2,9 @@
 
 The controller is the thesis's open-loop pronk (``table7``, the default) or the closed loop of
 :mod:`rhex.control.closed_loop` (``closed-loop``: the same machine under speed and heading feedback on
-the robot's own sensors, with the VG941-3D gyro fitted; ``--speed``, and in 3D ``--yaw-rate`` and
-``--turn-angle``, command it).
+the robot's own sensors, with the VG941-3D gyro fitted, and the accelerometer when it fuses gravity;
+``--speed``, and in 3D ``--yaw-rate`` and ``--turn-angle``, command it). The summary's ``sensors`` names the
+presets fitted (:func:`rhex.experiments.speed_trials.sensors_of`).
 
 The summary is of the steady gait: the start-up, from the gait's start until the hops settle
 (:class:`rhex.experiments.gait.StartUp`: SETTLE_HOPS clean hops in a row, at most SETTLE_S), is
@@ -28,12 +29,11 @@ from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
 from rhex.experiments.contract import Experiment, Progress, SimulationRun, register
 from rhex.experiments.gait import MIN_FLIGHT, SETTLE_HOPS, StartUp, gait_summary
-from rhex.experiments.speed_trials import TABLE6, accelerometer_of
+from rhex.experiments.speed_trials import TABLE6, sensors_of
 from rhex.experiments.stance_energy import stance_energy
 from rhex.experiments.touchdown_eval import touchdown_performance
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
-from rhex.sensing.gyro import gyro_preset
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import Simulation
 from rhex.simulation.log_file import format_setting, log_every_setting
@@ -41,7 +41,6 @@ from rhex.simulation.pushes import push_setting, pushes_of
 from rhex.tables import format_table
 
 CONTROLLERS = ("table7", "closed-loop")
-GYRO = "vg941-3d"   # the closed loop's gyro (§3.5)
 FIGURE_SPAN = 1.0      # s of steady gait in Fig. 40's redraw (about five hops: single stances can be told apart)
 FIG41_SPAN = 2.0       # s in Fig. 41's redraw (the thesis's 2 m trial at ~1 m/s)
 FIG45_PLATEAU = -0.57  # m/s: Fig. 45's stance plateau "of constant velocity near -0.57 m/s" (§4.9)
@@ -125,15 +124,15 @@ def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, see
           progress: Progress | None = None) -> PronkRun:
     """Pronk for ``settings.duration`` s and summarise the steady gait (module docstring)."""
     controller = settings.make_controller(params)
-    sim = Simulation(params, settings.model, seed=seed,
-                     gyro=gyro_preset(GYRO) if settings.controller == "closed-loop" else None,
-                     accelerometer=accelerometer_of(controller))
+    sensors = sensors_of(controller)
+    sim = Simulation(params, settings.model, seed=seed, **sensors)
     log = sim.run(controller, settings.duration, pushes=pushes_of(settings.push),
                   progress=None if progress is None else lambda t: progress(t, settings.duration))
     startup = StartUp.of(log, settings.start, cap=SETTLE_S, end=settings.stop)
     summary = gait_summary(log, end=settings.stop, startup=startup)
     summary["touchdown_detection"] = touchdown_performance(log, start=startup.end)
     summary["stance_energy"] = stance_energy(log, start=startup.end)
+    summary["sensors"] = {name: None if spec is None else spec.slug for name, spec in sensors.items()}
     if isinstance(controller, ClosedLoopPronk):      # the gait it ran: its speed schedule's, its back trim, its gains
         summary["gait_run"] = {"front": controller.front.to_dict(), "back": controller.back.to_dict(),
                                "gains": controller.gains.to_dict()}

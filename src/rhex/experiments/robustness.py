@@ -32,13 +32,12 @@ from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
 from rhex.control.pronk import PronkController
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import Hops, StartUp, describe_failure, failure, specific_resistance, toe_stubs
-from rhex.experiments.pronk import GYRO, SETTLE_S
-from rhex.experiments.speed_trials import TrialSettings, accelerometer_of, trial_start
+from rhex.experiments.pronk import SETTLE_S
+from rhex.experiments.speed_trials import TrialSettings, sensors_of, trial_start
 from rhex.experiments.statistics import mean_std
 from rhex.params import RobotParams, on_leg_set
 from rhex.errors import InputError
 from rhex.model.terrain import LENGTH
-from rhex.sensing.gyro import gyro_preset
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import BATCH, BodyState, Run, RunLog, run_batch
 from rhex.simulation.pushes import pushes_of
@@ -177,8 +176,7 @@ def case_outcomes(params: RobotParams, case: Case, controller_name: str, runs: i
         controllers = [controller(p, case, start + rest, closed, loop) if make is None else make(p, start + rest)
                        for start, _ in starts]
         batch = [Run(c, duration + rest, initial, course_end, seed=seed * 1000 + i, pushes=pushes_of(case.pushes),
-                     gyro=gyro_preset(GYRO) if closed else None,
-                     accelerometer=accelerometer_of(c))
+                     **sensors_of(c))
                  for c, i, (_, initial) in zip(controllers, indices, starts)]
         report = None if progress is None else (lambda done, first=first, n=len(batch): progress(first + done * n))
         logs = run_batch(p, case.model, batch, workers=workers, progress=report)

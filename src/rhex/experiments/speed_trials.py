@@ -41,8 +41,6 @@ from rhex.simulation import BATCH, BodyState, InitialState, Run, RunLog, run_bat
 from rhex.tables import format_table
 
 CONTROLLERS = ("table7", "closed-loop")
-GYRO = "vg941-3d"     # the closed loop's gyro (§3.5)
-ACCELEROMETER = "mems-10g"   # its accelerometer, when it fuses gravity (±10 g: the pronk's 2.9 g peaks unclipped)
 TABLE6 = {"speed_mps": 0.97, "power_w": 140.0, "specific_resistance": 1.85, "runs": 25, "successes": 20}  # §4.6
 
 
@@ -97,11 +95,6 @@ class SpeedTrialSettings(TrialSettings):
         return PronkController(params, self.gait.front, self.gait.back, gains=self.gains, touchdown=self.touchdown,
                                start_time=start)
 
-    @property
-    def gyro(self) -> GyroSpec | None:
-        """The gyro the controller reads: the closed loop's VG941-3D (§3.5), none for the open loop."""
-        return gyro_preset(GYRO) if self.controller == "closed-loop" else None
-
 
 DIVERGED = "simulation diverged"   # the failure kind of a run whose simulation diverged
 
@@ -125,11 +118,12 @@ class TimedRun:
                            # stall), "" for a success
 
 
-def accelerometer_of(controller: Controller) -> AccelerometerSpec | None:
-    """The accelerometer a controller reads: ``ACCELEROMETER`` for a closed loop that fuses gravity into its pitch
-    estimate (``pitch_fusion_time``), else none."""
-    fuses = isinstance(controller, ClosedLoopPronk) and controller.settings.pitch_fusion_time is not None
-    return accelerometer_preset(ACCELEROMETER) if fuses else None
+def sensors_of(controller: Controller) -> dict[str, GyroSpec | AccelerometerSpec | None]:
+    """The optional sensors to fit for a controller, as :class:`rhex.simulation.Run`'s and ``Simulation``'s keyword
+    arguments: the presets it reads (:meth:`rhex.control.Controller.reads`), None for a sensor it does not read."""
+    reads = controller.reads()
+    return {"gyro": gyro_preset(reads["gyro"]) if "gyro" in reads else None,
+            "accelerometer": accelerometer_preset(reads["accelerometer"]) if "accelerometer" in reads else None}
 
 
 def trial_start(settings: TrialSettings, index: int, seed: int, kind: str) -> tuple[float, InitialState]:
@@ -143,11 +137,11 @@ def trial_start(settings: TrialSettings, index: int, seed: int, kind: str) -> tu
 
 def timed_runs(params: RobotParams, indices: Sequence[int], settings: TrialSettings,
                make_controller: Callable[[RobotParams, float], Controller], *, seed: int = 0,
-               kind: str = "sagittal", gyro: GyroSpec | None = None, workers: int = 1,
+               kind: str = "sagittal", workers: int = 1,
                progress: Callable[[float], None] | None = None) -> list[TimedRun]:
     """Runs ``indices`` of the trials seeded by ``seed``, of the controller ``make_controller(params, start_time)``
-    (module docstring), simulated as one batch on ``workers`` threads; ``progress(done)``: the fraction
-    simulated (:func:`rhex.simulation.run_batch`)."""
+    (module docstring) with the sensors it reads (:func:`sensors_of`), simulated as one batch on ``workers``
+    threads; ``progress(done)``: the fraction simulated (:func:`rhex.simulation.run_batch`)."""
     runs, starts = [], []
     finish = settings.run_up + settings.distance
 
@@ -157,8 +151,8 @@ def timed_runs(params: RobotParams, indices: Sequence[int], settings: TrialSetti
     for index in indices:
         start, initial = trial_start(settings, index, seed, kind)
         controller = make_controller(params, start)
-        runs.append(Run(controller, settings.timeout, initial, past_finish, seed=seed * 1000 + index, gyro=gyro,
-                        accelerometer=accelerometer_of(controller)))
+        runs.append(Run(controller, settings.timeout, initial, past_finish, seed=seed * 1000 + index,
+                        **sensors_of(controller)))
         starts.append(start)
     logs = run_batch(params, kind, runs, workers=workers, progress=progress)
     return [_timed(params, index, settings, start, log, run.controller)
@@ -222,7 +216,7 @@ def speed_trials(params: RobotParams, settings: SpeedTrialSettings = SpeedTrialS
         report = None if progress is None else (lambda done, first=first, n=len(batch):
                                                 progress(first + done * n, settings.runs))
         for run in timed_runs(params, batch, settings, settings.make_controller, seed=seed, kind=settings.model,
-                              gyro=settings.gyro, workers=workers, progress=report):
+                              workers=workers, progress=report):
             rows.append(run.row)
             kinds.append(run.failure_kind)
     statistics = trial_statistics(rows)

@@ -70,12 +70,10 @@ from rhex.control.interface import Controller
 from rhex.errors import ExperimentFailed, InputError
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import Hops, describe_failure, failure
-from rhex.experiments.pronk import GYRO
 from rhex.experiments.robustness import BIAS_REST, Case, closed_loop_only, controller, outcome
-from rhex.experiments.speed_trials import TrialSettings, accelerometer_of, trial_start
+from rhex.experiments.speed_trials import TrialSettings, sensors_of, trial_start
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
-from rhex.sensing.gyro import GyroSpec, gyro_preset
 from rhex.settings import Namer, Settings, setting
 from rhex.simulation import BodyState, InitialState, Run, RunLog, run_batch, run_groups
 from rhex.simulation.kicks import Kick, body_coordinates, coordinates
@@ -142,7 +140,7 @@ class StabilitySettings(Settings):
 
 @dataclass(frozen=True)
 class Gait:
-    """The gait under analysis: robot, model, controller (of a run starting at a time), gyro, seed."""
+    """The gait under analysis: robot, model, controller (of a run starting at a time), seed."""
 
     params: RobotParams
     model: str
@@ -162,13 +160,7 @@ class Gait:
         stopped."""
         start, initial = self.start
         c = self.controller(params, start) if controller is None else controller
-        return Run(c, duration, initial, stop, seed=self.seed, kick=kick, gyro=self.gyro,
-                   accelerometer=accelerometer_of(c))
-
-    @property
-    def gyro(self) -> GyroSpec | None:
-        """The closed loop's gyro (§3.5), or None."""
-        return gyro_preset(GYRO) if self.closed else None
+        return Run(c, duration, initial, stop, seed=self.seed, kick=kick, **sensors_of(c))
 
     @property
     def start(self) -> tuple[float, InitialState]:
@@ -427,8 +419,7 @@ def hops_to_failure(gait: Gait, settings: StabilitySettings) -> list[dict]:
         for seed in range(settings.rough_runs):
             p = gait.params.with_overrides({"ground.terrain": f"rough:{rms:g}:{seed}"})
             c = gait.controller(p, start)
-            run = Run(c, settings.rough_duration, initial, seed=gait.seed * 1000 + seed, gyro=gait.gyro,
-                      accelerometer=accelerometer_of(c))
+            run = Run(c, settings.rough_duration, initial, seed=gait.seed * 1000 + seed, **sensors_of(c))
             groups.append((p, gait.model, [run]))
             keys.append((rms, p))
     logs = run_groups(groups, workers=gait.workers)
