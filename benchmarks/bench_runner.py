@@ -35,12 +35,10 @@ from rhex.control import HoldPosture
 from rhex.control.closed_loop import ClosedLoopPronk
 from rhex.control.pronk import PronkController
 from rhex.params import RobotParams
-from rhex.sensing.gyro import gyro_preset
-from rhex.simulation import InitialState, Run, Simulation, run_batch
+from rhex.simulation import InitialState, Run, Simulation, fitted_sensors, run_batch
 from rhex.simulation import runner
 
 TARGETS = {"pronk_rtf": 0.5, "batch_pronk_rtf": 0.8}    # of raw_rtf (issue 14)
-GYRO = gyro_preset("vg941-3d")                          # the closed loop's
 RATIOS = ("stand_rtf", "pronk_rtf", "batch_pronk_rtf", "batch_pronk_rtf_threads", "closed_pronk_rtf",
           "batch_closed_rtf")
 
@@ -106,7 +104,7 @@ def pronk_runs(params: RobotParams, robots: int, duration: float, closed: bool =
         start, pitch = 0.2 + 0.05 * rng.uniform(-1, 1), float(np.radians(1) * rng.uniform(-1, 1))
         controller = (ClosedLoopPronk(params, start_time=start + 0.3) if closed else
                       PronkController(params, start_time=start))
-        runs.append(Run(controller, duration, InitialState(pitch=pitch), seed=i, gyro=GYRO if closed else None))
+        runs.append(Run(controller, duration, InitialState(pitch=pitch), seed=i, **fitted_sensors(controller)))
     return runs
 
 

@@ -14,8 +14,7 @@ from rhex.envs import EnvSettings
 from rhex.errors import InputError
 from rhex.model.kinds import model_kind
 from rhex.params import RobotParams
-from rhex.experiments.speed_trials import sensors_of
-from rhex.simulation import InitialState, Simulation
+from rhex.simulation import InitialState, Simulation, fitted_sensors
 
 DURATION = 3.0
 # no bus-voltage noise: with a gyro, an episode's generator draws the noise in blocks between the gyro's draws,
@@ -49,7 +48,7 @@ def test_a_zero_residual_is_the_closed_loops_own_run_to_the_bit():
         settings = env.unwrapped.settings
         loop = ClosedLoopPronk(env.unwrapped.params, ClosedLoopSettings(speed=0.9, pitch_fusion_time=fusion),
                                front=settings.gait.front, back=settings.gait.back, start_time=settings.start_time)
-        log = Simulation(env.unwrapped.params, seed=int(rng.integers(2 ** 31)), **sensors_of(loop)).run(
+        log = Simulation(env.unwrapped.params, seed=int(rng.integers(2 ** 31)), **fitted_sensors(loop)).run(
             loop, DURATION, initial=initial)
         rows = [round(t / log.period) for t in times]
         liftoffs = np.flatnonzero((log.leg_state[:-1, 0] == STANCE_2) & (log.leg_state[1:, 0] == FLIGHT)) + 1

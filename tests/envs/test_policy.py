@@ -14,9 +14,9 @@ from rhex.envs import EnvSettings
 from rhex.envs.core import robot_params
 from rhex.envs.policy import PolicyPronk, policy_controller, policy_gyro
 from rhex.errors import InputError
-from rhex.experiments.speed_trials import TrialSettings, sensors_of, timed_runs
+from rhex.experiments.speed_trials import TrialSettings, timed_runs
 from rhex.model.kinds import model_kind
-from rhex.simulation import InitialState, Simulation
+from rhex.simulation import InitialState, Simulation, fitted_sensors
 
 TRIALS = TrialSettings(runs=2, timeout=6.0)
 
@@ -141,6 +141,6 @@ def test_a_policy_observing_the_gyro_needs_it_fitted_and_a_bad_action_is_refused
     with pytest.raises(InputError, match="reads a gyro, which run 0 does not fit"):
         Simulation(params).run(policy, 0.01)
     other = policy_controller(lambda obs: np.zeros(10), EnvSettings(gyro="enc-03j"))(params, TRIALS.start_delay)
-    assert sensors_of(other)["gyro"].slug == "enc-03j"                 # the trials fit the gyro it observes
+    assert fitted_sensors(other)["gyro"].slug == "enc-03j"                 # the trials fit the gyro it observes
     with pytest.raises(ValueError, match="10 finite numbers"):
         timed_runs(params, [0], TRIALS, policy_controller(lambda obs: np.zeros(6), settings))

@@ -21,11 +21,11 @@ from rhex.estimation.gyro_interface import GyroInterface
 from rhex.experiments.gait import Hops, StartUp, toe_stubs
 from rhex.experiments.pronk import SETTLE_S, PronkSettings, pronk
 from rhex.experiments.robustness import CASES, case_outcomes, case_row
-from rhex.experiments.speed_trials import TrialSettings, sensors_of, trial_start
+from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.params import load_params, on_leg_set
 from rhex.sensing.accelerometer import accelerometer_preset
 from rhex.sensing.gyro import gyro_preset
-from rhex.simulation import Run, Simulation, run_batch
+from rhex.simulation import Run, Simulation, fitted_sensors, run_batch
 from rhex.simulation.kicks import Kick
 
 GYRO = gyro_preset("vg941-3d")
@@ -312,7 +312,7 @@ def test_the_pitch_fusion_needs_an_accelerometer_and_carries_its_average():
     plain, fusing = ClosedLoopPronk(FOUR_BAR), ClosedLoopPronk(FOUR_BAR, fused)
     assert (PronkController(FOUR_BAR).reads(), plain.reads(), fusing.reads()) == (
         {}, {"gyro": "vg941-3d"}, {"gyro": "vg941-3d", "accelerometer": "mems-10g"})
-    assert {name: spec and spec.slug for name, spec in sensors_of(fusing).items()} == {
+    assert {name: spec and spec.slug for name, spec in fitted_sensors(fusing).items()} == {
         "gyro": "vg941-3d", "accelerometer": "mems-10g"}
     with pytest.raises(InputError, match="reads an accelerometer, which run 0 does not fit"):
         Simulation(FOUR_BAR, "sagittal", gyro=GYRO).run(fusing, 0.01)

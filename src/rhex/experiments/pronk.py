@@ -4,7 +4,7 @@ The controller is the thesis's open-loop pronk (``table7``, the default) or the 
 :mod:`rhex.control.closed_loop` (``closed-loop``: the same machine under speed and heading feedback on
 the robot's own sensors, with the VG941-3D gyro fitted, and the accelerometer when it fuses gravity;
 ``--speed``, and in 3D ``--yaw-rate`` and ``--turn-angle``, command it). The summary's ``sensors`` names the
-presets fitted (:func:`rhex.experiments.speed_trials.sensors_of`).
+presets fitted (:func:`rhex.simulation.fitted_sensors`).
 
 The summary is of the steady gait: the start-up, from the gait's start until the hops settle
 (:class:`rhex.experiments.gait.StartUp`: SETTLE_HOPS clean hops in a row, at most SETTLE_S), is
@@ -29,13 +29,13 @@ from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
 from rhex.experiments.contract import Experiment, Progress, SimulationRun, register
 from rhex.experiments.gait import MIN_FLIGHT, SETTLE_HOPS, StartUp, gait_summary
-from rhex.experiments.speed_trials import TABLE6, sensors_of
+from rhex.experiments.speed_trials import TABLE6
 from rhex.experiments.stance_energy import stance_energy
 from rhex.experiments.touchdown_eval import touchdown_performance
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import Simulation
+from rhex.simulation import Simulation, fitted_sensors
 from rhex.simulation.log_file import format_setting, log_every_setting
 from rhex.simulation.pushes import push_setting, pushes_of
 from rhex.tables import format_table
@@ -124,7 +124,7 @@ def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, see
           progress: Progress | None = None) -> PronkRun:
     """Pronk for ``settings.duration`` s and summarise the steady gait (module docstring)."""
     controller = settings.make_controller(params)
-    sensors = sensors_of(controller)
+    sensors = fitted_sensors(controller)
     sim = Simulation(params, settings.model, seed=seed, **sensors)
     log = sim.run(controller, settings.duration, pushes=pushes_of(settings.push),
                   progress=None if progress is None else lambda t: progress(t, settings.duration))

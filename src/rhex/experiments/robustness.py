@@ -33,13 +33,13 @@ from rhex.control.pronk import PronkController
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import Hops, StartUp, describe_failure, failure, specific_resistance, toe_stubs
 from rhex.experiments.pronk import SETTLE_S
-from rhex.experiments.speed_trials import TrialSettings, sensors_of, trial_start
+from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.experiments.statistics import mean_std
 from rhex.params import RobotParams, on_leg_set
 from rhex.errors import InputError
 from rhex.model.terrain import LENGTH
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import BATCH, BodyState, Run, RunLog, run_batch
+from rhex.simulation import BATCH, BodyState, Run, RunLog, fitted_sensors, run_batch
 from rhex.simulation.pushes import pushes_of
 
 CONTROLLERS = ("table7", "closed-loop", "both")
@@ -176,7 +176,7 @@ def case_outcomes(params: RobotParams, case: Case, controller_name: str, runs: i
         controllers = [controller(p, case, start + rest, closed, loop) if make is None else make(p, start + rest)
                        for start, _ in starts]
         batch = [Run(c, duration + rest, initial, course_end, seed=seed * 1000 + i, pushes=pushes_of(case.pushes),
-                     **sensors_of(c))
+                     **fitted_sensors(c))
                  for c, i, (_, initial) in zip(controllers, indices, starts)]
         report = None if progress is None else (lambda done, first=first, n=len(batch): progress(first + done * n))
         logs = run_batch(p, case.model, batch, workers=workers, progress=report)

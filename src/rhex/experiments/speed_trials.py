@@ -34,10 +34,8 @@ from rhex.experiments.statistics import mean_std
 from rhex.model import MODEL_KINDS, slip
 from rhex.model.kinds import model_kind
 from rhex.params import RobotParams
-from rhex.sensing.accelerometer import AccelerometerSpec, accelerometer_preset
-from rhex.sensing.gyro import GyroSpec, gyro_preset
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import BATCH, BodyState, InitialState, Run, RunLog, run_batch
+from rhex.simulation import BATCH, BodyState, InitialState, Run, RunLog, fitted_sensors, run_batch
 from rhex.tables import format_table
 
 CONTROLLERS = ("table7", "closed-loop")
@@ -118,14 +116,6 @@ class TimedRun:
                            # stall), "" for a success
 
 
-def sensors_of(controller: Controller) -> dict[str, GyroSpec | AccelerometerSpec | None]:
-    """The optional sensors to fit for a controller, as :class:`rhex.simulation.Run`'s and ``Simulation``'s keyword
-    arguments: the presets it reads (:meth:`rhex.control.Controller.reads`), None for a sensor it does not read."""
-    reads = controller.reads()
-    return {"gyro": gyro_preset(reads["gyro"]) if "gyro" in reads else None,
-            "accelerometer": accelerometer_preset(reads["accelerometer"]) if "accelerometer" in reads else None}
-
-
 def trial_start(settings: TrialSettings, index: int, seed: int, kind: str) -> tuple[float, InitialState]:
     """Run ``index``'s seeded start (module docstring): when its gait starts (s), and its initial state."""
     rng = np.random.default_rng([seed, index])
@@ -140,8 +130,8 @@ def timed_runs(params: RobotParams, indices: Sequence[int], settings: TrialSetti
                kind: str = "sagittal", workers: int = 1,
                progress: Callable[[float], None] | None = None) -> list[TimedRun]:
     """Runs ``indices`` of the trials seeded by ``seed``, of the controller ``make_controller(params, start_time)``
-    (module docstring) with the sensors it reads (:func:`sensors_of`), simulated as one batch on ``workers``
-    threads; ``progress(done)``: the fraction simulated (:func:`rhex.simulation.run_batch`)."""
+    (module docstring) with the sensors it reads (:func:`rhex.simulation.fitted_sensors`), simulated as one batch
+    on ``workers`` threads; ``progress(done)``: the fraction simulated (:func:`rhex.simulation.run_batch`)."""
     runs, starts = [], []
     finish = settings.run_up + settings.distance
 
@@ -152,7 +142,7 @@ def timed_runs(params: RobotParams, indices: Sequence[int], settings: TrialSetti
         start, initial = trial_start(settings, index, seed, kind)
         controller = make_controller(params, start)
         runs.append(Run(controller, settings.timeout, initial, past_finish, seed=seed * 1000 + index,
-                        **sensors_of(controller)))
+                        **fitted_sensors(controller)))
         starts.append(start)
     logs = run_batch(params, kind, runs, workers=workers, progress=progress)
     return [_timed(params, index, settings, start, log, run.controller)

@@ -71,11 +71,11 @@ from rhex.errors import ExperimentFailed, InputError
 from rhex.experiments.contract import Experiment, Progress, Result, register
 from rhex.experiments.gait import Hops, describe_failure, failure
 from rhex.experiments.robustness import BIAS_REST, Case, closed_loop_only, controller, outcome
-from rhex.experiments.speed_trials import TrialSettings, sensors_of, trial_start
+from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
 from rhex.settings import Namer, Settings, setting
-from rhex.simulation import BodyState, InitialState, Run, RunLog, run_batch, run_groups
+from rhex.simulation import BodyState, InitialState, Run, RunLog, fitted_sensors, run_batch, run_groups
 from rhex.simulation.kicks import Kick, body_coordinates, coordinates
 
 CONTROLLERS = ("table7", "closed-loop")
@@ -160,7 +160,7 @@ class Gait:
         stopped."""
         start, initial = self.start
         c = self.controller(params, start) if controller is None else controller
-        return Run(c, duration, initial, stop, seed=self.seed, kick=kick, **sensors_of(c))
+        return Run(c, duration, initial, stop, seed=self.seed, kick=kick, **fitted_sensors(c))
 
     @property
     def start(self) -> tuple[float, InitialState]:
@@ -419,7 +419,7 @@ def hops_to_failure(gait: Gait, settings: StabilitySettings) -> list[dict]:
         for seed in range(settings.rough_runs):
             p = gait.params.with_overrides({"ground.terrain": f"rough:{rms:g}:{seed}"})
             c = gait.controller(p, start)
-            run = Run(c, settings.rough_duration, initial, seed=gait.seed * 1000 + seed, **sensors_of(c))
+            run = Run(c, settings.rough_duration, initial, seed=gait.seed * 1000 + seed, **fitted_sensors(c))
             groups.append((p, gait.model, [run]))
             keys.append((rms, p))
     logs = run_groups(groups, workers=gait.workers)

@@ -12,15 +12,15 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from rhex.simulation.log import RunLog
     from rhex.simulation.runner import (BATCH, BodyState, InitialState, Run, Simulation, Stepper, StopCondition,
-                                        run_batch, run_groups)
+                                        fitted_sensors, run_batch, run_groups)
 
 _LAZY = {"BATCH": "rhex.simulation.runner", "RunLog": "rhex.simulation.log", "BodyState": "rhex.simulation.runner",
          "InitialState": "rhex.simulation.runner", "Run": "rhex.simulation.runner",
          "Simulation": "rhex.simulation.runner", "Stepper": "rhex.simulation.runner",
-         "StopCondition": "rhex.simulation.runner", "run_batch": "rhex.simulation.runner",
-         "run_groups": "rhex.simulation.runner"}
-__all__ = ["BATCH", "BodyState", "InitialState", "Run", "RunLog", "Simulation", "Stepper", "StopCondition", "run_batch",
-           "run_groups"]
+         "StopCondition": "rhex.simulation.runner", "fitted_sensors": "rhex.simulation.runner",
+         "run_batch": "rhex.simulation.runner", "run_groups": "rhex.simulation.runner"}
+__all__ = ["BATCH", "BodyState", "InitialState", "Run", "RunLog", "Simulation", "Stepper", "StopCondition",
+           "fitted_sensors", "run_batch", "run_groups"]
 
 
 def __getattr__(name: str) -> Any:

@@ -42,9 +42,9 @@ from rhex.control.interface import Controller, PerRobot, Sensors
 from rhex.errors import InputError, Interrupted, RunInterrupted, RunStopped, SimulationDiverged
 from rhex.model import RobotModel, build_model
 from rhex.params import RobotParams
-from rhex.sensing.accelerometer import AccelerometerSpec
+from rhex.sensing.accelerometer import AccelerometerSpec, accelerometer_preset
 from rhex.sensing.accelerometer_stream import StreamingAccelerometers, accelerometer_generator
-from rhex.sensing.gyro import GyroSpec
+from rhex.sensing.gyro import GyroSpec, gyro_preset
 from rhex.sensing.gyro_stream import StreamingGyros, gyro_generator
 from rhex.sensing.onboard import BusVoltmeter, Encoders, adc_reading, quantise_encoders
 from rhex.simulation.log import BatchLog, RunLog
@@ -136,6 +136,14 @@ class Run:
     pushes: tuple[Push, ...] = ()
     kick: Kick | None = None
     accelerometer: AccelerometerSpec | None = None
+
+
+def fitted_sensors(controller: Controller) -> dict[str, GyroSpec | AccelerometerSpec | None]:
+    """The optional sensors a controller reads (:meth:`rhex.control.Controller.reads`: each a preset's name), as
+    :class:`Run`'s and :class:`Simulation`'s keyword arguments; None for a sensor it does not read."""
+    reads = controller.reads()
+    return {"gyro": gyro_preset(reads["gyro"]) if "gyro" in reads else None,
+            "accelerometer": accelerometer_preset(reads["accelerometer"]) if "accelerometer" in reads else None}
 
 
 class Simulation:
@@ -304,7 +312,7 @@ class _Fleet:
             for i, run in enumerate(runs):
                 if sensor in run.controller.reads() and getattr(run, sensor) is None:
                     raise InputError(f"the {run.controller.name} controller reads {article} {sensor}, which run {i} "
-                                     f"does not fit; allowed: a run that fits one ({sensor}=, a preset)")
+                                     f"does not fit; allowed: a run that fits it, Run(..., **fitted_sensors(controller))")
         self.pushes: dict[int, list[tuple[int, np.ndarray, float]]] = {}     # period -> (robot, force N, work bound J)
         for i, (run, n) in enumerate(zip(runs, self.n_steps)):
             schedule = push_schedule(run.pushes, robot.kind.name, robot.kind.planar, run.duration, run.seed,
