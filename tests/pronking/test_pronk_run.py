@@ -2,6 +2,7 @@
 and refuses bad gait parameters."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -53,7 +54,10 @@ def test_retraction_clearance_covers_the_ground_travelled():
     """A toe stands still on the ground in stance, so each leg's path over the ground spans the distance the body
     travelled, less at most the toe's reach about the body at the two ends; the front toes slide little (measured
     +2.7 %). The fractions below 1 and 2 cm nest, and the rear toes pass under their hips lowest (measured 12 mm,
-    against 32 and 52 mm: the body pitches nose up as they retract)."""
+    against 32 and 52 mm: the body pitches nose up as they retract). Stride by stride the clearance follows the
+    pitch by the hips' lever arm, half the body's length: a degree more nose down lifts the rear hips and lowers the
+    front ones by 0.2 m x 1 deg = 3.5 mm (measured +4.6 and -3.2 mm, correlations +0.89 and -0.85), and leaves the
+    middle ones, over the body's centre, where they were (+0.3 mm, +0.16)."""
     log = Simulation(P, "sagittal").run(PronkController(P), 8.0)
     k0 = 3000
     travelled = log.travelled(k0, log.n)
@@ -66,6 +70,11 @@ def test_retraction_clearance_covers_the_ground_travelled():
         assert leg["passes"] >= 15                                       # one a stride, ~4 a second for 5 s
     assert found["front"]["ground_m"] < 1.1 * travelled
     assert found["rear"]["under_hip_m"] < found["middle"]["under_hip_m"] < found["front"]["under_hip_m"]
+    lever = P.body.length / 2 * math.radians(1.0)                       # m per degree at the end hips
+    for position, sign in (("front", -1), ("rear", 1)):
+        assert sign * found[position]["pitch_correlation"] > 0.7
+        assert found[position]["clearance_per_deg_m"] == pytest.approx(sign * lever, rel=0.4)
+    assert abs(found["middle"]["pitch_correlation"]) < 0.4 and abs(found["middle"]["clearance_per_deg_m"]) < lever / 4
 
 
 @pytest.mark.parametrize("gait, words", [

@@ -284,10 +284,14 @@ def retraction_clearance(log: RunLog, start: int = 0, stop: int | None = None) -
     falling through zero), ``under_hip_m``, its median clearance there, ``ground_m``, the ground a toe passed over
     (per leg: its horizontal path, about the distance travelled, more where it slid), and ``below_1cm`` and
     ``below_2cm``, the fractions of that ground it passed lower than LOW_TRACK's heights (on it, in stance or
-    dragging, counts as 0); NaN where there are none."""
+    dragging, counts as 0); and how the clearance under the hip follows the body's pitch there (+ nose down):
+    ``pitch_deg``, its median at the passes, ``pitch_correlation``, the clearance's correlation with it, and
+    ``clearance_per_deg_m``, the clearance's least-squares slope on it (m per degree); NaN where there are none
+    (for the last two, fewer than three passes)."""
     stop = log.n if stop is None else min(stop, log.n)
     gap = np.maximum(log.toe_clearance()[start:stop], 0.0)
     angle = log.leg_hip_angle[start:stop]
+    pitch = np.degrees(log.body_pose()["pitch_rad"][start:stop][1:])
     toes = log.toe_positions()[start:stop, :, :1 if log.robot.kind.planar else 2]
     step = np.linalg.norm(np.diff(toes, axis=0), axis=2)          # (rows - 1, legs) m
     height = 0.5 * (gap[1:] + gap[:-1])
@@ -297,12 +301,17 @@ def retraction_clearance(log: RunLog, start: int = 0, stop: int | None = None) -
     for position in dict.fromkeys(names):
         legs = [j for j, name in enumerate(names) if name == position]
         under = np.concatenate([gap[1:, j][passing[:, j]] for j in legs])
+        at = np.concatenate([pitch[passing[:, j]] for j in legs])
         ground = float(step[:, legs].sum())
         low = [float(step[:, legs][height[:, legs] < h].sum()) / ground if ground > 0.0 else float("nan")
                for h in LOW_TRACK]
+        spread = under.size >= 3 and np.ptp(at) > 0.0 and np.ptp(under) > 0.0
         out[position] = {"passes": int(under.size), "under_hip_m": float(np.median(under)) if under.size else
                          float("nan"), "ground_m": ground / len(legs),
-                         **{f"below_{h * 100:g}cm": f for h, f in zip(LOW_TRACK, low)}}
+                         **{f"below_{h * 100:g}cm": f for h, f in zip(LOW_TRACK, low)},
+                         "pitch_deg": float(np.median(at)) if at.size else float("nan"),
+                         "pitch_correlation": float(np.corrcoef(at, under)[0, 1]) if spread else float("nan"),
+                         "clearance_per_deg_m": float(np.polyfit(at, under, 1)[0]) if spread else float("nan")}
     return out
 
 

@@ -182,6 +182,8 @@ class PronkRun(SimulationRun):
         rows += [
             {"quantity": f"retracting toe under its hip, {' / '.join(rc)}", "unit": "mm",
              "value": _legs(rc, "under_hip_m", 1e3)},
+            {"quantity": f"its clearance per degree nose down, {' / '.join(rc)}", "unit": "mm/deg",
+             "value": _legs(rc, "clearance_per_deg_m", 1e3, digits=1)},
             {"quantity": f"ground a toe passes lower than 2 cm, {' / '.join(rc)}", "unit": "%",
              "value": _legs(rc, "below_2cm", 100.0)},
         ]
@@ -231,10 +233,10 @@ class PronkRun(SimulationRun):
 NO_HOPS_CELL = "no hops"   # a table cell where there is nothing to average
 
 
-def _legs(clearance: dict, key: str, scale: float) -> str:
-    """A retraction clearance's ``key`` per leg position, ``"front / middle / rear"``, times ``scale`` to 1, ``-``
-    where there is none (NaN)."""
-    return " / ".join("-" if math.isnan(leg[key]) else f"{leg[key] * scale:.0f}" for leg in clearance.values())
+def _legs(clearance: dict, key: str, scale: float, digits: int = 0) -> str:
+    """A retraction clearance's ``key`` per leg position, ``"front / middle / rear"``, times ``scale`` to ``digits``
+    decimals, ``-`` where there is none (NaN)."""
+    return " / ".join("-" if math.isnan(leg[key]) else f"{leg[key] * scale:.{digits}f}" for leg in clearance.values())
 
 
 def _pair(a: float | None, b: float | None) -> str:
