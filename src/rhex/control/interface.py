@@ -56,16 +56,15 @@ class Controller:
     name = "controller"
     state_names: tuple[str, ...] = ("run",)
     CARRIED: tuple[str, ...] = ()     # the state it carries from stride to stride (its stride map's, a kick's)
-    OPTIONAL_SENSORS = ("gyro", "accelerometer")      # the readings of :class:`Sensors` a robot may lack
 
     def __init__(self, robots: int | None = None) -> None:
         self.robots = robots
         self.leg_state = np.zeros((N_LEGS,) if robots is None else (robots, N_LEGS), dtype=np.int64)
 
     def reads(self) -> dict[str, str]:
-        """The optional sensors (of ``OPTIONAL_SENSORS``) it reads, which its runs must fit, each with the preset
-        it is made for (e.g. the gyro its calibration is of); every controller reads the encoders, the bus voltage
-        and its own duties."""
+        """The optional sensors it reads ("gyro", "accelerometer": the readings of :class:`Sensors` a robot may
+        lack), which its runs must fit, each with the preset it is made for (e.g. the gyro its calibration is of);
+        every controller reads the encoders, the bus voltage and its own duties."""
         return {}
 
     @classmethod

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from rhex.control.closed_loop import FUSION_ACCELEROMETER, ClosedLoopPronk
+from rhex.control.closed_loop import ClosedLoopPronk
 from rhex.control.pronk import FLIGHT, STANCE_1, STANCE_2, PronkController
 from rhex.control.touchdown import ARMED, BLANKED, TouchdownDetector, advance_detectors
 from rhex.envs.settings import EnvSettings, residual_limits
@@ -29,10 +29,9 @@ from rhex.errors import InputError
 from rhex.estimation.motor_current import MotorCurrentEstimator
 from rhex.model import build_model
 from rhex.params import RobotParams, on_leg_set
-from rhex.sensing.accelerometer import accelerometer_preset
 from rhex.sensing.gyro import gyro_preset
 from rhex.settings import Namer
-from rhex.simulation import InitialState, Stepper
+from rhex.simulation import InitialState, Stepper, fitted_sensors
 from rhex.simulation.pushes import pushes_of
 
 NOISE_BLOCK = 1000          # periods of bus-voltmeter noise drawn at a time (the readings do not depend on it)
@@ -59,9 +58,9 @@ class Robots:
         self.gait_mode = settings.action_mode == "gait"
         self.closed = settings.controller == "closed-loop"
         self.robot = build_model(params, settings.model)
-        gyro = None if settings.gyro is None else gyro_preset(settings.gyro)
-        fused = self.closed and settings.pitch_fusion_time is not None
-        accelerometer = accelerometer_preset(FUSION_ACCELEROMETER) if fused else None
+        gyro = None if settings.gyro is None else gyro_preset(settings.gyro)        # what the observation holds
+        fresh = self._pronk() if self.gait_mode else None                            # a reset robot's controller
+        accelerometer = None if fresh is None else fitted_sensors(fresh)["accelerometer"]     # the closed loop's fusion
         self.stepper = st = Stepper(self.robot, n, gyro=gyro, accelerometer=accelerometer, workers=workers,
                                     horizon=NOISE_BLOCK)
         self.period = st.period
@@ -70,7 +69,6 @@ class Robots:
         self.limit = np.array(residual_limits(settings.residual))
         if self.gait_mode:
             self.pronk = PronkController.stack([self._pronk() for _ in range(n)])
-            fresh = self._pronk()
             self._fresh = fresh.rows                             # a reset robot's controller rows
             self._crouch_time = fresh.gains.crouch_time          # the closed loop's launch crouches longer
             # the residual's base: the gait the pronk runs (the settings' Table 7; the closed loop's back lands steeper)

@@ -244,7 +244,8 @@ class PitchPronking(Result):
     def figures(self, out: Path | None) -> list[Path]:
         from rhex.plotting.pitch import plot_pitch
 
-        plot_pitch(self.examples, out / "pitch_pronk.png", f"Run 1 per method ({self.settings.model}; gyro {self.gyro})")
+        plot_pitch(self.examples, out / "pitch_pronk.png",
+                   f"Run 1 per method ({self.settings.model}; gyro {self.gyro})")
         return [out / "pitch_pronk.png"]
 
     def report(self) -> str:

@@ -312,7 +312,8 @@ class _Fleet:
             for i, run in enumerate(runs):
                 if sensor in run.controller.reads() and getattr(run, sensor) is None:
                     raise InputError(f"the {run.controller.name} controller reads {article} {sensor}, which run {i} "
-                                     f"does not fit; allowed: a run that fits it, Run(..., **fitted_sensors(controller))")
+                                     "does not fit; allowed: a run that fits it, "
+                                     "Run(..., **fitted_sensors(controller))")
         self.pushes: dict[int, list[tuple[int, np.ndarray, float]]] = {}     # period -> (robot, force N, work bound J)
         for i, (run, n) in enumerate(zip(runs, self.n_steps)):
             schedule = push_schedule(run.pushes, robot.kind.name, robot.kind.planar, run.duration, run.seed,
