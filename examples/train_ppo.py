@@ -129,7 +129,7 @@ def speed_trials(policy, runs: int) -> list[dict]:
         params = robot_params(settings.with_changes({"surface": surface}), None)
         for name, make in (("learned", policy_controller(policy, settings)),
                            ("table7", lambda p, start: PronkController(p, start_time=start))):
-            results = timed_runs(params, range(runs), trials, make)      # with the gyro the policy observes
+            results = timed_runs(params, range(runs), trials, make)      # fitting the sensors each controller reads
             stats = trial_statistics([r.row for r in results])
             timed = stats["all_timed_runs"]
             rows.append({"surface": surface, "controller": name, "runs": runs, "successes": stats["successes"],

@@ -65,6 +65,9 @@ class Recorder:
         self.calls.append(("duty", tuple(np.flatnonzero(stance))))
         return duty * 0.5
 
+    def reads(self):
+        return {}
+
 
 def test_the_pitch_hook_is_called_at_its_three_points_with_each_groups_phase():
     hook = Recorder(shift=0.01)

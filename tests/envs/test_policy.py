@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from gymnasium.utils import seeding
 
+from rhex.control.interface import PerRobot
 from rhex.control.pronk import FLIGHT, STANCE_2, PronkController
 from rhex.envs import EnvSettings
 from rhex.envs.core import robot_params
-from rhex.envs.policy import PolicyPronk, policy_controller, policy_gyro
+from rhex.envs.policy import PolicyPronk, policy_controller
 from rhex.errors import InputError
 from rhex.experiments.speed_trials import TrialSettings, timed_runs
 from rhex.model.kinds import model_kind
@@ -97,7 +98,7 @@ def test_a_policys_run_is_the_environments_episode_to_the_bit(gyro, duration, ki
     initial, noise_seed = env_start(seed)
     policy = Recording(act)
     controller = PolicyPronk(env.unwrapped.params, policy, env.unwrapped.settings)
-    log = Simulation(env.unwrapped.params, seed=noise_seed, gyro=policy_gyro(env.unwrapped.settings)).run(
+    log = Simulation(env.unwrapped.params, seed=noise_seed, **fitted_sensors(controller)).run(
         controller, duration, initial=initial)
     calls = len(policy.seen)
     assert calls == len(seen)
@@ -138,9 +139,12 @@ def test_a_policy_observing_the_gyro_needs_it_fitted_and_a_bad_action_is_refused
     params = robot_params(settings, None)
     policy = policy_controller(lambda obs: np.zeros(10), settings)(params, TRIALS.start_delay)
     assert policy.reads() == {"gyro": "vg941-3d"}
-    with pytest.raises(InputError, match="reads a gyro, which run 0 does not fit"):
+    with pytest.raises(InputError, match="reads the vg941-3d gyro, which run 0 does not fit"):
         Simulation(params).run(policy, 0.01)
     other = policy_controller(lambda obs: np.zeros(10), EnvSettings(gyro="enc-03j"))(params, TRIALS.start_delay)
     assert fitted_sensors(other)["gyro"].slug == "enc-03j"                 # the trials fit the gyro it observes
+    assert PerRobot([policy, PronkController(params)]).reads() == {"gyro": "vg941-3d"}    # a batch: what any reads
+    with pytest.raises(ValueError, match="different gyros: vg941-3d and enc-03j"):
+        PerRobot([policy, other]).reads()
     with pytest.raises(ValueError, match="10 finite numbers"):
         timed_runs(params, [0], TRIALS, policy_controller(lambda obs: np.zeros(6), settings))

@@ -151,5 +151,6 @@ def test_bad_controller_inputs():
     with pytest.raises(InputError, match="at least 1 s"):
         PitchControlledPronk(PARAMS, "none", start_time=0.2)
     ctl = PitchControlledPronk(PARAMS, "none", start_time=1.2)
+    assert ctl.reads() == {"gyro": "vg941-3d"}                          # its hook's: the robot's own unit's
     with pytest.raises(InputError, match="needs a gyro"):
         ctl.step(Sensors(bus_voltage=24.0))

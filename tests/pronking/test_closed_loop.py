@@ -314,10 +314,12 @@ def test_the_pitch_fusion_needs_an_accelerometer_and_carries_its_average():
         {}, {"gyro": "vg941-3d"}, {"gyro": "vg941-3d", "accelerometer": "mems-10g"})
     assert {name: spec and spec.slug for name, spec in fitted_sensors(fusing).items()} == {
         "gyro": "vg941-3d", "accelerometer": "mems-10g"}
-    with pytest.raises(InputError, match="reads an accelerometer, which run 0 does not fit"):
+    with pytest.raises(InputError, match="reads the mems-10g accelerometer, which run 0 does not fit .none."):
         Simulation(FOUR_BAR, "sagittal", gyro=GYRO).run(fusing, 0.01)
-    with pytest.raises(InputError, match="reads a gyro, which run 0 does not fit"):
+    with pytest.raises(InputError, match="reads the vg941-3d gyro, which run 0 does not fit .none."):
         Simulation(FOUR_BAR, "sagittal").run(plain, 0.01)
+    with pytest.raises(InputError, match="reads the vg941-3d gyro, which run 0 does not fit .enc-03j."):
+        Simulation(FOUR_BAR, "sagittal", gyro=gyro_preset("enc-03j")).run(plain, 0.01)   # not its calibration's
     assert fusing.CARRIED == plain.CARRIED + ("level_force_x", "level_force_z")
     assert not fusing.stacks_with(plain)                     # their stride maps carry different states
 
@@ -347,7 +349,7 @@ def test_a_batch_of_closed_loops_equals_its_runs_one_at_a_time():
         assert np.array_equal(single.duty[: single.n], batch[i].duty[: batch[i].n])
 
 
-def test_the_closed_loop_needs_a_gyro_and_a_standing_start(capsys, tmp_path):
+def test_the_closed_loop_needs_a_standing_start(capsys, tmp_path):
     with pytest.raises(InputError, match="at least 0.1 s"):
         ClosedLoopPronk(FOUR_BAR, start_time=0.05)
     out = tmp_path / "early"

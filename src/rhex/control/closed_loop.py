@@ -3,8 +3,9 @@
 It runs the Table 7 pronk's machine (:mod:`rhex.control.pronk`, Fig. 39) and wraps it in feedback
 that reads only what the robot's computer has: encoders, the measured bus voltage, its own duties,
 Eq. 10's current estimate with the touchdown detectors, and the VG941-3D gyro (§3.5, with its
-latency; the runner fits it with ``gyro=``). Each gain below comes with the measurement that chose it, made
-when it was chosen; the README gives the figures of the controller as it is.
+latency; its runs fit it as :meth:`ClosedLoopPronk.reads` says, :func:`rhex.simulation.fitted_sensors`). Each gain
+below comes with the measurement that chose it, made when it was chosen; the README gives the figures of the
+controller as it is.
 
 Estimates (per robot, compiled over the batch):
 
@@ -404,10 +405,10 @@ class ClosedLoopPronk(PronkController):
 
     def step(self, sensors: Sensors) -> np.ndarray:
         if sensors.gyro is None:
-            raise InputError("the closed-loop pronk needs a gyro: run it with gyro=gyro_preset('vg941-3d')")
+            raise InputError("the closed-loop pronk needs a gyro: fit it with **fitted_sensors(controller)")
         if self.settings.pitch_fusion_time is not None and sensors.accelerometer is None:
-            raise InputError("the closed-loop pronk's pitch fusion needs an accelerometer: run it with "
-                             "accelerometer=accelerometer_preset('mems-10g'), or pitch_fusion_time none")
+            raise InputError("the closed-loop pronk's pitch fusion needs an accelerometer: fit it with "
+                             "**fitted_sensors(controller), or pitch_fusion_time none")
         one, angle, speed, duty, bus = batch_readings(sensors)
         gyro = sensors.gyro[None] if one else sensors.gyro
         force = sensors.accelerometer

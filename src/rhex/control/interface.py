@@ -111,6 +111,15 @@ class PerRobot(Controller):
         self.duty = np.zeros((len(self.controllers), N_LEGS))
         self.driving = list(enumerate(self.controllers))
 
+    def reads(self) -> dict[str, str]:
+        """What any of its controllers reads; ValueError where two read different presets of one sensor."""
+        reads: dict[str, str] = {}
+        for c in self.controllers:
+            for sensor, preset in c.reads().items():
+                if reads.setdefault(sensor, preset) != preset:
+                    raise ValueError(f"a batch's controllers read different {sensor}s: {reads[sensor]} and {preset}")
+        return reads
+
     def reset(self, sensors: Sensors) -> None:
         for i, c in self.driving:
             c.reset(sensors.row(i))

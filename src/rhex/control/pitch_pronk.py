@@ -141,18 +141,24 @@ class PitchFeedback:
     """The ``none`` method: the estimate, and no feedback. The pronk's hook (:class:`rhex.control.pronk.PronkHook`);
     per step it keeps the estimate and the command (``history``: time s, pitch rad, command N*m or rad)."""
 
-    def __init__(self, params: RobotParams, gains: PitchGains, interface: GyroInterface):
+    def __init__(self, params: RobotParams, gains: PitchGains, calibration: GyroCalibration):
+        """``calibration``: the gyro's (§3.5-3.6), whose interface corrects its readings."""
         self.gains = gains
-        self.gyro = GyroPitch(1.0 / params.sim.control_rate, interface)
+        self.preset = calibration.gyro
+        self.gyro = GyroPitch(1.0 / params.sim.control_rate, GyroInterface.from_calibration(calibration))
         self.command = 0.0                 # N*m (kinematic) or rad (plane), the latest
         self.history: list[tuple[float, float, float]] = []
         self.active_steps = 0              # steps the method acted (kinematic: a motor carried torque)
         self.limited_steps = 0             # ... of which saturated (kinematic) or clamped (plane)
 
+    def reads(self) -> dict[str, str]:
+        """The gyro its calibration is of."""
+        return {"gyro": self.preset}
+
     def sense(self, sensors: Sensors, schedule: Schedule) -> None:
         """Bias over the last ``BIAS_WINDOW`` s before the start, then integrate from it."""
         if sensors.gyro is None:
-            raise InputError("pitch-controlled pronking needs a gyro: Simulation(..., gyro=gyro_preset(...))")
+            raise InputError("pitch-controlled pronking needs a gyro: fit it with **fitted_sensors(controller)")
         g = self.gyro
         if g.running:
             g.update(sensors.gyro)
@@ -173,8 +179,8 @@ class PitchFeedback:
 class KinematicFeedback(PitchFeedback):
     """``kinematic``: in stance, Eq. 32's torques of N = -(kp p + kd q) added to the servo's duty (Eq. 10)."""
 
-    def __init__(self, params: RobotParams, gains: PitchGains, interface: GyroInterface):
-        super().__init__(params, gains, interface)
+    def __init__(self, params: RobotParams, gains: PitchGains, calibration: GyroCalibration):
+        super().__init__(params, gains, calibration)
         self.geometry = StanceGeometry.of(params)
         self.motor_duty = MotorDuty(params)
 
@@ -200,9 +206,9 @@ class PlaneFeedback(PitchFeedback):
 
     ROWS = ((FRONT_PAIR, 0), (REAR_PAIR, 2))         # the pairs' rows of Eq. 34's (front, middle, rear) posture
 
-    def __init__(self, params: RobotParams, gains: PitchGains, interface: GyroInterface, middle_angle: float):
+    def __init__(self, params: RobotParams, gains: PitchGains, calibration: GyroCalibration, middle_angle: float):
         """``middle_angle``: the middle legs' touchdown angle (rad, toes ahead), Eq. 34's chosen leg."""
-        super().__init__(params, gains, interface)
+        super().__init__(params, gains, calibration)
         self.params = params
         self.middle_angle = middle_angle
         self.plane_range = reachable_planes(middle_angle, params)
@@ -259,15 +265,10 @@ class PitchControlledPronk(PronkController):
                              f"averaged over that long standing, §3.3); got start_time = {self.start_time:g} s")
         self.method = method
         gains = PitchGains.of(params) if gains is None else gains
-        self.gyro_calibration = calibration = robot_calibration() if gyro_calibration is None else gyro_calibration
-        interface = GyroInterface.from_calibration(calibration)
-        self.pitch = (PlaneFeedback(params, gains, interface, front.touchdown_angle) if method == "plane" else
-                      KinematicFeedback(params, gains, interface) if method == "kinematic" else
-                      PitchFeedback(params, gains, interface))
-
-    def reads(self) -> dict[str, str]:
-        """The gyro its calibration is of."""
-        return {"gyro": self.gyro_calibration.gyro}
+        calibration = robot_calibration() if gyro_calibration is None else gyro_calibration
+        self.pitch = (PlaneFeedback(params, gains, calibration, front.touchdown_angle) if method == "plane" else
+                      KinematicFeedback(params, gains, calibration) if method == "kinematic" else
+                      PitchFeedback(params, gains, calibration))
 
     feedback = property(lambda self: self.pitch.gains)
     gyro = property(lambda self: self.pitch.gyro)

@@ -122,6 +122,9 @@ class ServoGains(Settings):
 class PronkHook(Protocol):
     """Feedback the pronk calls each period at three points (:mod:`rhex.control.pitch_pronk` is one)."""
 
+    def reads(self) -> dict[str, str]:
+        """The optional sensors it reads, as :meth:`rhex.control.Controller.reads` names them."""
+
     def sense(self, sensors: Sensors, schedule: Schedule) -> None:
         """First, before touchdown sensing and the groups' machines."""
 
@@ -239,6 +242,10 @@ class PronkController(RowController):
     @property
     def start_time(self) -> float:
         return self.schedule.start_time
+
+    def reads(self) -> dict[str, str]:
+        """What its pitch hook reads, if it has one."""
+        return {} if self.pitch is None else self.pitch.reads()
 
     def stacks_with(self, first: RowController) -> bool:
         """Plain pronks (no hook, no turn) with the same plant constants and touchdown thresholds."""

@@ -7,7 +7,7 @@ robot computer's readings, Eq. 10's current estimate, the touchdowns detected du
 group takes its values at once (its flight), the back group at its own next liftoff, or at once if in flight.
 It needs no MuJoCo, only :class:`rhex.control.Sensors`, so it runs in :func:`rhex.experiments.speed_trials.timed_runs`
 (``make_controller``: :func:`policy_controller`, whose runs fit the gyro the observation holds, as its
-:meth:`PolicyPronk.reads` says; :func:`policy_gyro` is that gyro).
+:meth:`PolicyPronk.reads` says: :func:`rhex.simulation.fitted_sensors`).
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ from rhex.envs.settings import EnvSettings, gait_values, residual_limits
 from rhex.errors import InputError
 from rhex.estimation.motor_current import MotorCurrentEstimator
 from rhex.params import RobotParams
-from rhex.sensing.gyro import GyroSpec, gyro_preset
 
 Policy = Callable[[np.ndarray], np.ndarray]     # observation (PronkEnv's table) -> action (the residual, SI)
 ONE = np.zeros(1, dtype=np.int64)               # the robot's row, for the environment's compiled stride end
@@ -88,7 +87,7 @@ class PolicyPronk(Controller):
         if self.settings.gyro is not None:
             if sensors.gyro is None:
                 raise InputError(f"the policy observes the {self.settings.gyro} gyro, which this run has not "
-                                 f"fitted: run it with gyro=policy_gyro(settings)")
+                                 "fitted: fit it with **fitted_sensors(controller)")
             parts.append(sensors.gyro)
         return np.concatenate(parts)
 
@@ -115,9 +114,4 @@ def policy_controller(policy: Policy, settings: EnvSettings = DEFAULTS) -> Calla
     return lambda params, start: PolicyPronk(params, policy, settings, start_time=start)
 
 
-def policy_gyro(settings: EnvSettings) -> GyroSpec | None:
-    """The gyro the policy's observation holds (``settings.gyro``), to fit in its runs; None without one."""
-    return None if settings.gyro is None else gyro_preset(settings.gyro)
-
-
-__all__ = ["Policy", "PolicyPronk", "policy_controller", "policy_gyro"]
+__all__ = ["Policy", "PolicyPronk", "policy_controller"]

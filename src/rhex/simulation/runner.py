@@ -309,11 +309,13 @@ class _Fleet:
         for sensor, article in (("gyro", "a"), ("accelerometer", "an")):
             if len({getattr(run, sensor) is None for run in runs}) > 1:
                 raise ValueError(f"a batch's robots either all carry {article} {sensor} or none does")
-            for i, run in enumerate(runs):
-                if sensor in run.controller.reads() and getattr(run, sensor) is None:
-                    raise InputError(f"the {run.controller.name} controller reads {article} {sensor}, which run {i} "
-                                     "does not fit; allowed: a run that fits it, "
-                                     "Run(..., **fitted_sensors(controller))")
+        for i, run in enumerate(runs):
+            for sensor, preset in run.controller.reads().items():
+                fitted = getattr(run, sensor)
+                if fitted is None or fitted.slug != preset:
+                    raise InputError(f"the {run.controller.name} controller reads the {preset} {sensor}, which run {i} "
+                                     f"does not fit ({'none' if fitted is None else fitted.slug}); allowed: the run "
+                                     "fitted with **fitted_sensors(controller)")
         self.pushes: dict[int, list[tuple[int, np.ndarray, float]]] = {}     # period -> (robot, force N, work bound J)
         for i, (run, n) in enumerate(zip(runs, self.n_steps)):
             schedule = push_schedule(run.pushes, robot.kind.name, robot.kind.planar, run.duration, run.seed,
