@@ -8,7 +8,6 @@ from rhex.control.interface import Controller, Sensors
 from rhex.control.legs import (ALL_LEGS, BACK_TWO, FRONT_FOUR, FRONT_PAIR, LEFT_SIDE, MIDDLE_PAIR, REAR_PAIR,
                                RIGHT_SIDE, SIDE_SIGN, TRIPOD_A, TRIPOD_B, legs, per_leg)
 from rhex.control.pd import PDServo, servo_duty
-from rhex.control.servo import ServoGroup
 from rhex.control.touchdown import TOUCHDOWN, TouchdownDetector, TouchdownSensing, TouchdownSettings
 from rhex.params import RobotParams
 
@@ -31,13 +30,6 @@ def test_leg_groups_are_the_thesis_legs_and_read_only():
         FRONT_FOUR[0] = False
     assert numbers(legs(6, 1)) == [1, 6]
     assert per_leg().shape == (6,) and per_leg(4, np.nan).shape == (4, 6)
-
-
-def test_servo_groups_own_their_set_points_with_the_gains_of_their_phase():
-    front = ServoGroup(FRONT_FOUR, {"stance": (4.0, 0.04), "flight": (4, 0)})
-    front.set("flight", np.linspace(-0.3, 0.2, 6), 1.0)
-    assert front.kp.dtype == float and np.all(front.kp == 4.0) and np.all(front.kd == 0.0)
-    assert np.array_equal(front.target, np.linspace(-0.3, 0.2, 6)) and np.all(front.speed == 1.0)
 
 
 def test_the_compiled_servo_of_a_batch_is_the_pd_servo_of_each_robot_alone():

@@ -13,7 +13,10 @@ position.
 from __future__ import annotations
 
 import ast
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -83,3 +86,12 @@ def test_no_module_outside_the_simulation_reads_the_log_by_position():
     readers = [f"{p.relative_to(SRC)}:{i}" for p in sorted(SRC.rglob("*.py")) if p.parent.name != "simulation"
                for i, line in enumerate(p.read_text().splitlines(), 1) if pattern.search(line)]
     assert not readers, readers
+
+
+def test_the_controllers_run_without_mujoco_loaded():
+    """Importing every controller module, in a fresh interpreter, loads no MuJoCo: the static check above
+    sees each module's own imports, this one also what they pull in."""
+    modules = sorted(f"rhex.control.{p.stem}" for p in (SRC / "control").glob("*.py") if p.stem != "__init__")
+    code = (f"import sys\nfor m in {modules!r}:\n    __import__(m)\n"
+            "assert 'mujoco' not in sys.modules, sorted(m for m in sys.modules if 'mujoco' in m)")
+    subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ, "PYTHONPATH": str(SRC.parent)})

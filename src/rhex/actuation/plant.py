@@ -57,8 +57,7 @@ class Actuators:
     :meth:`drive`, the physics, :meth:`settle`. After the period, ``outputs``
     rows are the period's ``duty``, mean motor ``current`` (A) and mean hip
     ``torque`` (N*m) per motor; ``bus_voltage`` (V, the last substep's, what the
-    voltmeter reads next), and the period's means ``mean_bus_voltage`` (V),
-    ``battery_current`` (A) and ``power`` (W, what the battery delivers); ``energy`` holds the run's
+    voltmeter reads next), and the period's means ``battery_current`` (A) and ``power`` (W, what the battery delivers); ``energy`` holds the run's
     cumulative energies (J) in the order of ``ENERGY_TERMS``: what the battery
     delivered = mechanical output + copper losses + winding field energy +
     constant load. With ``robots`` these are per robot: ``outputs`` (R, 3, 6), the bus values (R,),
@@ -68,7 +67,6 @@ class Actuators:
     def __init__(self, params: RobotParams, control_period: float, joint_of_motor: np.ndarray | None = None,
                  substeps: int = 1, *, robots: int | None = None):
         m, dr, b = params.motor, params.drive, params.battery
-        self.dt = control_period
         self.substeps = substeps
         self.robots = robots
         h = control_period / substeps
@@ -121,7 +119,6 @@ class Actuators:
         return float(values[0]) if self.robots is None else values
 
     bus_voltage = property(lambda self: self._value(0), doc="V, the last substep's bus voltage")
-    mean_bus_voltage = property(lambda self: self._value(1), doc="V, the period's mean bus voltage")
     battery_current = property(lambda self: self._value(2), doc="A, the period's mean battery current")
     power = property(lambda self: self._value(3), doc="W, the period's mean battery power")
 
@@ -136,25 +133,16 @@ class Actuators:
         if bad >= 0:
             raise ValueError(f"duty commands must be finite numbers, got {duty[bad]}")
 
-    def drive(self, velocities: np.ndarray, speed_index: np.ndarray | None = None,
-              joint_force: np.ndarray | None = None, joint_bias: np.ndarray | None = None) -> None:
+    def drive(self, velocities: np.ndarray) -> None:
         """Before a substep: the bus voltage and each joint's torque ``joint_force + joint_bias[:, 2] * omega``
-        over it, from the hip speeds ``velocities[speed_index[joint]]`` (rad/s; per robot, (R, nv)) MuJoCo has
-        now. ``joint_force`` and ``joint_bias`` default to this plant's arrays; the runner passes MuJoCo's
-        ``ctrl`` and ``actuator_biasprm``, per robot."""
-        if joint_force is None:
-            joint_force, joint_bias = self.joint_force, self.joint_bias
-        elif joint_force.ndim == 1:
-            joint_force, joint_bias = joint_force[None], joint_bias[None]
-        _drive(self.constants, self.all, self.batch_duty, _rows(velocities),
-               self.identity if speed_index is None else speed_index, self.joint_of_motor, self.motor_state,
-               self.bus, joint_force, joint_bias)
+        over it, from the hip speeds ``velocities`` (rad/s; (6,) or (R, 6)) now."""
+        _drive(self.constants, self.all, self.batch_duty, _rows(velocities), self.identity, self.joint_of_motor,
+               self.motor_state, self.bus, self.joint_force, self.joint_bias)
 
-    def settle(self, velocities: np.ndarray, speed_index: np.ndarray | None = None) -> None:
+    def settle(self, velocities: np.ndarray) -> None:
         """After a substep: the currents at the hip speeds it ended with, and the energy it moved."""
-        settle_robots(self.constants, self.all, self.batch_duty, _rows(velocities),
-                self.identity if speed_index is None else speed_index, self.joint_of_motor, self.motor_state,
-                self.bus, self.batch_energy, self.batch_outputs)
+        settle_robots(self.constants, self.all, self.batch_duty, _rows(velocities), self.identity,
+                      self.joint_of_motor, self.motor_state, self.bus, self.batch_energy, self.batch_outputs)
 
     def wired(self, velocities: np.ndarray, speed_index: np.ndarray, joint_force: np.ndarray,
               joint_bias: np.ndarray) -> "WiredPlant":

@@ -164,6 +164,7 @@ from rhex.control.legs import SIDE_SIGN
 from rhex.control.pd import servo_duty
 from rhex.control.pronk import (CROUCH, FLIGHT, STANCE_1, STANCE_2, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController,
                                 ServoGains, _machines, _sense, batch_readings)
+from rhex.control.schedule import START_TIME
 from rhex.errors import InputError
 from rhex.estimation.calibration_file import GyroCalibration, robot_calibration
 from rhex.params import RobotParams
@@ -319,7 +320,7 @@ class ClosedLoopPronk(PronkController):
     FUSED_AT = {"level_force_x": ("fusion", (0,)), "level_force_z": ("fusion", (1,))}
 
     def __init__(self, params: RobotParams, settings: ClosedLoopSettings = ClosedLoopSettings(), *,
-                 front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, start_time: float = 0.2,
+                 front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, start_time: float = START_TIME,
                  gyro_calibration: GyroCalibration | None = None, **kwargs):
         if "pitch" in kwargs:
             raise InputError("the closed-loop pronk takes no pitch hook")
@@ -385,11 +386,8 @@ class ClosedLoopPronk(PronkController):
         return values if self.robots else float(values[0])
 
     speed_estimate = property(lambda self: self._estimate(3), doc="the forward speed estimate, m/s")
-    pitch_estimate = property(lambda self: self._estimate(0), doc="the pitch estimate, rad (+ nose down)")
-    pitch_rate_estimate = property(lambda self: self._estimate(1), doc="the pitch rate estimate, rad/s")
     heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left; "
                                 "kept only under a commanded yaw rate, else 0)")
-    flight_time_estimate = property(lambda self: self._estimate(5), doc="the front group's last flight, s")
 
     def reads(self) -> dict[str, str]:
         """The gyro its calibration is of, and ``FUSION_ACCELEROMETER`` when it fuses gravity into its pitch

@@ -80,6 +80,7 @@ import numpy as np
 from rhex.control.interface import N_LEGS, Controller, Sensors
 from rhex.control.legs import FRONT_PAIR, REAR_PAIR
 from rhex.control.pd import PDServo
+from rhex.control.stand import HOLD_KD, HOLD_KP
 from rhex.control.state_machine import State, StateMachine
 from rhex.control.touchdown import TouchdownSensing, TouchdownSettings
 from rhex.errors import InputError
@@ -87,9 +88,10 @@ from rhex.estimation.motor_current import MotorCurrentEstimator
 from rhex.model.slip import stance_time
 from rhex.params import RobotParams
 
-
 THESIS_REACTION_FACTOR = 0.247   # Eq. 32
 THESIS_EQ32_INERTIA = 0.1        # kg*m^2, Eq. 32's I0 (Table 9 has 0.171)
+THESIS_EQ32_MASS = 7.6            # kg, Eq. 32's m
+THESIS_EQ32_HALF_LENGTH = 0.2     # m, Eq. 32's d
 SINGULAR_ANGLE = math.radians(3.0)   # chosen: see the module docstring
 MAX_LEG_ANGLE = math.radians(30.0)   # chosen: the range of `rhex drop-test --leg-angle`; §5.3 expects < 20 deg in stance
 
@@ -126,38 +128,36 @@ def pitch_jacobian(theta_front: np.ndarray | float, theta_rear: np.ndarray | flo
 
 
 def pitch_torques(moment: float, theta_front: np.ndarray | float, theta_rear: np.ndarray | float,
-                  geometry: StanceGeometry, singular_angle: float = SINGULAR_ANGLE) -> tuple[np.ndarray, np.ndarray]:
+                  geometry: StanceGeometry) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 32: front and rear hip torques (N*m, per motor) for a commanded pitch moment N (N*m, nose down),
-    zero for a leg within ``singular_angle`` of straight down (§5.2)."""
+    zero for a leg within ``SINGULAR_ANGLE`` of straight down (§5.2)."""
     out = []
     for theta, jac in zip((theta_front, theta_rear), pitch_jacobian(theta_front, theta_rear, geometry)):
         tau = moment * jac / (1.0 - geometry.reaction * jac)
-        out.append(np.where(np.abs(np.asarray(theta, dtype=float)) < singular_angle, 0.0, tau))
+        out.append(np.where(np.abs(np.asarray(theta, dtype=float)) < SINGULAR_ANGLE, 0.0, tau))
     return out[0], out[1]
 
 
-def hip_torques(moment: float, leg_angle: np.ndarray, geometry: StanceGeometry,
-                singular_angle: float = SINGULAR_ANGLE) -> np.ndarray:
+def hip_torques(moment: float, leg_angle: np.ndarray, geometry: StanceGeometry) -> np.ndarray:
     """The six motors' pitch torques (N*m) from their encoder angles (rad): Eq. 32 front and rear, middle zero."""
     tau = np.zeros(N_LEGS)
-    tau[FRONT_PAIR], tau[REAR_PAIR] = pitch_torques(moment, leg_angle[FRONT_PAIR], leg_angle[REAR_PAIR], geometry, singular_angle)
+    tau[FRONT_PAIR], tau[REAR_PAIR] = pitch_torques(moment, leg_angle[FRONT_PAIR], leg_angle[REAR_PAIR], geometry)
     return tau
 
 
-def check_moment(moment: float, touchdown_angle: float, params: RobotParams,
-                 singular_angle: float = SINGULAR_ANGLE) -> tuple[float, float]:
+def check_moment(moment: float, touchdown_angle: float, params: RobotParams) -> tuple[float, float]:
     """Front and rear torques (N*m per motor) of ``moment`` at the drop rig's posture, every leg at
     ``touchdown_angle`` (rad, toes ahead); InputError if they exceed the hip's maximum torque at every motor
     that carries them (front and rear: the middle motors carry none) or if the posture is singular."""
     if not (math.isfinite(moment)):
         raise InputError(f"pitch moment {moment} N*m is not a finite number")
-    if not singular_angle <= touchdown_angle <= MAX_LEG_ANGLE:
+    if not SINGULAR_ANGLE <= touchdown_angle <= MAX_LEG_ANGLE:
         raise InputError(f"touchdown angle {math.degrees(touchdown_angle):g} deg is out of range; allowed: "
-                         f"{math.degrees(singular_angle):g} to {math.degrees(MAX_LEG_ANGLE):g} deg (below "
-                         f"{math.degrees(singular_angle):g} deg the legs are in the singular posture of §5.2, where "
+                         f"{math.degrees(SINGULAR_ANGLE):g} to {math.degrees(MAX_LEG_ANGLE):g} deg (below "
+                         f"{math.degrees(SINGULAR_ANGLE):g} deg the legs are in the singular posture of §5.2, where "
                          "the kinematic method is disabled)")
     geometry = StanceGeometry.of(params)
-    front, rear = (float(t) for t in pitch_torques(moment, -touchdown_angle, -touchdown_angle, geometry, singular_angle))
+    front, rear = (float(t) for t in pitch_torques(moment, -touchdown_angle, -touchdown_angle, geometry))
     limit = params.motor.stall_torque_nominal
     if abs(front) > limit and abs(rear) > limit:
         jac = abs(pitch_jacobian(-touchdown_angle, -touchdown_angle, geometry)[0])
@@ -201,14 +201,6 @@ class MotorDuty:
         return np.where(acting, added, duty), saturated & acting
 
 
-@dataclass(frozen=True)
-class DropServo:
-    """The drop rig's leg servo, duty/rad and duty*s/rad (chosen: HoldPosture's gains, the stand controller's)."""
-
-    kp: float = 3.0
-    kd: float = 0.05
-
-
 class KinematicPitchDrop(Controller):
     """The §5.4 drop rig's kinematic pitch control: every leg servoed to the touchdown posture; from the
     first detected touchdown (estimated current, :mod:`rhex.control.touchdown`), for one stance time (Eq. 20,
@@ -220,17 +212,15 @@ class KinematicPitchDrop(Controller):
     name = "kinematic_pitch"
     state_names = ("flight", "stance", "rebound")
 
-    def __init__(self, params: RobotParams, moment: float, hold_angles: np.ndarray, *, servo: DropServo = DropServo(),
-                 touchdown: TouchdownSettings = TouchdownSettings(), singular_angle: float = SINGULAR_ANGLE):
+    def __init__(self, params: RobotParams, moment: float, hold_angles: np.ndarray):
         super().__init__()
         self.moment = moment
         self.target = np.broadcast_to(np.asarray(hold_angles, dtype=float), (N_LEGS,)).copy()
-        self.servo = PDServo(servo.kp, servo.kd)
+        self.servo = PDServo(HOLD_KP, HOLD_KD)                                  # the stand controller's gains
         self.window = stance_time(params.total_mass, params.total_stiffness)   # Eq. 20
         self.geometry = StanceGeometry.of(params)
-        self.singular_angle = singular_angle
         self.motor_duty = MotorDuty(params)
-        self.touchdown = TouchdownSensing(params, touchdown)
+        self.touchdown = TouchdownSensing(params, TouchdownSettings())
         self.touchdown_time = self.touchdown.first      # s, each leg's first detected touchdown
         self.stance_start: float | None = None
         self.stance_steps = 0
@@ -262,8 +252,7 @@ class KinematicPitchDrop(Controller):
         if self.machine.state.name != "stance":
             return duty
         self.dropped |= np.abs(sensors.leg_angle) > MAX_LEG_ANGLE
-        torque = np.where(self.dropped, 0.0, hip_torques(self.moment, sensors.leg_angle, self.geometry,
-                                                          self.singular_angle))
+        torque = np.where(self.dropped, 0.0, hip_torques(self.moment, sensors.leg_angle, self.geometry))
         duty, saturated = self.motor_duty.add_torque(duty, torque, sensors)
         self.stance_steps += 1
         self.saturated_steps += saturated
@@ -278,12 +267,11 @@ class TouchdownPlaneDrop(Controller):
     name = "touchdown_plane"
     state_names = ("flight", "stance")
 
-    def __init__(self, params: RobotParams, hold_angles: np.ndarray, *, servo: DropServo = DropServo(),
-                 touchdown: TouchdownSettings = TouchdownSettings()):
+    def __init__(self, params: RobotParams, hold_angles: np.ndarray):
         super().__init__()
         self.target = np.broadcast_to(np.asarray(hold_angles, dtype=float), (N_LEGS,)).copy()
-        self.servo = PDServo(servo.kp, servo.kd)
-        self.touchdown = TouchdownSensing(params, touchdown)
+        self.servo = PDServo(HOLD_KP, HOLD_KD)                                  # the stand controller's gains
+        self.touchdown = TouchdownSensing(params, TouchdownSettings())
         self.touchdown_time = self.touchdown.first      # s, each leg's first detected touchdown
 
     def step(self, sensors: Sensors) -> np.ndarray:

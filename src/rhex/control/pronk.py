@@ -56,8 +56,9 @@ from rhex.control.interface import N_LEGS, Controller, Sensors
 from rhex.control.legs import BACK_TWO, FRONT_FOUR, SIDE_SIGN, per_leg
 from rhex.control.pd import servo_duty
 from rhex.control.rows import RowController, row_view
-from rhex.control.schedule import Schedule
+from rhex.control.schedule import START_TIME, Schedule
 from rhex.control.servo import ServoGroup
+from rhex.control.stand import HOLD_KD, HOLD_KP
 from rhex.control.state_machine import transition_table
 from rhex.control.touchdown import ARMED, BLANKED, TouchdownSettings, advance_detectors
 from rhex.errors import InputError
@@ -110,9 +111,9 @@ class ServoGains(Settings):
                                low=0.0, low_open=False, search=(2.0, 8.0))
     flight_kd: float = setting(0.06, "s/rad", "flight damping gain (chosen)", low=0.0, low_open=False,
                                search=(0.03, 0.12))
-    hold_kp: float = setting(3.0, "1/rad", "standing before and after pronking: the stand controller's gain",
+    hold_kp: float = setting(HOLD_KP, "1/rad", "standing before and after pronking: the stand controller's gain",
                              low=0.0, low_open=False)
-    hold_kd: float = setting(0.05, "s/rad", "standing damping gain", low=0.0, low_open=False)
+    hold_kd: float = setting(HOLD_KD, "s/rad", "standing damping gain: the stand controller's", low=0.0, low_open=False)
     crouch_time: float = setting(0.4, "s", "time to lower the legs to the crouch (Table 7: the touchdown angles) before "
                                  "the first hop (chosen)")
     land_time: float = setting(0.4, "s", "time holding the legs straight after the last touchdown (chosen)",
@@ -183,7 +184,7 @@ class PronkController(RowController):
 
     def __init__(self, params: RobotParams, front: GaitParams = TABLE7_FRONT, back: GaitParams = TABLE7_BACK, *,
                  gains: ServoGains = ServoGains(), touchdown: TouchdownSettings = TouchdownSettings(),
-                 start_time: float = 0.2, stop_time: float | None = None, airborne: bool = False,
+                 start_time: float = START_TIME, stop_time: float | None = None, airborne: bool = False,
                  launch: tuple[float, float] | None = None, pitch: PronkHook | None = None):
         """``airborne``: start in flight with the legs at their touchdown angles (a drop, Table 8),
         instead of standing. ``launch``: the front and back groups' crouch angles (rad, + toe back) of the
@@ -226,7 +227,7 @@ class PronkController(RowController):
             "timer": per_leg(1), "count": per_leg(1, 0, np.int64), "fired": per_leg(1, False, bool),
             "first": per_leg(1, np.nan), "current": per_leg(1), "duty": per_leg(1), **self._own_rows(params)}
         self._steer(0.0)
-        self.group_servos = [ServoGroup(legs, {}) for legs in GROUPS]      # what a pitch hook adjusts
+        self.group_servos = [ServoGroup(legs) for legs in GROUPS]      # what a pitch hook adjusts
 
     def _own_rows(self, params: RobotParams) -> dict[str, np.ndarray]:
         """A subclass's own per-robot arrays (its ``ROW_ARRAYS`` after the pronk's), made with the pronk's."""
@@ -439,24 +440,22 @@ def _period(robots, time, duty, bus, angle, speed, estimator, blanking_time, low
     return code
 
 
+ROOM_TURN = 0.15      # the room circuit's turns, as set_turn's (chosen: a turn the gait survives)
+ROOM_CYCLE = 24.0     # s, its straight-right-straight-left cycle (chosen: two and a half in §3.7's one-minute trial)
+
+
 class RoomCircuit(PronkController):
     """Pronk around a room (§3.7's attitude trials): a repeating course of straight runs and turns,
     right then left by the same amount, so each cycle ends heading the way it began.
 
-    Schedule per ``cycle`` s: straight, turn right, straight, turn left, each a quarter. With the
-    default turn of 0.15 the 3D model on the four-bar legs yaws about 1.5 deg/s while turning
-    (measured), so each turn is about 9 deg; the turns disturb the gait (23 toe stubs in 48 s,
-    against one in a straight run)."""
+    Schedule per ``ROOM_CYCLE`` s: straight, turn right by ``ROOM_TURN``, straight, turn left by it, each a
+    quarter. The README's attitude section gives how far the turns yaw the body."""
 
     name = "pronk-room"
 
-    def __init__(self, params: RobotParams, *, turn: float = 0.15, cycle: float = 24.0, **kwargs):
+    def __init__(self, params: RobotParams, **kwargs):
         super().__init__(params, **kwargs)
-        if not (math.isfinite(cycle) and cycle > 0):
-            raise InputError(f"room circuit cycle = {cycle} s is out of range; allowed: > 0 s")
-        self.set_turn(turn)                      # checks the course's turn
-        self.course, self.cycle = (0.0, turn, 0.0, -turn), cycle    # per quarter
-        self.set_turn(0.0)
+        self.course, self.cycle = (0.0, ROOM_TURN, 0.0, -ROOM_TURN), ROOM_CYCLE    # per quarter
 
     def step(self, sensors: Sensors) -> np.ndarray:
         # min: just before the start, -1e-17 % cycle rounds to the cycle itself (a 5th quarter)

@@ -18,11 +18,14 @@ from rhex.control.interface import Controller, Sensors
 from rhex.control.stand import HoldPosture
 
 
+START_TIME = 0.2     # s: a controller's default start, after standing that long on its first posture (chosen)
+
+
 @dataclass(frozen=True)
 class Schedule:
     """Start at ``start_time`` (s); from ``stop_time`` (s, None: never) a stop is requested."""
 
-    start_time: float = 0.2
+    start_time: float = START_TIME
     stop_time: float | None = None
 
     def started(self, time: float) -> bool:
@@ -49,6 +52,9 @@ class RestThenMove(Controller):
         self.name = inner.name
         self.state_names = inner.state_names
         self.moving = False
+
+    def reads(self) -> dict[str, str]:
+        return self.inner.reads()
 
     def step(self, sensors: Sensors) -> np.ndarray:
         if sensors.time < self.rest_s - 1e-9:          # the tolerance: control times are k * period

@@ -9,6 +9,8 @@ import numpy as np
 from rhex.control.interface import Controller, Sensors
 from rhex.control.pd import PDServo
 
+HOLD_KP, HOLD_KD = 3.0, 0.05        # duty/rad, duty*s/rad: a held posture's PD gains (chosen; the thesis gives none)
+
 
 class HoldPosture(Controller):
     """PD-servo every hip to a fixed angle (rad, one value or six)."""
@@ -16,7 +18,7 @@ class HoldPosture(Controller):
     name = "stand"
     state_names = ("hold",)
 
-    def __init__(self, angle: float | np.ndarray = 0.0, *, kp: float = 3.0, kd: float = 0.05):
+    def __init__(self, angle: float | np.ndarray = 0.0, *, kp: float = HOLD_KP, kd: float = HOLD_KD):
         super().__init__()
         self.target = np.broadcast_to(np.asarray(angle, dtype=float), (6,)).copy()
         self.gains = (kp, kd)

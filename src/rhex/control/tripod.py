@@ -41,13 +41,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
 from numba import njit
 
 from rhex.control.interface import N_LEGS, Sensors
 from rhex.control.legs import TRIPOD_A, per_leg
 from rhex.control.pd import servo_duty
 from rhex.control.rows import RowController, row_view
+from rhex.control.schedule import START_TIME
 from rhex.control.state_machine import transition_table
 from rhex.errors import InputError
 from rhex.params import RobotParams
@@ -72,8 +72,8 @@ class TripodGait(Settings):
     period: float = setting(0.53, "s", "clock period (RHexLib's walk_cpg_period)")
     duty: float = setting(0.6226, "", "duty factor, fraction of the cycle in stance (RHexLib's walk_duty_factor)",
                           high=1.0, high_open=True)
-    sweep: float = setting(0.6981, "rad", "stance sweep angle (RHexLib's walk_sweep_angle)", edge="deg",
-                           high=TWO_PI, high_open=True)
+    sweep: float = setting(0.6981, "rad", "stance sweep angle (RHexLib's walk_sweep_angle; below half a turn, so "
+                           "that the stance stays below the hips)", edge="deg", high=math.pi, high_open=True)
     offset: float = setting(0.15, "rad", "mid-stance hip angle, + = toe behind the hip (RHexLib's walk leg offset "
                             "in this package's sign)", edge="deg", low=-math.pi / 2, high=math.pi / 2, high_open=True)
 
@@ -108,10 +108,16 @@ class TripodGait(Settings):
                              "(motor.max_hip_speed, Table 9)")
         # The stance sweep must leave a recirculation the hip can turn at its rated speed, and be turnable itself.
         low = max(0.0, TWO_PI - max_hip_speed * (1.0 - self.duty) * self.period)
-        high = min(TWO_PI, max_hip_speed * self.duty * self.period)
+        high = min(math.pi, max_hip_speed * self.duty * self.period)
+        if low >= high:
+            most = 1.0 - math.pi / (max_hip_speed * self.period)
+            raise InputError(f"{name.of('duty')} = {self.duty:g} leaves no sweep a recirculation the hips can turn in "
+                             f"{(1.0 - self.duty) * self.period:.4g} s at their rated {max_hip_speed:g} rad/s "
+                             f"(motor.max_hip_speed, Table 9); allowed at a period of "
+                             f"{name.show('period', self.period)}: duty below {most:.4g}")
         allowed = (f"allowed at a period of {name.show('period', self.period)} and duty {self.duty:g}: "
                    f"{name.show('sweep', low)} to {name.show('sweep', high)} (rated hip speed "
-                   f"{max_hip_speed:g} rad/s, motor.max_hip_speed, Table 9), and below {name.show('sweep', TWO_PI)}")
+                   f"{max_hip_speed:g} rad/s, motor.max_hip_speed, Table 9), and below {name.show('sweep', math.pi)}")
         if self.recirculation_speed > max_hip_speed:
             raise InputError(f"{name.of('sweep')} = {name.show('sweep', self.sweep)} needs a recirculation speed of "
                              f"{self.recirculation_speed:.4g} rad/s; {allowed}")
@@ -143,7 +149,7 @@ RHEXLIB_GAIT = TripodGait()     # RHexLib's default walk (the comment above Trip
 
 @dataclass(frozen=True)
 class WalkGains(Settings):
-    """PD gains (chosen, the pronking controller's stance gains): a middle leg carrying half the weight at
+    """PD gains (chosen: the pronking controller's kp, and its flight kd): a middle leg carrying half the weight at
     20 deg needs ~1.9 N*m, about 0.3 duty, which kp = 4 /rad reaches at 4 deg of lag."""
 
     kp: float = setting(4.0, "1/rad", "duty per rad of lag (chosen, above)")
@@ -163,7 +169,7 @@ NEXT = transition_table(STATES, EVENTS, TRANSITIONS)
 PHASE0 = np.where(TRIPOD_A, 1.0, 0.5)          # each leg's clock phase when walking starts
 PHASE0.flags.writeable = False
 # Per robot, the arrays the machine runs on, robot axis first, in the compiled step's order.
-ROW_ARRAYS = ("state", "t0", "gait", "gains", "start", "stop", "base", "ramp_from", "ramp_to", "walk_start",
+ROW_ARRAYS = ("state", "t0", "gait", "start", "stop", "base", "ramp_from", "ramp_to", "walk_start",
               "half_cycles", "target", "speed", "kp", "kd", "leg_state", "duty")
 
 
@@ -179,7 +185,7 @@ class TripodWalk(RowController):
     ROW_ARRAYS = ROW_ARRAYS
 
     def __init__(self, params: RobotParams, gait: TripodGait = RHEXLIB_GAIT, *, gains: WalkGains = WalkGains(),
-                 start_time: float = 0.2, stop_time: float | None = None):
+                 start_time: float = START_TIME, stop_time: float | None = None):
         super().__init__()
         gait.validate(prefix="tripod gait ")
         gait.check_speed(params.motor.max_hip_speed)
@@ -188,7 +194,6 @@ class TripodWalk(RowController):
         self.rows = {
             "state": np.zeros(1, dtype=np.int64), "t0": np.zeros(1),
             "gait": np.array([[gait.period, gait.duty, gait.sweep, gait.offset]]),
-            "gains": np.array([[gains.kp, gains.kd]]),
             "start": np.array([start_time]), "stop": np.array([math.inf if stop_time is None else stop_time]),
             "base": per_leg(1), "ramp_from": per_leg(1), "ramp_to": per_leg(1), "walk_start": np.full(1, np.nan),
             "half_cycles": np.zeros(1, dtype=np.int64), "target": per_leg(1), "speed": per_leg(1),
@@ -312,7 +317,7 @@ def _enter(r, new, time, phase0, t0, gait, base, ramp_from, ramp_to, walk_start,
 
 
 @njit(cache=True, nogil=True)
-def _period(robots, time, angle, speed, bus, back_emf, next_state, phase0, state, t0, gait, gains, start, stop, base,
+def _period(robots, time, angle, speed, bus, back_emf, next_state, phase0, state, t0, gait, start, stop, base,
             ramp_from, ramp_to, walk_start, half_cycles, target, target_speed, kp, kd, leg_state,
             duty):  # pragma: no cover - compiled
     """One period of every robot's walk: its state's action, the transition its event takes (with the new

@@ -45,7 +45,8 @@ import numpy as np
 
 from rhex.control.interface import Controller
 from rhex.control.legs import FRONT_PAIR, REAR_PAIR
-from rhex.control.pitch_control import (MAX_LEG_ANGLE, SINGULAR_ANGLE, THESIS_EQ32_INERTIA,
+from rhex.control.pitch_control import (MAX_LEG_ANGLE, SINGULAR_ANGLE, THESIS_EQ32_HALF_LENGTH, THESIS_EQ32_INERTIA,
+                                        THESIS_EQ32_MASS,
                                         THESIS_REACTION_FACTOR, KinematicPitchDrop, StanceGeometry,
                                         TouchdownPlaneDrop, check_moment, reaction_factor, touchdown_plane_angles)
 from rhex.errors import ExperimentFailed, InputError
@@ -324,7 +325,8 @@ class PitchDropResult(Result):
         if s.method == "kinematic":
             out["reaction_factor"] = {
                 "used": self.reaction, "source": "Eq. 32 with Table 9's body.pitch_inertia, body.mass, body.length/2",
-                "thesis": THESIS_REACTION_FACTOR, "thesis_from": reaction_factor(THESIS_EQ32_INERTIA, 7.6, 0.2),
+                "thesis": THESIS_REACTION_FACTOR, "thesis_from": reaction_factor(THESIS_EQ32_INERTIA, THESIS_EQ32_MASS,
+                                                                             THESIS_EQ32_HALF_LENGTH),
             }
         return out
 

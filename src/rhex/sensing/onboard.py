@@ -12,7 +12,7 @@ class Encoders:
     """Quadrature encoders on the motor shafts: hip angle in whole counts, speed by differencing; one robot,
     or ``robots`` of them (arrays (R, 6)).
 
-    Resolution at the hip is ``2*pi / (counts * gear)``, 47.5 urad with the
+    Resolution at the hip is ``2*pi / (counts * gear)``, 95 urad with the
     defaults; the 1 kHz difference quantises speed to 0.095 rad/s.
     """
 

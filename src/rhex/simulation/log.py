@@ -136,11 +136,6 @@ class RunLog:
         return self.qvel[: self.n][:, self.robot.spring_dof]
 
     @property
-    def toe_contact(self) -> np.ndarray:
-        """(n, n_legs) bool: the toe touches the floor (true contact, for analysis only)."""
-        return self.contact()
-
-    @property
     def forward_position(self) -> np.ndarray:
         """(n,) body centre's forward (x) position, m."""
         return self.qpos[: self.n, self.robot.kind.x_qpos]
