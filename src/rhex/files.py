@@ -73,3 +73,5 @@ def _create_temporary(path: Path) -> tuple[Path, int]:
             return tmp, os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
         except FileExistsError:
             continue
+        except OSError as exc:                   # name the file asked for, not the temporary one
+            raise OSError(exc.errno, f"cannot write it ({exc.strerror})", str(path)) from None

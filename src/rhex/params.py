@@ -154,7 +154,8 @@ class SimParams:
 
     gravity: float = _p(9.8062, "m/s^2", "acceleration of gravity (Table 9, §4.8)")
     control_rate: float = _p(1000.0, "Hz", "control loop rate (§4.4: 1 kHz real-time loop)")
-    timestep: float = _p(0.0005, "s", "MuJoCo physics step (chosen by the dt vs dt/2 convergence check)", high=0.001)
+    timestep: float = _p(0.0005, "s", "MuJoCo physics step (chosen by the dt vs dt/2 convergence check)",
+                         low=1e-5, low_open=False, high=0.001)
 
 
 @dataclass(frozen=True)
@@ -243,6 +244,17 @@ class RobotParams:
         if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
             raise InputError(f"sim.timestep = {self.sim.timestep} s must divide the control period "
                              f"1/sim.control_rate = {1.0 / self.sim.control_rate} s into a whole number of steps")
+        self.check_integrable()
+
+    def check_integrable(self) -> None:
+        """The leg's spring on its toe, free in flight, rings at omega = sqrt(k / m_toe): the physics step follows it
+        while omega dt <= 1, its period at least 2 pi steps (the defaults: 0.15)."""
+        stiffest = self.leg.toe_mass / self.sim.timestep ** 2
+        if self.leg.stiffness > stiffest:
+            raise InputError(f"leg.stiffness = {self.leg.stiffness:g} N/m is too stiff for sim.timestep = "
+                             f"{self.sim.timestep:g} s: the spring rings on its {self.leg.toe_mass:g} kg toe faster than "
+                             f"a step can follow; allowed: leg.stiffness up to leg.toe_mass / sim.timestep^2 = "
+                             f"{stiffest:.4g} N/m, or a shorter sim.timestep")
 
 
 _GROUP_TYPES: dict[str, type] = {
@@ -267,15 +279,22 @@ def load_params(toml_path: Path | None = None, sets: list[str] | None = None, le
     if legs not in LEG_SETS:
         raise InputError(f"--legs = {legs!r} is unknown; allowed: {', '.join(LEG_SETS)}")
     overrides: dict[str, Any] = dict(LEG_SETS[legs])
-    if toml_path is not None:
-        overrides.update(_read_toml(Path(toml_path)))
+    from_file = _read_toml(Path(toml_path)) if toml_path is not None else {}
+    overrides.update(from_file)
     for item in sets or []:
         if "=" not in item:
             raise InputError(f"--set expects KEY=VALUE (e.g. leg.stiffness=2000), got {item!r}")
         key, text = item.split("=", 1)
         overrides[key.strip()] = _parse_text(key.strip(), text.strip())
+        from_file.pop(key.strip(), None)
     params = RobotParams()
-    return params.with_overrides(overrides) if overrides else params
+    try:
+        return params.with_overrides(overrides) if overrides else params
+    except InputError as exc:
+        named = next((k for k in from_file if str(exc).startswith((k + " ", k + ",", f"unknown parameter {k!r}"))), None)
+        if named is None:
+            raise
+        raise InputError(f"--params {toml_path}: {exc}") from None
 
 
 def on_leg_set(params: RobotParams, legs: str) -> RobotParams:
@@ -336,6 +355,7 @@ def _parse_text(key: str, text: str) -> Any:
     try:
         return int(text) if f.type == "int" else float(text)
     except ValueError:
-        raise InputError(f"{key} must be a number ({allowed(f)}), got {text!r}") from None
+        raise InputError(f"{key} must be a {'whole number' if f.type == 'int' else 'number'} ({allowed(f)}), "
+                         f"got {text!r}") from None
 
 

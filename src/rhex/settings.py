@@ -83,7 +83,7 @@ class Settings:
         """Check every field against its range (nested groups too), then :meth:`check`. ``cli``: name fields
         by their command-line option and show values in their edge units; ``prefix``: a nested group's name."""
         for f, value in _items(self):
-            if _is_group(f, value):
+            if _is_group(value):
                 value.validate(cli=cli, prefix=group_prefix(f, prefix, cli))
             else:
                 check_value(label(f, cli=cli, prefix=prefix), f, value, cli=cli)
@@ -115,8 +115,9 @@ class Settings:
             head, _, rest = key.partition(".")
             f = fields.get(head)
             if f is None:
-                raise InputError(f"{where}unknown setting {prefix + key!r}; {type(self).__name__} has: {', '.join(fields)}")
-            if _is_group(f, values[head]):
+                has = f"has: {', '.join(fields)}" if fields else "has none"
+                raise InputError(f"{where}unknown setting {prefix + key!r}; {type(self).__name__} {has}")
+            if _is_group(values[head]):
                 if rest:
                     nested.setdefault(head, {})[rest] = value
                 elif isinstance(value, dict):
@@ -149,7 +150,7 @@ class Settings:
         """One row per field (nested groups flattened to dotted keys): key, default, unit, allowed, doc."""
         rows = []
         for f, value in _items(cls()):
-            if _is_group(f, value):
+            if _is_group(value):
                 rows += [{**row, "key": f"{f.name}.{row['key']}"} for row in type(value).describe()]
             else:
                 rows.append({"key": f.name, "default": value, "unit": f.metadata["unit"], "allowed": allowed(f),
@@ -214,7 +215,7 @@ def _items(obj: Any) -> list[tuple[dataclasses.Field, Any]]:
     return [(f, getattr(obj, f.name)) for f in dataclasses.fields(obj)]
 
 
-def _is_group(f: dataclasses.Field, value: Any) -> bool:
+def _is_group(value: Any) -> bool:
     return isinstance(value, Settings)
 
 
@@ -270,7 +271,7 @@ def coerce(key: str, f: dataclasses.Field, value: Any, kind: str | None = None) 
     return float(value)
 
 
-def parse_text(key: str, f: dataclasses.Field, text: str, *, cli: bool = True, kind: str | None = None,
+def parse_text(key: str, f: dataclasses.Field, text: str, *, kind: str | None = None,
                none: bool = True) -> Any:
     """A value typed on the command line: a number (in the field's edge unit), a string, or ``none`` (for an
     optional field; ``none=False``: not for an element of a list)."""
@@ -287,8 +288,8 @@ def parse_text(key: str, f: dataclasses.Field, text: str, *, cli: bool = True, k
         number = int(text) if kind == "int" else float(text)
     except ValueError:
         raise InputError(f"{key} must be a {'whole number' if kind == 'int' else 'number'} "
-                         f"({allowed(f, cli=cli, none=none)}), got {text!r}") from None
-    e = edge_of(f, cli)
+                         f"({allowed(f, cli=True, none=none)}), got {text!r}") from None
+    e = edge_of(f, True)
     return e.to_si(number) if e else number
 
 

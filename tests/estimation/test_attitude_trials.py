@@ -156,7 +156,8 @@ def test_cli_writes_json_csv_and_figure(run, tmp_path):
     (["--duration-short", "-1"], "--duration-short = -1 s is out of range"),
     (["--duration-long", "nan"], "--duration-long = nan is not a finite number"),
     (["--accelerometer", "adxl"], "unknown accelerometer 'adxl'"),
-    (["--seed", "-2"], "--seed = -2 is out of range"),
+    (["--seed", "-2"], "--seed: '-2' is not a seed; allowed: a whole number, 0 or more"),
+    (["--controller", "pronk", "--duration-short", "1.5"], "--duration-short = 1.5 s is too short"),
 ])
 def test_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, message):
     out = tmp_path / "trials"

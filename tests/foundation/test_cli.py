@@ -29,7 +29,9 @@ def test_simulate_writes_log_record_and_figures(run, tmp_path):
     assert all((out / f).stat().st_size > 1000 for f in ("body_motion.png", "leg_angles.png", "electrical.png"))
 
 
-def test_diverging_simulation_exits_nonzero_and_marks_the_log(run, tmp_path):
+def test_diverging_simulation_exits_nonzero_and_marks_the_log(run, tmp_path, monkeypatch):
+    """A run the parameter checks let through that diverges anyway (here: with the spring's check off)."""
+    monkeypatch.setattr("rhex.params.RobotParams.check_integrable", lambda self: None)
     out = tmp_path / "run"
     status, _, err = run("simulate", "--duration", 1, "--out", out, "--set", "leg.stiffness=1e9")
     assert status == 1
@@ -38,9 +40,19 @@ def test_diverging_simulation_exits_nonzero_and_marks_the_log(run, tmp_path):
     assert record["complete"] is False and record["failure"]["time_s"] < 1.0
 
 
+def test_speed_trials_whose_runs_diverged_exit_1_and_say_when(run, tmp_path, monkeypatch):
+    monkeypatch.setattr("rhex.params.RobotParams.check_integrable", lambda self: None)
+    status, stdout, err = run("speed-trials", "--runs", 1, "--set", "leg.stiffness=1e8", "--json", "--out", tmp_path)
+    assert status == 1 and "1 of 1 runs' simulations diverged" in err
+    failure = json.loads(stdout)["trials"][0]["failure"]
+    assert failure.startswith("diverged (energy blow-up") and failure.endswith("at t = 0.001 s")
+
+
 @pytest.mark.parametrize("argv, words", [
     (["simulate", "--set", "body.mass=-1"], ["body.mass", "> 0 kg"]),
     (["simulate", "--set", "leg.stiffness=nan"], ["leg.stiffness", "finite"]),
+    (["simulate", "--set", "leg.stiffness=1e9"], ["leg.stiffness", "sim.timestep", "8e+04 N/m"]),
+    (["simulate", "--set", "sim.timestep=1e-9"], ["sim.timestep", ">= 1e-05"]),
     (["simulate", "--set", "leg.springiness=3"], ["leg.springiness"]),
     (["simulate", "--set", "leg.stiffness=stiff"], ["must be a number"]),
     (["simulate", "--duration", "0"], ["--duration", "> 0"]),
@@ -59,10 +71,18 @@ def test_diverging_simulation_exits_nonzero_and_marks_the_log(run, tmp_path):
     (["pronk", "--duration", "ten"], ["--duration", "'ten' is not a number"]),
     (["walk", "--period", "0"], ["--period = 0 s", "> 0 s"]),
     (["pitch-drop", "--touchdown-angle", "nan"], ["--touchdown-angle", ">= 3 and <= 30 deg"]),
+    (["drop-test", "--terrain", "rough:1"], ["--terrain", "allowed: flat"]),
+    (["surfaces", "--set", "ground.surface=tile"], ["ground.surface", "each floor sets its own"]),
+    (["simulate", "--duration", "0.2", "--push=5@random"], ["--push", "random time", "longer than 0.5 s"]),
+    (["simulate", "--push=5@0.5:"], ["--push", "is not a push"]),
 ])
 def test_bad_input_exits_2_with_one_message_and_writes_nothing(refused, tmp_path, argv, words):
     out = tmp_path / "never"
     refused([*argv, "--out", out], words, out)
+
+
+def test_a_terrain_the_command_would_not_use_is_refused(refused):
+    refused(["slip", "--terrain", "slope:10"], ["--terrain", "level floor", "allowed: flat"])
 
 
 def test_drop_test_json(run, tmp_path):

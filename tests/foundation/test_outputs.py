@@ -132,6 +132,37 @@ def test_single_file_options_refuse_empty_folder_and_unwritable_places(refused, 
     assert sorted(os.listdir()) == ["a_file", folder, "log.csv"] and os.listdir(folder) == []
 
 
+def test_a_name_too_long_is_refused(refused, tmp_path, nothing_runs):
+    refused(["drop-test", "--out", tmp_path / ("a" * 300)], ["--out", "File name too long"])
+
+
+def test_a_refusal_after_the_run_leaves_nothing_written(refused, tmp_path):
+    """--video of a run too short for one frame is refused once the run has written its log and figures: they and
+    the folders the run made are removed again."""
+    out = tmp_path / "new" / "run"
+    refused(["simulate", "--duration", "0.001", "--video", "--out", out], ["too short for one frame"])
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_write_that_fails_after_the_checks_names_the_file_and_leaves_nothing(refused, tmp_path, monkeypatch):
+    """A file the checks let through that cannot be written after all (here the figure: its write fails as on
+    a full disk): one line naming it, exit 2, and what the run wrote before it removed."""
+    import rhex.files
+
+    create = rhex.files._create_temporary
+
+    def fail_on_png(path):
+        if path.suffix == ".png":
+            raise OSError(28, "No space left on device", str(path))
+        return create(path)
+
+    monkeypatch.setattr(rhex.files, "_create_temporary", fail_on_png)
+    monkeypatch.chdir(tmp_path)
+    refused(["gyro", "calibrate", "--gyro", "rd2100", "--out", "cal.json", "--figure", "cal.png"],
+            ["cal.png", "No space left on device"])
+    assert os.listdir(tmp_path) == []
+
+
 # --- a reused folder holds only the new run's files -----------------------------------------------------------
 
 def test_reused_folder_holds_only_the_new_runs_files(run, tmp_path):

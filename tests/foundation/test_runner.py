@@ -1,5 +1,6 @@
 """The 1 kHz runner: deterministic logs, divergence caught and reported, controllers kept off MuJoCo."""
 
+import dataclasses
 import subprocess
 import sys
 
@@ -43,7 +44,8 @@ def test_a_shorter_run_is_the_start_of_a_longer_one():
 
 
 def test_divergence_stops_the_run_and_keeps_the_partial_log():
-    stiff = P.with_overrides({"leg.stiffness": 1e9})     # explicit spring far beyond the step's stability limit
+    stiff = dataclasses.replace(P, leg=dataclasses.replace(P.leg, stiffness=1e9))  # past the check: far beyond the
+    # step's stability limit
     log = Simulation(stiff, "sagittal").run(HoldPosture(), 2.0)
     assert not log.complete
     assert 0 < log.failure.time < 2.0 and log.n == round(log.failure.time * 1000)

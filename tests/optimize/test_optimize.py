@@ -155,6 +155,15 @@ def test_bad_studies_are_refused(tmp_path, capsys):
     optimize(PARAMS, OptimizeSettings(budget=1, seeds=1, study=study), seed=0)
     assert main(["optimize", "--budget", "2", "--seeds", "2", "--study", str(study), "--out", str(tmp_path / "o")]) == 2
     assert "seeds = 1, not 2" in capsys.readouterr().err and not (tmp_path / "o").exists()
+    garbage = tmp_path / "c.journal"
+    garbage.write_text("garbage")                  # Optuna would append to it, then fail reading it back
+    assert main(["optimize", "--budget", "1", "--study", str(garbage), "--out", str(tmp_path / "o")]) == 2
+    assert "not an Optuna journal" in capsys.readouterr().err and garbage.read_text() == "garbage"
+    (tmp_path / "afile").write_text("")
+    assert main(["optimize", "--budget", "1", "--study", str(tmp_path / "afile" / "d.journal")]) == 2
+    assert "--study" in capsys.readouterr().err
+    assert main(["optimize", "--budget", "1", "--ray", "127.0.0.1:1", "--study", str(tmp_path / "e.journal")]) == 2
+    assert "--ray 127.0.0.1:1" in capsys.readouterr().err and not (tmp_path / "e.journal").exists()
 
 
 def test_a_search_about_a_settings_file_starts_there_and_keeps_to_its_span(tmp_path, capsys):

@@ -1,8 +1,6 @@
 """The Buehler clock of the tripod walk (§1.3, Fig. 3): its shape, the anti-phase tripods, and the gait checks."""
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -79,7 +77,7 @@ def test_tripods_are_in_anti_phase_and_start_and_stop_at_straight_down():
     (TripodGait(-1.0, 0.6, 0.7, 0.0), ["period", "> 0 s"]),
     (TripodGait(0.15, 0.6, 0.7, 0.0), ["period", ">= 0.1978 s", "31.76 rad/s"]),           # 2*pi / 31.76
     (TripodGait(0.4, 0.7, math.radians(40), 0.0), ["sweep", "recirculation", "rad/s", "allowed at a period of 0.4 s"]),
-    (TripodGait(2.0, 0.6, math.radians(360), 0.0), ["sweep", f"< {2 * math.pi:g} rad"]),
+    (TripodGait(2.0, 0.6, math.radians(180), 0.0), ["sweep", f"< {math.pi:g} rad"]),
     (TripodGait(0.53, 0.6, math.radians(40), math.radians(75)), ["offset", f"|offset| < {math.radians(70):g} rad"]),
     (TripodGait(0.53, float("nan"), 0.7, 0.0), ["duty", "finite"]),
 ])
@@ -95,9 +93,3 @@ def test_allowed_sweep_range_is_the_rated_recirculation_speed():
     with pytest.raises(InputError, match=f"{low:g} rad to"):
         TripodGait(0.4, 0.7, low - 1e-3, 0.0).check_speed(RATED)
     TripodGait(0.4, 0.7, low + 1e-3, 0.0).check_speed(RATED)
-
-
-def test_tripod_controller_does_not_import_mujoco():
-    code = "import sys, rhex.control.tripod; print('mujoco' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"

@@ -59,12 +59,13 @@ def test_walk_sweep_table_csv_json_and_speed_map(run, tmp_path):
     (["walk", "--duty", "1.2"], ["--duty", "> 0 and < 1"]),
     (["walk", "--duty", "0"], ["--duty", "> 0 and < 1"]),
     (["walk", "--period", "-0.5"], ["--period", "> 0 s"]),
-    (["walk", "--sweep", "400"], ["--sweep", "< 360 deg"]),
+    (["walk", "--sweep", "400"], ["--sweep", "< 180 deg"]),
+    (["walk", "--duty", "0.99"], ["--duty", "leaves no sweep", "duty below 0.8134"]),
     (["walk", "--offset", "80"], ["--offset = 80 deg", "|offset| < 70.0009 deg"]),
     (["walk", "--duration", "1"], ["--duration", "too short"]),
     (["walk", "--stop", "0.1"], ["--stop", "after --start"]),
     (["walk-sweep", "--periods", "0.4,x"], ["--periods", "must be a number"]),
-    (["walk-sweep", "--sweeps", "0,40"], ["--sweeps", "> 0 and < 360 deg"]),
+    (["walk-sweep", "--sweeps", "0,40"], ["--sweeps", "> 0 and < 180 deg"]),
     (["walk-sweep", "--duty", "1"], ["--duty", "> 0 and < 1"]),
 ])
 def test_bad_gait_parameters_exit_2_with_one_message_and_write_nothing(refused, tmp_path, argv, words):

@@ -33,6 +33,7 @@ from rhex.errors import InputError, RunInterrupted
 from rhex.experiments import contract
 from rhex.experiments.contract import EXIT_CODES, Experiment
 from rhex.jsonable import dumps_json
+from rhex.model.terrain import parse_terrain
 from rhex.params import LEG_SETS, load_params
 from rhex.settings import EDGES, Namer, Settings, allowed, element_kind, kind_of, option, parse_text
 
@@ -113,7 +114,7 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
     parser = new_parser(description=experiment.description, epilog=experiment.epilog or None,
                         formatter_class=argparse.RawDescriptionHelpFormatter if laid_out else argparse.HelpFormatter)
     defaults = experiment.settings()
-    shared = {"json", "settings_file", "command_line", "func"} | {dest for dest, used in (
+    shared = {"json", "settings_file", "command_line", "func", "command_prog"} | {dest for dest, used in (
         ("params", experiment.robot), ("sets", experiment.robot), ("terrain", experiment.robot),
         ("legs", experiment.legs is not None),
         ("seed", experiment.seed), ("workers", experiment.batched), ("out", bool(experiment.out)),
@@ -135,7 +136,7 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
                                 help=f"leg set: four-bar (RHex's pronking legs, ch. 6) or radial (Table 9 as read) "
                                      f"(default {experiment.legs}); --params and --set apply on top")
     if experiment.seed:
-        parser.add_argument("--seed", type=int, default=0, help="random seed for sensor noise and trial variations (default 0)")
+        parser.add_argument("--seed", type=_seed, default=0, help="random seed for sensor noise and trial variations (default 0)")
     if experiment.batched:
         parser.add_argument("--workers", type=_workers, metavar="N",
                             help=f"threads that run the simulations' batches (default: the CPUs this process may use, "
@@ -151,13 +152,24 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
                         help="TOML file of this command's settings, SI units (the names and values its JSON file records "
                              "under run.settings); options given on the command line apply on top")
     parser.add_argument("--json", action="store_true", help="print the result as JSON instead of a table")
-    parser.set_defaults(func=lambda args: run_command(experiment, args))
+    parser.set_defaults(func=lambda args: run_command(experiment, args), command_prog=parser.prog)
     return parser
 
 
 def usable_cpus() -> int:
     """The CPUs this process may run on: ``--workers``'s default."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def _seed(text: str) -> int:
+    """argparse ``type`` of ``--seed``: a whole number, 0 or more."""
+    try:
+        seed = int(text)
+    except ValueError:
+        seed = -1
+    if seed < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a seed; allowed: a whole number, 0 or more")
+    return seed
 
 
 def _workers(text: str) -> int:
@@ -189,7 +201,7 @@ def _add_field(parser: argparse.ArgumentParser, f: dataclasses.Field, default: A
         return
     element = element_kind(f) if kind.startswith("tuple") else kind
     shown = _to_cli(f, default)
-    unit_text = f" {unit}" if unit and m["choices"] is None else ""
+    unit_text = f" {unit}" if unit and unit != "1" and m["choices"] is None else ""   # "1": dimensionless
     if default is None:
         help_text = m["doc"] + (f" ({unit.strip()})" if unit_text else "")
     else:
@@ -355,13 +367,12 @@ def run_command(experiment: Experiment, args: argparse.Namespace) -> int:
     """Check every input, run, write, print; the exit status."""
     legs = args.legs if experiment.legs is not None else "radial"
     sets = getattr(args, "sets", [])
-    if getattr(args, "terrain", None):
+    if getattr(args, "terrain", None) is not None:
+        parse_terrain(args.terrain, "--terrain")                 # its message names the option given
         sets = [*sets, f"ground.terrain={args.terrain}"]
     params = load_params(args.params, sets, legs) if experiment.robot else None
     settings = settings_from_args(experiment, args)
     seed = getattr(args, "seed", 0)
-    if seed < 0:
-        raise InputError(f"--seed = {seed} is out of range; allowed: 0 or more")
     if params is not None:
         settings.check_robot(params, Namer(type(settings), cli=True))
     out = OutputFolder(args.out) if experiment.out else None
@@ -374,27 +385,38 @@ def run_command(experiment: Experiment, args: argparse.Namespace) -> int:
     record = {"command": [str(a) for a in getattr(args, "command_line", sys.argv)], "experiment": experiment.name,
               "settings": settings.to_dict(), **({"legs": legs} if experiment.legs is not None else {})}
     batch = {"workers": args.workers or usable_cpus()} if experiment.batched else {}
-    with _Progress(experiment) as progress:
-        try:
-            result = experiment.run(params, settings, seed=seed, progress=progress, **batch)
-        except RunInterrupted as exc:
-            if out is not None and experiment.partial_log:
-                from rhex.simulation.provenance import run_record
-                from rhex.simulation.record import write_run
+    written: list[Path] = []                 # every file this run writes, removed again if it fails
+    stop_watching = files.watch_writes(written.append)
+    try:
+        with _Progress(experiment) as progress:
+            try:
+                result = experiment.run(params, settings, seed=seed, progress=progress, **batch)
+            except RunInterrupted as exc:
+                if out is not None and experiment.partial_log:
+                    from rhex.simulation.provenance import run_record
+                    from rhex.simulation.record import write_run
 
-                write_run(out.path, exc.log, run_record(params, seed=seed, **record), summary=None)
-                exc.add_note(f"the partial log in {out.path} is marked incomplete")
-            raise
-    if out is not None:
-        from rhex.simulation.provenance import run_record     # here: only commands that write need it
+                    write_run(out.path, exc.log, run_record(params, seed=seed, **record), summary=None)
+                    exc.add_note(f"the partial log in {out.path} is marked incomplete")
+                raise
+        if out is not None:
+            from rhex.simulation.provenance import run_record     # here: only commands that write need it
 
-        result.provenance = run_record(params, seed=seed, **record) if params is not None else None
-        result.write(out.path)
-        result.figures(out.path)
-        video = _video(out.path) if getattr(args, "video", False) else None
-    else:
-        _join_manifests([*result.write(None), *result.figures(None)])
-        video = None
+            result.provenance = run_record(params, seed=seed, **record) if params is not None else None
+            result.write(out.path)
+            result.figures(out.path)
+            video = _video(out.path) if getattr(args, "video", False) else None
+        else:
+            _join_manifests([*result.write(None), *result.figures(None)])
+            video = None
+    except Exception:
+        for path in written:
+            path.unlink(missing_ok=True)
+        if out is not None:
+            out.discard()
+        raise
+    finally:
+        stop_watching()
     print(dumps_json(result.to_json() if video is None else {**result.to_json(), "video": video.to_json()})
           if args.json else result.report())
     if video is not None and not args.json:

@@ -43,7 +43,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args, stray = parser.parse_known_args(argv)
+        if stray:                                   # the command's own help says what it takes
+            raise _UsageError(f"unrecognized arguments: {' '.join(stray)}; see "
+                              f"'{getattr(args, 'command_prog', parser.prog)} --help'")
         args.command_line = ["rhex", *(sys.argv[1:] if argv is None else argv)]   # what run.json records
         return int(args.func(args) or 0)
     except (InputError, _UsageError) as exc:
@@ -55,6 +58,11 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`
         sys.stderr.close()
         return 0
+    except OSError as exc:  # e.g. a file the checks found writable that could not be written after all
+        if exc.filename is None:
+            raise
+        print(f"rhex: error: {exc.filename}: {exc.strerror}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt as exc:  # Ctrl-C; the notes say what was kept
         what = str(exc) if str(exc).startswith("interrupted") else " ".join(["interrupted", str(exc)]).strip()
         why = "; ".join([what, *getattr(exc, "__notes__", [])])

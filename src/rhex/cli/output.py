@@ -31,9 +31,12 @@ def check_output_file(option: str, path: Path) -> None:
 
 def _check_creatable(option: str, folder: Path, given: Path) -> None:
     """``folder`` exists and can be written, or its nearest existing ancestor is a folder that can be."""
-    folder = folder.resolve()
-    while not folder.exists():
-        folder = folder.parent
+    try:
+        folder = folder.resolve()
+        while not folder.exists():
+            folder = folder.parent
+    except OSError as exc:               # e.g. a name too long
+        raise InputError(f"{option} {given}: {exc.strerror}") from None
     if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
         raise InputError(f"{option} {given}: cannot write under {folder}")
 
@@ -75,7 +78,11 @@ class OutputFolder:
         for name in earlier:
             self._remove(self.path / name, name)
         self._remove(self.path / self.MANIFEST, self.MANIFEST)
-        self.path.mkdir(parents=True, exist_ok=True)
+        self._made = [p for p in (self.path, *self.path.parents) if not p.exists()]     # the folders this run makes
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"{self.option} {self.path}: cannot make the folder ({exc.strerror})") from None
         if OutputFolder._recording is not None:
             OutputFolder._recording.stop()
         self._root = self.path.resolve()
@@ -92,6 +99,18 @@ class OutputFolder:
         if OutputFolder._recording is self:
             OutputFolder._recording = None
 
+    def discard(self) -> None:
+        """Remove what this run wrote, its manifest and the folders it made, left empty: a run that failed
+        leaves nothing half-written."""
+        self.stop()
+        for name in [*self.written, self.MANIFEST]:
+            (self.path / name).unlink(missing_ok=True)
+        for folder in getattr(self, "_made", []):
+            try:
+                folder.rmdir()
+            except OSError:                  # not empty: something else wrote there meanwhile
+                break
+
     @classmethod
     def stop_recording(cls) -> None:
         """Stop whichever folder is recording (the command line calls this when a command ends)."""
@@ -105,6 +124,10 @@ class OutputFolder:
     def _check(self) -> list[str]:
         """Refuse a folder this run may not write into; return the files the earlier run there wrote."""
         path = self.path
+        try:
+            path.exists()
+        except OSError as exc:               # e.g. a name too long
+            raise InputError(f"{self.option} {path}: {exc.strerror}") from None
         if not path.exists():
             if path.is_symlink():
                 raise InputError(f"{self.option} {path} is a broken link; give a folder")

@@ -56,6 +56,7 @@ from numpy.typing import NDArray
 
 from rhex.control import Controller, HoldPosture, RestThenMove
 from rhex.control.pronk import PronkController, RoomCircuit
+from rhex.control.schedule import START_TIME
 from rhex.control.tripod import TripodWalk
 from rhex.errors import InputError
 from rhex.estimation.bias import RestSettings, rest_bias
@@ -112,7 +113,7 @@ def _pronk_room(params: RobotParams, duration_s: float, seed: int) -> Controller
 
 
 MOTIONS: dict[str, tuple[MotionFactory, str]] = {
-    "pronk-room": (_pronk_room, "pronk around the room (§3.7): straight runs and ~9 deg turns right and left, "
+    "pronk-room": (_pronk_room, "pronk around the room (§3.7): straight runs and turns right and left, "
                                 "stopping 2 s before the end"),
     "pronk": (_pronk, "pronk straight ahead with the Table 7 gait, stopping 2 s before the end"),
     "stand": (_stand, "stand still throughout (bias and noise only)"),
@@ -194,6 +195,11 @@ class AttitudeTrialSettings(Settings):
                                optional=True)
 
     def check(self, name: Namer) -> None:
+        shortest = STOP_MARGIN_S + START_TIME          # a gait starts after START_TIME, stops STOP_MARGIN_S early
+        for key in ("duration_short", "duration_long"):
+            if self.controller != "stand" and getattr(self, key) <= shortest:
+                raise InputError(f"{name.of(key)} = {name.show(key, getattr(self, key))} is too short for the "
+                                 f"{self.controller} motion to move; allowed: more than {shortest:g} s")
         try:
             self.gyros()
         except InputError as exc:

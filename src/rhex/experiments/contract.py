@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from rhex import files
+from rhex.errors import InputError
 from rhex.jsonable import dumps_json
 from rhex.settings import Namer, Settings
 from rhex.tables import format_table, write_csv
@@ -110,6 +111,12 @@ class SimulationRun(Result):
 
 
 # The exit statuses every command shares (a command may document a more specific meaning of 1 and 3).
+def level_floor_only(params: Any, why: str) -> None:
+    """InputError if ``params`` name a terrain other than flat, which the experiment would not use (``why``)."""
+    if params.ground.terrain != "flat":
+        raise InputError(f"ground.terrain = {params.ground.terrain!r} (--terrain): {why}; allowed: flat (the default)")
+
+
 EXIT_CODES = {
     0: "the experiment ran and measured what it measures",
     1: "a simulation stopped early (its partial log is kept), or the run could not be measured",

@@ -22,7 +22,7 @@ from rhex.control import Controller, HoldPosture
 from rhex.control.legs import FRONT_FOUR
 from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, PronkController
 from rhex.errors import ExperimentFailed, InputError
-from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.contract import Experiment, Progress, Result, level_floor_only, register
 from rhex.experiments.gait import crossing_time
 from rhex.experiments.statistics import mean_std
 from rhex.model.robot import END_STOP_MARGIN
@@ -51,6 +51,9 @@ class DropSettings(Settings):
     model: str = setting("sagittal", "", "sagittal-plane (§4.9) or full 3D model", choices=MODEL_KINDS)
     controller: str = setting("hold", "", "hold: hips held at --leg-angle (Table 8); pronk: the pronking controller "
                               "lands and protracts (legs at the Table 7 touchdown angles)", choices=("hold", "pronk"))
+
+    def check_robot(self, params: RobotParams, name: Namer) -> None:
+        level_floor_only(params, "the robot drops where it stands, on the level ground every terrain keeps there")
 
     def check(self, name: Namer) -> None:
         if self.height_spread >= self.height:

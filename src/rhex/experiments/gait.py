@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rhex.errors import SimulationDiverged
 from rhex.experiments.statistics import mean_std
 from rhex.model import slip
 from rhex.series import intervals, merge_gaps
@@ -151,7 +152,6 @@ def failure(log: RunLog, after: float = 0.0, stubs_after: float | None = None,
     """When (s) and why a pronking run failed (flip, body strike, toe stub, divergence), or None.
     The first failure at or after ``after`` (s) wins; toe stubs count only from ``stubs_after``
     (default: ``after``). ``stubs``: the run's :func:`toe_stubs`, if already found."""
-    n = log.n
     k_after = int(round(after / log.period))
     k_stubs = k_after if stubs_after is None else int(round(stubs_after / log.period))
     events = []
@@ -167,7 +167,9 @@ def failure(log: RunLog, after: float = 0.0, stubs_after: float | None = None,
     if later:
         events.append((later[0], STUB_WHY))
     if not log.complete:
-        events.append((n - 1, str(log.failure)))
+        cause = log.failure.cause
+        events.append((int(round(log.failure.time / log.period)),
+                       f"diverged ({cause})" if isinstance(log.failure, SimulationDiverged) else cause))
     if not events:
         return None
     k, why = min(events)

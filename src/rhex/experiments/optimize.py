@@ -41,10 +41,12 @@ instance here), otherwise on a local process pool of ``workers``. The same funct
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import multiprocessing
 import os
 import signal
+import socket
 import sys
 import time
 from collections.abc import Sequence
@@ -86,7 +88,7 @@ class OptimizeSettings(Settings):
                           low_open=False, high=100000, metavar="TRIALS")
     seeds: int = setting(4, "", "seeded runs judging each trial, run as one batch", low=1, low_open=False, high=64)
     study: Path = setting(Path("runs/optimize.journal"), "", "the study's journal file (created, or resumed)",
-                          metavar="PATH")
+                          output=True, metavar="PATH")
     sampler: str = setting("tpe", "", "tpe: Optuna's tree-structured Parzen estimator; cmaes: CMA-ES",
                            choices=SAMPLERS)
     ray: str | None = setting(None, "", "run the trials as Ray tasks on this cluster (an address, or local to start "
@@ -115,6 +117,7 @@ class OptimizeSettings(Settings):
                                  f"lies outside its searched range; allowed: {knob.low:.6g} to {knob.high:.6g} "
                                  f"{knob.unit}")
         if self.study.is_file():                   # resuming: the study's own trial length, sampler and ranges
+            _check_journal(self.study, name.of("study"))
             _refuse_another(_stored_attrs(self), self, seed=None)
 
     def centre(self) -> dict[str, float]:
@@ -250,6 +253,19 @@ def _case_rates(params: RobotParams, controller: str, values: dict[str, float], 
     return rates
 
 
+def _check_reachable(address: str) -> None:
+    """InputError unless something answers at a ``HOST:PORT`` Ray address (``ray.init`` would retry for minutes);
+    other forms (``ray://``, ``auto``) are left to Ray."""
+    host, _, port = address.rpartition(":")
+    if not host or not port.isdigit() or "/" in address:
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=5.0).close()
+    except OSError as exc:
+        raise InputError(f"--ray {address}: no Ray cluster answers there ({exc.strerror or exc}); allowed: the address "
+                         "of a running cluster's head (ray start --head prints it), or local") from None
+
+
 class Runner:
     """Runs a round of trials in parallel and returns their results in order: Ray tasks on a cluster, or a
     local process pool (the same :func:`evaluate`)."""
@@ -263,6 +279,8 @@ class Runner:
             except ImportError:
                 raise InputError("--ray needs Ray, an optional extra: pip install 'rhex[cluster]'") from None
             if not ray.is_initialized():
+                if address != "local":
+                    _check_reachable(address)
                 ray.init(address=None if address == "local" else address, num_cpus=workers if address == "local"
                          else None, include_dashboard=False, log_to_driver=False)
             self.ray = ray
@@ -304,21 +322,21 @@ def optimize(params: RobotParams, settings: OptimizeSettings = OptimizeSettings(
     import optuna
     from optuna.trial import TrialState
 
-    settings.study.parent.mkdir(parents=True, exist_ok=True)
-    study = _open_study(settings)
-    storage = study._storage
-    _same_study(study, settings, seed)
-    knobs = settings.knobs()
-    for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        # killed mid-trial: fail it and ask it again; killed while its parameters were being proposed (some
-        # missing), the round's seeded sampler proposes them afresh, as it did (module docstring)
-        storage.set_trial_state_values(stale._trial_id, TrialState.FAIL)
-        if len(stale.params) == len(knobs):
-            study.enqueue_trial(stale.params, skip_if_exists=False)
-    if not study.trials:
-        study.enqueue_trial(settings.centre())
-    runner = Runner(workers, settings.ray)
+    runner = Runner(workers, settings.ray)     # first: a cluster that does not answer is refused before the study
     try:
+        settings.study.parent.mkdir(parents=True, exist_ok=True)
+        study = _open_study(settings)
+        storage = study._storage
+        _same_study(study, settings, seed)
+        knobs = settings.knobs()
+        for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+            # killed mid-trial: fail it and ask it again; killed while its parameters were being proposed (some
+            # missing), the round's seeded sampler proposes them afresh, as it did (module docstring)
+            storage.set_trial_state_values(stale._trial_id, TrialState.FAIL)
+            if len(stale.params) == len(knobs):
+                study.enqueue_trial(stale.params, skip_if_exists=False)
+        if not study.trials:
+            study.enqueue_trial(settings.centre())
         while (done := len(_finished(study))) < settings.budget:
             size = min(workers, settings.budget - done)
             study.sampler = _sampler(settings.sampler, seed, done)
@@ -334,7 +352,19 @@ def optimize(params: RobotParams, settings: OptimizeSettings = OptimizeSettings(
                 progress(len(_finished(study)), settings.budget)
     finally:
         runner.close()
-    return Optimization(_table(study, knobs), knobs, settings, seed, runner.where)
+    return Optimization(_table(study), knobs, settings, seed, runner.where)
+
+
+def _check_journal(path: Path, option: str) -> None:
+    """InputError unless every line of ``path`` is a JSON object, as an Optuna journal's are (before Optuna
+    appends to a file that is not one)."""
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+        if not all(isinstance(json.loads(line), dict) for line in lines if line.strip()):
+            raise ValueError("a line is not a JSON object")
+    except (OSError, UnicodeDecodeError, ValueError) as exc:      # JSONDecodeError is a ValueError
+        raise InputError(f"{option} = {str(path)!r} is not an Optuna journal file ({exc}); allowed: a journal an "
+                         "earlier rhex optimize wrote, or a new file name") from None
 
 
 def _stored_attrs(settings: OptimizeSettings) -> dict:
@@ -408,7 +438,7 @@ def _sampler(kind: str, seed: int, done: int):
     return optuna.samplers.TPESampler(seed=round_seed, n_startup_trials=10)
 
 
-def _table(study, knobs: list[Knob]) -> list[dict]:
+def _table(study) -> list[dict]:
     rows = []
     for t in study.get_trials(deepcopy=False):
         row = {"number": t.number, "state": t.state.name.lower(), "objective": t.value, "params": dict(t.params)}

@@ -35,13 +35,13 @@ import numpy as np
 
 from rhex.control.pronk import PronkController
 from rhex.errors import ExperimentFailed
-from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.contract import Experiment, Progress, Result, level_floor_only, register
 from rhex.experiments.drop_test import drop_run, landed, pronk_touchdown_angles
 from rhex.experiments.gait import MIN_FLIGHT
 from rhex.series import merge_gaps
 from rhex.model import MODEL_KINDS, model_kind, slip
 from rhex.params import TABLE9_LEG_DAMPING, LegParams, RobotParams
-from rhex.settings import Settings, setting
+from rhex.settings import Namer, Settings, setting
 from rhex.simulation import RunLog, run_batch
 
 RELEASE_CLEARANCE = 0.002   # m: toes this far above the floor at release (chosen: lands within 2 ms)
@@ -160,6 +160,10 @@ class ReturnMapSettings(Settings):
         dampings = list(self.damping or sorted({TABLE9_LEG_DAMPING, TABLE9_LEG_DAMPING / 2, TABLE9_LEG_DAMPING / 6,
                                                 params.leg.damping}, reverse=True))
         return speeds, tilts, dampings
+
+    def check_robot(self, params: RobotParams, name: Namer) -> None:
+        level_floor_only(params, "each stance lands where the robot stands, on the level ground every terrain keeps "
+                         "there")
 
 
 def return_map(params: RobotParams, settings: ReturnMapSettings = ReturnMapSettings(), *, seed: int = 0,

@@ -30,7 +30,7 @@ import numpy as np
 
 from rhex.control.closed_loop import ClosedLoopPronk, ClosedLoopSettings
 from rhex.control.pronk import PronkController
-from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.contract import Experiment, Progress, Result, level_floor_only, register
 from rhex.experiments.gait import Hops, StartUp, describe_failure, failure, specific_resistance, toe_stubs
 from rhex.experiments.pronk import SETTLE_S
 from rhex.experiments.speed_trials import TrialSettings, trial_start
@@ -113,9 +113,7 @@ class RobustnessSettings(Settings):
                 for case in CASES if self.cases is None or case.key in self.cases]
 
     def check_robot(self, params: RobotParams, name: Namer) -> None:
-        if params.ground.terrain != "flat":
-            raise InputError(f"ground.terrain = {params.ground.terrain!r}: each robustness case sets its own ground; "
-                             "allowed: flat (the default)")
+        level_floor_only(params, "each robustness case sets its own ground")
 
 
 COMMANDS = ("speed", "yaw_rate", "turn_angle")     # the closed loop's settings that the cases and --speed give

@@ -11,10 +11,10 @@ import math
 from dataclasses import dataclass
 
 from rhex.errors import InputError
-from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.contract import Experiment, Progress, Result, level_floor_only, register
 from rhex.model import slip
 from rhex.params import RobotParams
-from rhex.settings import Settings, setting
+from rhex.settings import Namer, Settings, setting
 
 
 @dataclass(frozen=True)
@@ -26,6 +26,9 @@ class SlipSettings(Settings):
                                          "(§4.1)", edge="deg", high=math.radians(90.0), high_open=True)
     apex_height: float = setting(0.012, "m", "flight apex height above touchdown for Eq. 23", edge="cm", low=0.0,
                                  low_open=False, high=1.0)
+
+    def check_robot(self, params: RobotParams, name: Namer) -> None:
+        level_floor_only(params, "the SLIP's predictions are for a level floor")
 
 
 @dataclass

@@ -268,6 +268,12 @@ class SpeedTrials(Result):
     def rows(self) -> list[dict]:
         return self.trials
 
+    def status(self) -> tuple[int, str | None]:
+        diverged = self.failure_kinds.count(DIVERGED)
+        if diverged:
+            return 1, f"{diverged} of {len(self.trials)} runs' simulations diverged (their rows say when and why)"
+        return 0, None
+
     def report(self) -> str:
         r, t = self.statistics, TABLE6
         s, pw, e, a = r["speed_mps"], r["power_w"], r["specific_resistance"], r["all_timed_runs"]

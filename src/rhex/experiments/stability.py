@@ -68,7 +68,7 @@ from scipy.stats import theilslopes
 from rhex.control.closed_loop import ClosedLoopSettings
 from rhex.control.interface import Controller
 from rhex.errors import ExperimentFailed, InputError
-from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.contract import Experiment, Progress, Result, level_floor_only, register
 from rhex.experiments.gait import Hops, describe_failure, failure
 from rhex.experiments.robustness import BIAS_REST, Case, closed_loop_only, controller, outcome
 from rhex.experiments.speed_trials import TrialSettings, trial_start
@@ -133,9 +133,7 @@ class StabilitySettings(Settings):
         closed_loop_only(self, name)
 
     def check_robot(self, params: RobotParams, name: Namer) -> None:
-        if params.ground.terrain != "flat":
-            raise InputError(f"ground.terrain = {params.ground.terrain!r}: the analysis sets its own grounds; "
-                             "allowed: flat (the default)")
+        level_floor_only(params, "the analysis sets its own grounds")
 
 
 @dataclass(frozen=True)

@@ -13,12 +13,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rhex.experiments.contract import Experiment, Progress, Result, register
+from rhex.experiments.contract import Experiment, Progress, Result, level_floor_only, register
 from rhex.experiments.speed_trials import SpeedTrials, SpeedTrialSettings, reached_second_line, speed_trials
 from rhex.experiments.statistics import mean_std
 from rhex.model.surfaces import SURFACES
 from rhex.params import RobotParams
-from rhex.settings import setting
+from rhex.errors import InputError
+from rhex.settings import Namer, setting
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,12 @@ class SurfaceSettings(SpeedTrialSettings):
     """The speed trials' settings, with fewer runs per floor."""
 
     runs: int = setting(10, "", "number of runs per surface", low=1, low_open=False, high=1000)
+
+    def check_robot(self, params: RobotParams, name: Namer) -> None:
+        super().check_robot(params, name)
+        level_floor_only(params, "the §4.7 floors are flat")
+        if params.ground.surface != "linoleum" or params.ground.friction is not None:
+            raise InputError("ground.surface and ground.friction: each floor sets its own; allowed: the defaults")
 
 
 def surfaces(params: RobotParams, settings: SurfaceSettings = SurfaceSettings(), *, seed: int = 0,

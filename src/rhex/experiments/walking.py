@@ -230,7 +230,7 @@ def walk_summary(log: RunLog, controller: TripodWalk, settings: WalkSettings) ->
         "cycles": int(round(duration / gait.period)),
         "speed_mps": speed,
         "lateral_drift_m": float(pose["y_m"][k1 - 1] - pose["y_m"][k0]),
-        "yaw_drift_deg": float(np.degrees(pose["yaw_rad"][k1 - 1] - pose["yaw_rad"][k0])),
+        "yaw_drift_deg": float(np.degrees(np.diff(np.unwrap(pose["yaw_rad"][[k0, k1 - 1]]))[0])),
         "power_w": power,
         "specific_resistance": specific_resistance(power, speed, p.total_mass, p.sim.gravity),
         "roll_deg": value_range(np.degrees(pose["roll_rad"][k0:k1])),
@@ -380,7 +380,7 @@ class WalkSweepSettings(Settings):
     periods: tuple[float, ...] = setting((0.35, 0.4, 0.45, 0.5, 0.55, 0.6), "s", "clock periods", sep=",",
                                          metavar="S,S,...")
     sweeps: tuple[float, ...] = setting(tuple(math.radians(d) for d in (30, 35, 40, 45, 50, 60)), "rad",
-                                        "stance sweep angles", edge="deg", high=2 * math.pi, high_open=True, sep=",",
+                                        "stance sweep angles (below half a turn)", edge="deg", high=math.pi, high_open=True, sep=",",
                                         metavar="DEG,DEG,...")
     duty: float = setting(0.5, "", "duty factor of every walk (§1.4's stance as long as the recirculation)",
                           high=1.0, high_open=True)

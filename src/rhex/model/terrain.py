@@ -164,6 +164,8 @@ def parse_terrain(text: str, name: str = "ground.terrain") -> Terrain:
         rms_m = float(rms) / 100
         if not (math.isfinite(rms_m) and 0 < rms_m <= 0.05):
             raise bad("is out of range (rough: an RMS of more than 0 and at most 5 cm)")
+        if seed.count(":"):
+            raise bad("has more parts than rough:RMS_CM:SEED")
         if seed and not (seed.isdigit()):
             raise bad("has a seed that is not a whole number, 0 or more")
         return Terrain("rough", rms=rms_m, seed=int(seed) if seed else 0)

@@ -37,7 +37,8 @@ def log_every_setting() -> Any:
     """The ``log_every`` field of an experiment's settings: the rows its log files keep."""
     return setting(10, "", "keep every K-th row of the 1 kHz log in its file (10: a row per 10 ms, so a 60 s "
                            "pronk's file stays under 5 MB; 1: every row, the full record at §3.6's 1000 samples/s); "
-                           "the summary uses every row", low=1, low_open=False, metavar="K")
+                           "the summary uses every row; at most 1000, a row a second", low=1, low_open=False, high=1000,
+                   metavar="K")
 
 
 def file_name(stem: str, format: str) -> str:

@@ -46,7 +46,7 @@ def parse_push(text: str, name: str = "--push") -> Push:
     """The push ``text`` names; InputError naming ``name`` and the form allowed."""
     impulse, at, rest = str(text).partition("@")
     when, _, direction = rest.partition(":")
-    direction = direction or "x"
+    direction = direction if rest.count(":") else "x"        # "5@1:" names an empty direction, refused below
     try:
         value = float(impulse)
         time = None if when == "random" else float(when)
@@ -77,6 +77,9 @@ def pushes_of(texts: tuple[str, ...], name: str = "--push", *, duration: float |
         if duration is not None and push.time is not None and push.time >= duration:
             raise InputError(f"{name} {text!r}: the time is out of range; allowed: before the run's end, "
                              f"{duration:g} s")
+        if duration is not None and push.time is None and duration / 2 + CYCLE >= duration:
+            raise InputError(f"{name} {text!r}: a random time lies up to {CYCLE:g} s after the run's middle, past "
+                             f"the end of a {duration:g} s run; allowed: a run longer than {2 * CYCLE:g} s, or a time")
         if planar and push.direction[1] != 0.0:
             raise InputError(f"{name} {text!r}: a push along y needs the 3D model; the sagittal model moves in x-z")
     return pushes

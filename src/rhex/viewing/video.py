@@ -114,7 +114,8 @@ class Footage:
         """The frames of ``run`` at ``fps`` frames per second of video, ``speed`` s of simulated time per second."""
         frames = int(np.floor(run.duration * fps / speed + 1e-9))
         if frames < 1:
-            raise InputError(f"the run lasts {run.duration:g} s: too short for one frame at {fps:g} fps")
+            raise InputError(f"the run lasts {run.duration:g} s: too short for one frame at {fps:g} fps; allowed: a "
+                             f"run of at least {speed / fps:.3g} s at this frame rate")
         robot = build_model(run.params, run.kind)
         columns, t = run.columns, run.time
         missing = sorted(set(_pose_columns(robot)) - set(columns))
