@@ -48,6 +48,13 @@ def test_speed_trials_whose_runs_diverged_exit_1_and_say_when(run, tmp_path, mon
     assert failure.startswith("diverged (energy blow-up") and failure.endswith("at t = 0.001 s")
 
 
+def test_a_diverged_drop_says_which_it_was_and_leaves_no_folder(run, tmp_path, monkeypatch):
+    monkeypatch.setattr("rhex.params.RobotParams.check_integrable", lambda self: None)
+    status, _, err = run("drop-test", "--drops", 2, "--set", "leg.stiffness=1e8", "--out", tmp_path / "o")
+    assert status == 1 and "diverged at t =" in err and "(drop 1 of 2, from " in err
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.parametrize("argv, words", [
     (["simulate", "--set", "body.mass=-1"], ["body.mass", "> 0 kg"]),
     (["simulate", "--set", "leg.stiffness=nan"], ["leg.stiffness", "finite"]),

@@ -21,7 +21,7 @@ import numpy as np
 from rhex.control import Controller, HoldPosture
 from rhex.control.legs import FRONT_FOUR
 from rhex.control.pronk import TABLE7_BACK, TABLE7_FRONT, PronkController
-from rhex.errors import ExperimentFailed, InputError
+from rhex.errors import ExperimentFailed, InputError, SimulationDiverged
 from rhex.experiments.contract import Experiment, Progress, Result, level_floor_only, register
 from rhex.experiments.gait import crossing_time
 from rhex.experiments.statistics import mean_std
@@ -137,8 +137,10 @@ def drop_log(sim: Simulation, controller: Controller, **drop) -> RunLog:
     return landed(sim.run(run.controller, run.duration, initial=run.initial, stop=run.stop))
 
 
-def landed(log: RunLog) -> RunLog:
-    """A drop's log, which must be complete."""
+def landed(log: RunLog, which: str = "") -> RunLog:
+    """A drop's log, which must be complete: its divergence raises, saying ``which`` drop it was."""
+    if isinstance(log.failure, SimulationDiverged) and which:
+        raise SimulationDiverged(log.failure.time, f"{log.failure.cause} ({which})")
     if not log.complete:
         raise log.failure
     return log
@@ -186,7 +188,8 @@ def drop_test(params: RobotParams, settings: DropSettings = DropSettings(), *, s
         report = None if progress is None else (lambda done, first=first, n=len(batch):
                                                 progress(first + done * n, settings.drops))
         logs = run_batch(params, settings.model, runs, workers=workers, progress=report)
-        drops.extend(timed_drop(landed(log), h, p) for log, (h, p) in zip(logs, batch))
+        drops.extend(timed_drop(landed(log, f"drop {first + i + 1} of {settings.drops}, from {h * 100:.1f} cm"), h, p)
+                     for i, (log, (h, p)) in enumerate(zip(logs, batch)))
     stance_ms = np.array([d.stance_time * 1e3 for d in drops])
     k_total = params.total_stiffness
     radial = params.leg.compliance_angle == 0.0        # the damped spring-mass describes a radial leg only

@@ -112,7 +112,8 @@ def stances(params: RobotParams, forward_speeds: Sequence[float], *, vertical_sp
                      leg_angle=pronk_touchdown_angles(model_kind(kind)), forward_speed=forward_speed,
                      vertical_speed=release_speed, linger=MIN_FLIGHT, max_stance=MAX_STANCE, seed=seed)
             for forward_speed in forward_speeds]
-    return [_stance(landed(log)) for log in run_batch(params, kind, runs, workers=workers)]
+    logs = run_batch(params, kind, runs, workers=workers)
+    return [_stance(landed(log, f"the landing at {v:g} m/s forward")) for log, v in zip(logs, forward_speeds)]
 
 
 def _stance(log: RunLog) -> dict:
