@@ -21,7 +21,7 @@ from typing import Any
 
 from rhex.errors import InputError
 from rhex.model.terrain import parse_terrain
-from rhex.settings import allowed, check_value, coerce, read_toml, setting
+from rhex.settings import allowed, check_value, coerce, parse_text, read_toml, setting
 
 SURFACE_NAMES = ("linoleum", "tile", "carpet", "snow")
 TABLE9_LEG_DAMPING = 16.28  # N*s/m, Table 9 "Leg damping"
@@ -252,8 +252,8 @@ class RobotParams:
         stiffest = self.leg.toe_mass / self.sim.timestep ** 2
         if self.leg.stiffness > stiffest:
             raise InputError(f"leg.stiffness = {self.leg.stiffness:g} N/m is too stiff for sim.timestep = "
-                             f"{self.sim.timestep:g} s: the spring rings on its {self.leg.toe_mass:g} kg toe faster than "
-                             f"a step can follow; allowed: leg.stiffness up to leg.toe_mass / sim.timestep^2 = "
+                             f"{self.sim.timestep:g} s: the spring rings on its {self.leg.toe_mass:g} kg toe faster "
+                             f"than a step can follow; allowed: leg.stiffness up to leg.toe_mass / sim.timestep^2 = "
                              f"{stiffest:.4g} N/m, or a shorter sim.timestep")
 
 
@@ -279,22 +279,15 @@ def load_params(toml_path: Path | None = None, sets: list[str] | None = None, le
     if legs not in LEG_SETS:
         raise InputError(f"--legs = {legs!r} is unknown; allowed: {', '.join(LEG_SETS)}")
     overrides: dict[str, Any] = dict(LEG_SETS[legs])
-    from_file = _read_toml(Path(toml_path)) if toml_path is not None else {}
-    overrides.update(from_file)
+    if toml_path is not None:
+        overrides.update(_read_toml(Path(toml_path)))
     for item in sets or []:
         if "=" not in item:
             raise InputError(f"--set expects KEY=VALUE (e.g. leg.stiffness=2000), got {item!r}")
         key, text = item.split("=", 1)
         overrides[key.strip()] = _parse_text(key.strip(), text.strip())
-        from_file.pop(key.strip(), None)
     params = RobotParams()
-    try:
-        return params.with_overrides(overrides) if overrides else params
-    except InputError as exc:
-        named = next((k for k in from_file if str(exc).startswith((k + " ", k + ",", f"unknown parameter {k!r}"))), None)
-        if named is None:
-            raise
-        raise InputError(f"--params {toml_path}: {exc}") from None
+    return params.with_overrides(overrides) if overrides else params
 
 
 def on_leg_set(params: RobotParams, legs: str) -> RobotParams:
@@ -325,7 +318,13 @@ def _read_toml(path: Path) -> dict[str, Any]:
         if not isinstance(values, dict):
             raise InputError(f"parameter file {path}: '{group}' must be a table like [{group}]")
         for name, value in values.items():
-            flat[f"{group}.{name}"] = value
+            key = f"{group}.{name}"
+            try:                                 # each value on its own: its errors name the file
+                f = _field(*_split_key(key))
+                flat[key] = coerce(key, f, value)
+                check_value(key, f, flat[key])
+            except InputError as exc:
+                raise InputError(f"parameter file {path}: {exc}") from None
     return flat
 
 
@@ -345,17 +344,8 @@ def _field(group: str, name: str) -> dataclasses.Field:
 
 
 def _parse_text(key: str, text: str) -> Any:
-    """A ``--set`` value: number, or a bare string for string parameters, or ``none`` for an optional one."""
+    """A ``--set`` value: :func:`rhex.settings.parse_text`'s (a number, a bare string, or ``none``)."""
     group, name = _split_key(key)
-    f = _field(group, name)
-    if f.type == "str":
-        return text
-    if f.metadata.get("optional") and text.lower() == "none":
-        return None
-    try:
-        return int(text) if f.type == "int" else float(text)
-    except ValueError:
-        raise InputError(f"{key} must be a {'whole number' if f.type == 'int' else 'number'} ({allowed(f)}), "
-                         f"got {text!r}") from None
+    return parse_text(key, _field(group, name), text)
 
 

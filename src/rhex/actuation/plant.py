@@ -57,7 +57,8 @@ class Actuators:
     :meth:`drive`, the physics, :meth:`settle`. After the period, ``outputs``
     rows are the period's ``duty``, mean motor ``current`` (A) and mean hip
     ``torque`` (N*m) per motor; ``bus_voltage`` (V, the last substep's, what the
-    voltmeter reads next), and the period's means ``battery_current`` (A) and ``power`` (W, what the battery delivers); ``energy`` holds the run's
+    voltmeter reads next), and the period's means ``battery_current`` (A) and
+    ``power`` (W, what the battery delivers); ``energy`` holds the run's
     cumulative energies (J) in the order of ``ENERGY_TERMS``: what the battery
     delivered = mechanical output + copper losses + winding field energy +
     constant load. With ``robots`` these are per robot: ``outputs`` (R, 3, 6), the bus values (R,),

@@ -136,7 +136,8 @@ def _command_parser(name: str, new_parser: Callable[..., argparse.ArgumentParser
                                 help=f"leg set: four-bar (RHex's pronking legs, ch. 6) or radial (Table 9 as read) "
                                      f"(default {experiment.legs}); --params and --set apply on top")
     if experiment.seed:
-        parser.add_argument("--seed", type=_seed, default=0, help="random seed for sensor noise and trial variations (default 0)")
+        parser.add_argument("--seed", type=_seed, default=0,
+                            help="random seed for sensor noise and trial variations (default 0)")
     if experiment.batched:
         parser.add_argument("--workers", type=_workers, metavar="N",
                             help=f"threads that run the simulations' batches (default: the CPUs this process may use, "

@@ -125,10 +125,10 @@ class OutputFolder:
         """Refuse a folder this run may not write into; return the files the earlier run there wrote."""
         path = self.path
         try:
-            path.exists()
+            exists = path.exists()
         except OSError as exc:               # e.g. a name too long
             raise InputError(f"{self.option} {path}: {exc.strerror}") from None
-        if not path.exists():
+        if not exists:
             if path.is_symlink():
                 raise InputError(f"{self.option} {path} is a broken link; give a folder")
             _check_creatable(self.option, path, path)

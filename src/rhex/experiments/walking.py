@@ -380,7 +380,8 @@ class WalkSweepSettings(Settings):
     periods: tuple[float, ...] = setting((0.35, 0.4, 0.45, 0.5, 0.55, 0.6), "s", "clock periods", sep=",",
                                          metavar="S,S,...")
     sweeps: tuple[float, ...] = setting(tuple(math.radians(d) for d in (30, 35, 40, 45, 50, 60)), "rad",
-                                        "stance sweep angles (below half a turn)", edge="deg", high=math.pi, high_open=True, sep=",",
+                                        "stance sweep angles (below half a turn)", edge="deg", high=math.pi,
+                                        high_open=True, sep=",",
                                         metavar="DEG,DEG,...")
     duty: float = setting(0.5, "", "duty factor of every walk (§1.4's stance as long as the recirculation)",
                           high=1.0, high_open=True)
