@@ -307,6 +307,27 @@ def test_the_accelerometers_gravity_pulls_a_wrong_pitch_estimate_back(fusion):
             assert abs(stride_mean[-1] - 5.0) < 1.5
 
 
+@pytest.mark.parametrize("leak", [None, 0.3])
+def test_a_leaking_pitch_estimate_forgets_a_wrong_pitch_as_its_time_constant_says(leak):
+    """5 deg put into the pitch estimate 50 ms into the launch's crouch, where nothing reads the estimate, so the
+    kicked run's physics are the unkicked one's to the bit: the difference of their estimates is the leak's own
+    decay, (1 - dt / tau)^n after n periods of dt, to 1e-9 (e^(-t / tau): 0.7 deg 0.6 s on at tau = 0.3 s). The
+    gyro alone keeps it: 5 deg throughout."""
+    settings = ClosedLoopSettings(pitch_leak_time=leak)
+    kick = Kick(1.25, (), (("pitch_estimate", math.radians(5.0)),))
+    controllers = [_Traced(FOUR_BAR, settings, start_time=1.2) for _ in range(2)]
+    logs = [run_batch(FOUR_BAR, "sagittal", [Run(c, 1.9, seed=0, gyro=GYRO, kick=k)])[0]
+            for c, k in zip(controllers, (None, kick))]
+    assert np.array_equal(logs[0].body_pose()["pitch_rad"], logs[1].body_pose()["pitch_rad"])
+    unkicked, kicked = (np.array([estimates[0] for _, _, estimates in c.trace]) for c in controllers)
+    difference = kicked - unkicked
+    n = np.arange(difference.size) - np.flatnonzero(difference)[0] + 1    # the kick comes before its period's step
+    after = n >= 1
+    decay = 1.0 if leak is None else (1.0 - logs[0].period / leak) ** n[after]
+    np.testing.assert_allclose(difference[after], math.radians(5.0) * decay, rtol=1e-9)
+    assert not difference[~after].any()
+
+
 def test_the_pitch_fusion_needs_an_accelerometer_and_carries_its_average():
     fused = ClosedLoopSettings(pitch_fusion_time=2.0)
     plain, fusing = ClosedLoopPronk(FOUR_BAR), ClosedLoopPronk(FOUR_BAR, fused)

@@ -30,7 +30,15 @@ Estimates (per robot, compiled over the batch):
   a / g, so the correction waits while the speed estimate changes by more than ``FUSION_ACCELERATION`` over a
   stride (at the front liftoffs; the start's 0.25 -> 1 m/s in some four strides tilted it 4-5 deg). Summed
   stride by stride instead (front liftoff to front liftoff), the strides' own scatter of speed moved the
-  estimate by 2-3 deg. Off by default (none), so that the gyro's estimate alone is the one measured below;
+  estimate by 2-3 deg. Off by default (none), so that the gyro's estimate alone is the one measured below.
+  With ``pitch_leak_time`` tau_L instead, the estimate leaks toward level, p' = q - p / tau_L: an error decays as
+  e^(-t / tau_L), so the gyro's integral, which the stride map carries with a multiplier of 1
+  (:mod:`rhex.experiments.stability`), carries e^(-T / tau_L) over a stride T. It gives up the stride's mean pitch
+  (on a slope, the slope), which the speed estimate barely reads: an offset d moves
+  sin(theta_lo + d) - sin(theta_td + d) by d (cos theta_lo - cos theta_td), some 4 % of it per radian with the
+  legs 15-20 deg either side of the vertical. It also shrinks the stance's own pitch change, which the estimate
+  does read: with tau_L = 0.3 s the rows' calibrations, measured without the leak, read some 3 % low. Off by
+  default too;
   yaw rate, the z rate;
   heading (under a commanded yaw rate): the yaw of the attitude quaternion integrated from the three
   bias-free rates (§3.6's method, each period's rotation exact), since the body's z rate is not the
@@ -278,6 +286,9 @@ class ClosedLoopSettings(Settings):
     pitch_fusion_time: float | None = setting(
         None, "s", "the accelerometer's gravity corrects the gyro's pitch estimate with this time constant (module "
         "docstring); none: the gyro alone, no accelerometer", optional=True, high=60.0)
+    pitch_leak_time: float | None = setting(
+        None, "s", "the gyro's pitch estimate leaks toward level with this time constant, forgetting its errors "
+        "(module docstring); none: no leak", optional=True, high=60.0)
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
                                     "flight, ~150 ms on tile)", high=2.0)
     launch_angle: float | None = setting(math.radians(38.0), "rad", "the launch start's crouch: the front toes this "
@@ -363,7 +374,8 @@ class ClosedLoopPronk(PronkController):
             "loop_gains": np.array([[s.speed_kp, s.speed_ki, s.speed_filter, s.heading_gain, s.flight_timeout,
                                      params.leg.length, self.calibration, *self.scale_range, self.back_sweep,
                                      self.pitch_rate_gain,
-                                     0.0 if s.pitch_fusion_time is None else 1.0 / s.pitch_fusion_time]]),
+                                     0.0 if s.pitch_fusion_time is None else 1.0 / s.pitch_fusion_time,
+                                     0.0 if s.pitch_leak_time is None else 1.0 / s.pitch_leak_time]]),
             "base_speed": np.array([[g.speed_1 for g in (self.front, self.back)]]),
             "gyro_decoupling": np.asarray(self.gyro_calibration.decoupling_matrix, dtype=float)[None],  # §3.5
             "gyro_error": np.asarray(self.gyro_calibration.error_polynomials, dtype=float)[None],       # per axis
@@ -443,7 +455,7 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator
                 bias[r, a] = rest[r, a] / rest[r, 3]
             rest[r, 3] = 0.0
         estimate[r, 1] = rate[1] - bias[r, 1]
-        estimate[r, 0] += estimate[r, 1] * period
+        estimate[r, 0] += (estimate[r, 1] - loop_gains[r, 12] * estimate[r, 0]) * period
         if loop_gains[r, 11] > 0.0:                          # gravity corrects the pitch (module docstring)
             p, f = estimate[r, 0], force[r]
             fx, fz = f[0] * math.cos(p) + f[2] * math.sin(p), f[2] * math.cos(p) - f[0] * math.sin(p)
