@@ -11,7 +11,8 @@ import pytest
 from rhex.cli.main import main
 from rhex.control import HoldPosture
 from rhex.control.closed_loop import (BACK_SWEEP, BACK_TRIM, FAST_BACK, FAST_BACK_TRIM, FAST_CALIBRATION, FAST_FRONT, FAST_GAINS,
-                                      FAST_SCALE_RANGE, MAX_STEER, PITCH_RATE_GAIN, SCALE_RANGE, SPEED_CALIBRATION,
+                                      FAST_SCALE_RANGE, MAX_STEER, PITCH_RATE_GAIN, SCALE_RANGE, SLIP_AFTER,
+                                      SLIP_PITCH_RATE_GAIN, SPEED_CALIBRATION,
                                       SPEED_SCHEDULE, ClosedLoopPronk, ClosedLoopSettings, _calibrated_rates, _stride_feedback,
                                       _turn_attitude, scheduled_gait)
 from rhex.control.pronk import STATES, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController, ServoGains
@@ -170,14 +171,15 @@ def test_above_table7_the_schedule_runs_the_fast_row_with_its_gains_trim_and_sca
 @pytest.mark.parametrize("speed", [0.5, 1.2])
 def test_a_pronk_records_the_gait_its_closed_loop_ran(speed):
     """The run's summary names the gait the robot ran, SI: the schedule's, the back group trimmed, with the servo
-    gains (at 1.2 m/s the fast row's; the launch's crouch time in them), and the sensors fitted."""
+    gains (at 1.2 m/s the fast row's; the launch's crouch time in them), whether the floor was sensed slippery, and
+    the sensors fitted."""
     run = pronk(FOUR_BAR, PronkSettings(controller="closed-loop", speed=speed, duration=4.0))
     row = scheduled_gait(speed)
     trimmed = row.back.touchdown_angle + row.back_trim
     gains = (row.gains or ServoGains()).with_changes({"crouch_time": ClosedLoopSettings().launch_crouch_time})
     assert run.summary["gait_run"] == {"front": row.front.to_dict(),
                                        "back": row.back.with_changes({"touchdown_angle": trimmed}).to_dict(),
-                                       "gains": gains.to_dict()}
+                                       "gains": gains.to_dict(), "slippery_floor": False}
     assert run.summary["sensors"] == {"gyro": "vg941-3d", "accelerometer": None}
 
 
@@ -436,3 +438,26 @@ def test_the_pitch_rate_gain_adds_its_duty_to_the_stance_legs_only():
     assert np.array_equal(with_gain[~on], without[~on])
     assert ClosedLoopPronk(FOUR_BAR).pitch_rate_gain == PITCH_RATE_GAIN
     assert ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(speed=1.2)).pitch_rate_gain == 0.0      # the fast row
+
+
+def test_a_launch_landing_the_detectors_miss_marks_the_floor_slippery_and_lands_the_back_legs_steeper():
+    """On tile the detectors miss the launch's landing and its flight times out (0.3 s): from the sixth front
+    landing the back group lands ``slip_trim`` further from its trim and the stance legs take 0.03 of the pitch
+    rate. On linoleum the landing is seen within 0.25 s of the liftoff and the run is the one without the law, to
+    the bit."""
+    for surface in ("tile", "linoleum"):
+        params = FOUR_BAR.with_overrides({"ground.surface": surface})
+        runs = {trim: ClosedLoopPronk(params, ClosedLoopSettings(slip_trim=trim), start_time=1.2)
+                for trim in (math.radians(-4.0), None)}
+        logs = {trim: run_batch(params, "sagittal", [Run(c, 4.0, seed=0, gyro=GYRO)])[0] for trim, c in runs.items()}
+        sensed, plain = runs[math.radians(-4.0)].rows, runs[None].rows
+        slippery = surface == "tile"
+        assert sensed["slip"][0, 2] >= SLIP_AFTER and runs[math.radians(-4.0)].slippery_floor is slippery
+        back_trim = sensed["gait"][0, 1, 0] - TABLE7_BACK.touchdown_angle
+        if slippery:
+            assert back_trim == pytest.approx(BACK_TRIM + math.radians(-4.0), abs=1e-12)
+            assert sensed["loop_gains"][0, 10] == SLIP_PITCH_RATE_GAIN
+            assert plain["gait"][0, 1, 0] - TABLE7_BACK.touchdown_angle == pytest.approx(BACK_TRIM, abs=1e-12)
+        else:
+            assert back_trim == pytest.approx(BACK_TRIM, abs=1e-12)
+            assert np.array_equal(logs[None].body_pose()["pitch_rad"], logs[math.radians(-4.0)].body_pose()["pitch_rad"])

@@ -122,6 +122,19 @@ fast row its own, above). ``BACK_TRIM`` is -1 deg, steeper, 14 deg for Table 7's
 Table 7 (the README's closed-loop section): with it the apex pitch scatters less and linoleum, pushes and slopes
 stub less; 13 deg does as well, at 17 deg every run stubs.
 
+A slippery floor, sensed at the launch's landing: on linoleum the touchdown detectors fire 192-194 ms after the
+launch's liftoff (carpet 173-175 ms), while on tile they never fire and the flight times out at ``flight_timeout``
+(300-301 ms; 4 and 16 starts). A launch whose landing goes unseen so marks the floor slippery
+(:attr:`ClosedLoopPronk.slippery_floor`), and from the ``SLIP_AFTER``-th front landing on (the sixth: past the start's
+one-phase pronk, some 1.3 s) the back group's trim gains ``slip_trim`` (-4 deg: 5 deg steeper than Table 7 on its
+gait) and every stance leg takes ``SLIP_PITCH_RATE_GAIN`` (0.03) of the pitch rate. Those are the trim and the gain
+that held tile best in a screen with the trim on every floor (tile and linoleum, 16 runs of 30 s at seeds 0-2: 35 and
+41 of 48; at seed 0 the gait's own trim pronks 0 and 16 of 16; the README's "Friction is what binds on tile"). On
+tile, applied from the launch's own landing they pronk 27 of those 48 runs; from the fourth, sixth and eighth landing
+35, 42 and 33 (measured with a prototype of this law). On a floor whose launch lands seen, it never acts. It senses
+tile, not friction: on linoleum's preset at mu 0.5 or 0.65-1.0 every launch lands seen (README). Off under Table 7's
+start, which has no launch.
+
 Pitch: every period each leg in stance adds ``pitch_rate_gain`` k times the gyro's pitch-rate estimate q (+ nose
 down) to its duty (none: the speed schedule's, ``PITCH_RATE_GAIN`` on its rows but the 0.49 m/s one, 0 there and on
 the fast row). A stance hip's push turns the body against it: a duty of 1 drives a hip with Table 9's stall torque,
@@ -187,6 +200,8 @@ PITCH_RATE_GAIN = 0.025           # s/rad: stance duty per rad/s of pitch rate o
 MIN_REST = 0.1                    # s: the shortest standing (chosen: its second half, the bias, 50 readings; §3.3: 1 s)
 FUSION_AVERAGE = 0.5              # s: the accelerometer's level specific force averaged over two strides (docstring)
 FUSION_ACCELERATION = 0.2         # m/s^2: while the speed estimate changes faster, no fusion (a / g: 1.2 deg)
+SLIP_AFTER = 6                    # front landings from the launch's to the slippery floor's trim (module docstring)
+SLIP_PITCH_RATE_GAIN = 0.03       # s/rad: the pitch-rate gain on a slippery floor (module docstring)
 FUSION_ACCELEROMETER = "mems-10g"  # the accelerometer it fuses: ±10 g, the pronk's 2.9 g peaks unclipped
 
 # The speed schedule (module docstring): Table 7's gait with both groups' touchdown angles offset and their
@@ -289,6 +304,11 @@ class ClosedLoopSettings(Settings):
     pitch_leak_time: float | None = setting(
         None, "s", "the gyro's pitch estimate leaks toward level with this time constant, forgetting its errors "
         "(module docstring); none: no leak", optional=True, high=60.0)
+    slip_trim: float | None = setting(
+        math.radians(-4.0), "rad", "added to the back group's trim, with the pitch-rate gain at 0.03, from the sixth "
+        "landing on, when the launch's landing went undetected (its flight timed out): a floor too slippery for the "
+        "gait's trim, such as tile (module docstring); none: the gait's trim on every floor", edge="deg",
+        optional=True, low=-math.radians(10), high=math.radians(10))
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
                                     "flight, ~150 ms on tile)", high=2.0)
     launch_angle: float | None = setting(math.radians(38.0), "rad", "the launch start's crouch: the front toes this "
@@ -307,7 +327,7 @@ class ClosedLoopSettings(Settings):
 
 # Per robot, the closed loop's own arrays (robot axis first), after the pronk's.
 LOOP_ARRAYS = ("command", "loop_gains", "base_speed", "gyro_decoupling", "gyro_error", "bias", "rest", "estimate",
-               "attitude", "loop_state", "liftoff", "front_touchdown", "pending", "steer", "fusion")
+               "attitude", "loop_state", "liftoff", "front_touchdown", "pending", "steer", "fusion", "slip")
 
 
 class ClosedLoopPronk(PronkController):
@@ -391,6 +411,10 @@ class ClosedLoopPronk(PronkController):
             "steer": np.zeros((1, 6)),               # per leg: its set-point offset, rad (+ on the left: yaws left)
             "fusion": np.array([[np.nan, np.nan, 0.0]]),  # the level specific force's average m/s^2, forward, up (NaN:
                                                           # none yet); 1 while the speed is steady enough to fuse
+            # the slippery floor's trim rad (NaN: none) and pitch-rate gain; the front landings since the start; 1
+            # once the launch's landing was not detected
+            "slip": np.array([[math.nan if s.slip_trim is None or s.launch_angle is None else s.slip_trim,
+                               SLIP_PITCH_RATE_GAIN, 0.0, 0.0]]),
         }
 
     def _estimate(self, column: int) -> float | np.ndarray:
@@ -398,6 +422,10 @@ class ClosedLoopPronk(PronkController):
         return values if self.robots else float(values[0])
 
     speed_estimate = property(lambda self: self._estimate(3), doc="the forward speed estimate, m/s")
+    slippery_floor = property(lambda self: self.rows["slip"][:, 3] == 1.0 if self.robots else
+                              bool(self.rows["slip"][0, 3] == 1.0),
+                              doc="whether the launch's landing went unseen, marking the floor slippery (module "
+                                  "docstring)")
     heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left; "
                                 "kept only under a commanded yaw rate, else 0)")
 
@@ -424,7 +452,7 @@ class ClosedLoopPronk(PronkController):
         force = sensors.accelerometer
         force = gyro if force is None else (force[None] if one else force)     # without one: unread, any (R, 3)
         out = _closed_period(self.driving, sensors.time, duty, bus, angle, speed, gyro, force, *self._constants,
-                             SIDE_SIGN, MAX_STEER, FUSION_AVERAGE, FUSION_ACCELERATION, *self._arrays)
+                             SIDE_SIGN, MAX_STEER, FUSION_AVERAGE, FUSION_ACCELERATION, SLIP_AFTER, *self._arrays)
         if out >= 0:
             self._no_transition(out)
         return self.rows["duty"][0] if one else self.rows["duty"]
@@ -433,10 +461,11 @@ class ClosedLoopPronk(PronkController):
 @njit(cache=True, nogil=True)
 def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator, blanking_time, low_current,
                    settle_time, high_current, samples, period, back_emf, next_state, clocks, lifts, group_legs,
-                   side_sign, max_steer, fusion_average, fusion_acceleration, state, t0, gait, gains, start, stop,
-                   sweep_scale, target, target_speed, kp, kd, leg_state, detector, timer, count, fired, first, current,
-                   out, command, loop_gains, base_speed, gyro_decoupling, gyro_error, bias, rest, estimate, attitude,
-                   loop_state, liftoff, front_touchdown, pending, steer, fusion):  # pragma: no cover - compiled
+                   side_sign, max_steer, fusion_average, fusion_acceleration, slip_after, state, t0, gait, gains,
+                   start, stop, sweep_scale, target, target_speed, kp, kd, leg_state, detector, timer, count, fired,
+                   first, current, out, command, loop_gains, base_speed, gyro_decoupling, gyro_error, bias, rest,
+                   estimate, attitude, loop_state, liftoff, front_touchdown, pending, steer, fusion,
+                   slip):  # pragma: no cover - compiled
     """One period of every robot's closed-loop pronk: the estimates (with the accelerometer's pitch fusion, its
     specific force ``force``, when its rate is not 0), touchdown sensing, the flight timeout, the machines, each
     group's feedback at its liftoff, the servo and the stance legs' pitch-rate push (into ``out``)."""
@@ -491,6 +520,12 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator
         if before[k, 0] == FLIGHT and state[r, 0] == STANCE_1:                 # the front group's touchdown
             estimate[r, 5] = time - liftoff[r, 0]
             front_touchdown[r, 0], front_touchdown[r, 1] = time, _world_angle(angle, r, group_legs[0], estimate)
+            slip[r, 2] += 1.0
+            if slip[r, 2] == 1.0 and estimate[r, 5] > loop_gains[r, 4]:        # the launch's landing went unseen
+                slip[r, 3] = 1.0
+            if slip[r, 2] == slip_after and slip[r, 3] == 1.0 and not np.isnan(slip[r, 0]):
+                gait[r, 1, 0] += slip[r, 0]                                     # the slippery floor's trim
+                loop_gains[r, 10] = slip[r, 1]
         for g in range(n_groups):
             if before[k, g] == CROUCH and state[r, g] == FLIGHT:              # the launch: its flight can time out
                 liftoff[r, g] = time

@@ -135,7 +135,8 @@ def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, see
     summary["sensors"] = {name: None if spec is None else spec.slug for name, spec in sensors.items()}
     if isinstance(controller, ClosedLoopPronk):      # the gait it ran: its speed schedule's, its back trim, its gains
         summary["gait_run"] = {"front": controller.front.to_dict(), "back": controller.back.to_dict(),
-                               "gains": controller.gains.to_dict()}
+                               "gains": controller.gains.to_dict(),
+                               "slippery_floor": controller.slippery_floor}    # its back trim then steeper
     return PronkRun(log, summary, settings, params, seed)
 
 
