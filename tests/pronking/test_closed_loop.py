@@ -443,8 +443,7 @@ def test_the_pitch_rate_gain_adds_its_duty_to_the_stance_legs_only():
 def test_a_launch_landing_the_detectors_miss_marks_the_floor_slippery_and_lands_the_back_legs_steeper():
     """On tile the detectors miss the launch's landing and its flight times out (0.3 s): from the sixth front
     landing the back group lands ``slip_trim`` further from its trim and the stance legs take 0.03 of the pitch
-    rate. On linoleum the landing is seen within 0.25 s of the liftoff and the run is the one without the law, to
-    the bit."""
+    rate. On linoleum the launch's landing is seen and the run is the one without the law, to the bit."""
     for surface in ("tile", "linoleum"):
         params = FOUR_BAR.with_overrides({"ground.surface": surface})
         runs = {trim: ClosedLoopPronk(params, ClosedLoopSettings(slip_trim=trim), start_time=1.2)
@@ -453,6 +452,7 @@ def test_a_launch_landing_the_detectors_miss_marks_the_floor_slippery_and_lands_
         sensed, plain = runs[math.radians(-4.0)].rows, runs[None].rows
         slippery = surface == "tile"
         assert sensed["slip"][0, 2] >= SLIP_AFTER and runs[math.radians(-4.0)].slippery_floor is slippery
+        assert runs[None].slippery_floor is False                                   # no sensing without the law
         back_trim = sensed["gait"][0, 1, 0] - TABLE7_BACK.touchdown_angle
         if slippery:
             assert back_trim == pytest.approx(BACK_TRIM + math.radians(-4.0), abs=1e-12)

@@ -411,8 +411,8 @@ class ClosedLoopPronk(PronkController):
             "steer": np.zeros((1, 6)),               # per leg: its set-point offset, rad (+ on the left: yaws left)
             "fusion": np.array([[np.nan, np.nan, 0.0]]),  # the level specific force's average m/s^2, forward, up (NaN:
                                                           # none yet); 1 while the speed is steady enough to fuse
-            # the slippery floor's trim rad (NaN: none) and pitch-rate gain; the front landings since the start; 1
-            # once the launch's landing was not detected
+            # the slippery floor's trim rad (NaN: none, no sensing) and pitch-rate gain; the front landings since the
+            # start; 1 once the launch's landing was not detected
             "slip": np.array([[math.nan if s.slip_trim is None or s.launch_angle is None else s.slip_trim,
                                SLIP_PITCH_RATE_GAIN, 0.0, 0.0]]),
         }
@@ -424,8 +424,8 @@ class ClosedLoopPronk(PronkController):
     speed_estimate = property(lambda self: self._estimate(3), doc="the forward speed estimate, m/s")
     slippery_floor = property(lambda self: self.rows["slip"][:, 3] == 1.0 if self.robots else
                               bool(self.rows["slip"][0, 3] == 1.0),
-                              doc="whether the launch's landing went unseen, marking the floor slippery (module "
-                                  "docstring)")
+                              doc="whether the launch's landing went unseen, marking the floor slippery, with "
+                                  "``slip_trim`` set (module docstring)")
     heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left; "
                                 "kept only under a commanded yaw rate, else 0)")
 
@@ -521,9 +521,9 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator
             estimate[r, 5] = time - liftoff[r, 0]
             front_touchdown[r, 0], front_touchdown[r, 1] = time, _world_angle(angle, r, group_legs[0], estimate)
             slip[r, 2] += 1.0
-            if slip[r, 2] == 1.0 and estimate[r, 5] > loop_gains[r, 4]:        # the launch's landing went unseen
-                slip[r, 3] = 1.0
-            if slip[r, 2] == slip_after and slip[r, 3] == 1.0 and not np.isnan(slip[r, 0]):
+            if slip[r, 2] == 1.0 and estimate[r, 5] > loop_gains[r, 4] and not np.isnan(slip[r, 0]):
+                slip[r, 3] = 1.0                                                # the launch's landing went unseen
+            if slip[r, 2] == slip_after and slip[r, 3] == 1.0:
                 gait[r, 1, 0] += slip[r, 0]                                     # the slippery floor's trim
                 loop_gains[r, 10] = slip[r, 1]
         for g in range(n_groups):
