@@ -342,7 +342,8 @@ class ClosedLoopPronk(PronkController):
     # carried from stride to stride: the filtered speed estimate m/s, the speed law's integral, the gyro's pitch
     # estimate rad, each group's theta_dot_1 rad/s as it took it at its liftoff, and the scale for the back
     # group's next liftoff. The heading law's state (attitude, commanded heading, steer) is not among them: it
-    # acts only under a commanded yaw rate, so this is the straight gait's stride map.
+    # acts only under a commanded yaw rate, so this is the straight gait's stride map. Nor is the slippery floor's
+    # (its flag and landing count), which acts once, at the sixth landing.
     CARRIED_AT = {"speed_estimate": ("estimate", (3,)), "speed_integral": ("loop_state", (0,)),
                   "pitch_estimate": ("estimate", (0,)), "front_speed_1": ("gait", (0, 1)),
                   "back_speed_1": ("gait", (1, 1)), "pending_scale": ("pending", (0,))}
