@@ -391,6 +391,9 @@ def test_closed_loop_commands_are_refused_where_they_do_not_apply(capsys):
     assert "controller" in capsys.readouterr().err
     assert main(["pronk", "--controller", "closed-loop", "--speed", "3"]) == 2
     assert "speed" in capsys.readouterr().err
+    with pytest.raises(InputError, match="slippery floor's -9 deg: slip_trim"):      # a back landing past vertical
+        ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(back_touchdown_offset=math.radians(-9),
+                                                     slip_trim=math.radians(-9)))
 
 
 class _Pushed(HoldPosture):
@@ -441,23 +444,39 @@ def test_the_pitch_rate_gain_adds_its_duty_to_the_stance_legs_only():
 
 
 def test_a_launch_landing_the_detectors_miss_marks_the_floor_slippery_and_lands_the_back_legs_steeper():
-    """On tile the detectors miss the launch's landing and its flight times out (0.3 s): from the sixth front
-    landing the back group lands ``slip_trim`` further from its trim and the stance legs take 0.03 of the pitch
-    rate. On linoleum the launch's landing is seen and the run is the one without the law, to the bit."""
+    """On tile the detectors miss the launch's landing and its flight times out (0.3 s): at the sixth front landing,
+    not before, the back group's touchdown angle gains ``slip_trim`` and the stance legs take 0.03 of the pitch
+    rate. On linoleum the launch's landing is seen and the run is the one without the law, to the bit (its body's
+    pitch over 4 s, seed 0)."""
+    trim = math.radians(-4.0)
     for surface in ("tile", "linoleum"):
         params = FOUR_BAR.with_overrides({"ground.surface": surface})
-        runs = {trim: ClosedLoopPronk(params, ClosedLoopSettings(slip_trim=trim), start_time=1.2)
-                for trim in (math.radians(-4.0), None)}
-        logs = {trim: run_batch(params, "sagittal", [Run(c, 4.0, seed=0, gyro=GYRO)])[0] for trim, c in runs.items()}
-        sensed, plain = runs[math.radians(-4.0)].rows, runs[None].rows
+        runs = {t: _SlipTraced(params, ClosedLoopSettings(slip_trim=t), start_time=1.2) for t in (trim, None)}
+        logs = {t: run_batch(params, "sagittal", [Run(c, 4.0, seed=0, gyro=GYRO)])[0] for t, c in runs.items()}
+        sensed = runs[trim]
+        landings, back, gain = (np.array(column) for column in zip(*sensed.trace))
         slippery = surface == "tile"
-        assert sensed["slip"][0, 2] >= SLIP_AFTER and runs[math.radians(-4.0)].slippery_floor is slippery
+        assert landings[-1] >= SLIP_AFTER and sensed.slippery_floor is slippery
         assert runs[None].slippery_floor is False                                   # no sensing without the law
-        back_trim = sensed["gait"][0, 1, 0] - TABLE7_BACK.touchdown_angle
+        assert back[0] == pytest.approx(TABLE7_BACK.touchdown_angle + BACK_TRIM, abs=1e-12)
+        changed = np.flatnonzero(back != back[0])
         if slippery:
-            assert back_trim == pytest.approx(BACK_TRIM + math.radians(-4.0), abs=1e-12)
-            assert sensed["loop_gains"][0, 10] == SLIP_PITCH_RATE_GAIN
-            assert plain["gait"][0, 1, 0] - TABLE7_BACK.touchdown_angle == pytest.approx(BACK_TRIM, abs=1e-12)
+            assert landings[changed[0]] == SLIP_AFTER and landings[changed[0] - 1] == SLIP_AFTER - 1
+            assert np.all(back[changed[0]:] == back[0] + trim) and np.all(gain[changed[0]:] == SLIP_PITCH_RATE_GAIN)
+            assert np.all(gain[:changed[0]] == PITCH_RATE_GAIN)
         else:
-            assert back_trim == pytest.approx(BACK_TRIM, abs=1e-12)
-            assert np.array_equal(logs[None].body_pose()["pitch_rad"], logs[math.radians(-4.0)].body_pose()["pitch_rad"])
+            assert changed.size == 0
+            assert np.array_equal(logs[None].body_pose()["pitch_rad"], logs[trim].body_pose()["pitch_rad"])
+
+
+class _SlipTraced(ClosedLoopPronk):
+    """The closed loop, keeping each period's front landing count, back touchdown angle and pitch-rate gain."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.trace = []
+
+    def step(self, sensors):
+        duty = super().step(sensors)
+        self.trace.append((self.rows["slip"][0, 2], self.rows["gait"][0, 1, 0], self.rows["loop_gains"][0, 10]))
+        return duty

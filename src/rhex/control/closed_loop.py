@@ -31,8 +31,8 @@ Estimates (per robot, compiled over the batch):
   stride (at the front liftoffs; the start's 0.25 -> 1 m/s in some four strides tilted it 4-5 deg). Summed
   stride by stride instead (front liftoff to front liftoff), the strides' own scatter of speed moved the
   estimate by 2-3 deg. Off by default (none), so that the gyro's estimate alone is the one measured below.
-  With ``pitch_leak_time`` tau_L instead, the estimate leaks toward level, p' = q - p / tau_L: an error decays as
-  e^(-t / tau_L), so the gyro's integral, which the stride map carries with a multiplier of 1
+  With ``pitch_leak_time`` tau_L (alone or beside the fusion), the estimate leaks toward level, p' = q - p / tau_L:
+  an error decays as e^(-t / tau_L), so the gyro's integral, which the stride map carries with a multiplier of 1
   (:mod:`rhex.experiments.stability`), carries e^(-T / tau_L) over a stride T. It gives up the stride's mean pitch
   (on a slope, the slope), which the speed estimate barely reads: an offset d moves
   sin(theta_lo + d) - sin(theta_td + d) by d (cos theta_lo - cos theta_td), some 4 % of it per radian with the
@@ -303,7 +303,8 @@ class ClosedLoopSettings(Settings):
         "docstring); none: the gyro alone, no accelerometer", optional=True, high=60.0)
     pitch_leak_time: float | None = setting(
         None, "s", "the gyro's pitch estimate leaks toward level with this time constant, forgetting its errors "
-        "(module docstring); none: no leak", optional=True, high=60.0)
+        "(module docstring; at least ten control periods, the leak's Euler step stable); none: no leak",
+        optional=True, low=0.01, low_open=False, high=60.0)
     slip_trim: float | None = setting(
         math.radians(-4.0), "rad", "added to the back group's trim, with the pitch-rate gain at 0.03, from the sixth "
         "landing on, when the launch's landing went undetected (its flight timed out): a floor too slippery for the "
@@ -377,6 +378,12 @@ class ClosedLoopPronk(PronkController):
         except InputError as error:
             raise InputError(f"{error} (the gait's {math.degrees(plan.back.touchdown_angle):g} deg plus the closed "
                              f"loop's back trim, {math.degrees(trim):g} deg: back_touchdown_offset)") from None
+        if settings.slip_trim is not None:
+            try:
+                back.with_changes({"touchdown_angle": back.touchdown_angle + settings.slip_trim})
+            except InputError as error:
+                raise InputError(f"{error} (the trimmed back group's {math.degrees(back.touchdown_angle):g} deg plus "
+                                 f"the slippery floor's {math.degrees(settings.slip_trim):g} deg: slip_trim)") from None
         self.settings, self.front, self.back = settings, front, back      # back: as the robot runs it, trimmed
         if settings.pitch_fusion_time is not None:
             self.CARRIED_AT = {**self.CARRIED_AT, **self.FUSED_AT}
@@ -425,8 +432,8 @@ class ClosedLoopPronk(PronkController):
     speed_estimate = property(lambda self: self._estimate(3), doc="the forward speed estimate, m/s")
     slippery_floor = property(lambda self: self.rows["slip"][:, 3] == 1.0 if self.robots else
                               bool(self.rows["slip"][0, 3] == 1.0),
-                              doc="whether the launch's landing went unseen, marking the floor slippery, with "
-                                  "``slip_trim`` set (module docstring)")
+                              doc="whether the launch's landing went unseen, with ``slip_trim`` set: the floor "
+                                  "sensed slippery, its trim taken from the sixth landing (module docstring)")
     heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left; "
                                 "kept only under a commanded yaw rate, else 0)")
 

@@ -136,7 +136,8 @@ def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, see
     if isinstance(controller, ClosedLoopPronk):      # the gait it ran: its speed schedule's, its back trim, its gains
         summary["gait_run"] = {"front": controller.front.to_dict(), "back": controller.back.to_dict(),
                                "gains": controller.gains.to_dict(),
-                               "slippery_floor": controller.slippery_floor}    # its back trim then steeper
+                               "slippery_floor": controller.slippery_floor}    # then, from the sixth landing,
+                                                                               # the back group lands steeper
     return PronkRun(log, summary, settings, params, seed)
 
 
