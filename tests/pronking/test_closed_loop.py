@@ -265,8 +265,11 @@ class _Traced(ClosedLoopPronk):
 
     def step(self, sensors):
         duty = super().step(sensors)
-        self.trace.append((np.ravel(duty).copy(), self.rows["leg_state"][0].copy(), self.rows["estimate"][0].copy()))
+        self.trace.append(self.record(duty))
         return duty
+
+    def record(self, duty):
+        return np.ravel(duty).copy(), self.rows["leg_state"][0].copy(), self.rows["estimate"][0].copy()
 
 
 def test_the_pitch_estimate_follows_the_body_over_twenty_seconds_of_pronking():
@@ -469,14 +472,8 @@ def test_a_launch_landing_the_detectors_miss_marks_the_floor_slippery_and_lands_
             assert np.array_equal(logs[None].body_pose()["pitch_rad"], logs[trim].body_pose()["pitch_rad"])
 
 
-class _SlipTraced(ClosedLoopPronk):
+class _SlipTraced(_Traced):
     """The closed loop, keeping each period's front landing count, back touchdown angle and pitch-rate gain."""
 
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self.trace = []
-
-    def step(self, sensors):
-        duty = super().step(sensors)
-        self.trace.append((self.rows["slip"][0, 2], self.rows["gait"][0, 1, 0], self.rows["loop_gains"][0, 10]))
-        return duty
+    def record(self, duty):
+        return self.rows["slip"][0, 2], self.rows["gait"][0, 1, 0], self.rows["loop_gains"][0, 10]
