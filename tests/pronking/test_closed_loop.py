@@ -476,4 +476,4 @@ class _SlipTraced(_Traced):
     """The closed loop, keeping each period's front landing count, back touchdown angle and pitch-rate gain."""
 
     def record(self, duty):
-        return self.rows["slip"][0, 2], self.rows["gait"][0, 1, 0], self.rows["loop_gains"][0, 10]
+        return self.rows["slip"][0, 1], self.rows["gait"][0, 1, 0], self.rows["loop_gains"][0, 10]

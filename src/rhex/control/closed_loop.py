@@ -419,10 +419,9 @@ class ClosedLoopPronk(PronkController):
             "steer": np.zeros((1, 6)),               # per leg: its set-point offset, rad (+ on the left: yaws left)
             "fusion": np.array([[np.nan, np.nan, 0.0]]),  # the level specific force's average m/s^2, forward, up (NaN:
                                                           # none yet); 1 while the speed is steady enough to fuse
-            # the slippery floor's trim rad (NaN: none, no sensing) and pitch-rate gain; the front landings since the
-            # start; 1 once the launch's landing was not detected
-            "slip": np.array([[math.nan if s.slip_trim is None or s.launch_angle is None else s.slip_trim,
-                               SLIP_PITCH_RATE_GAIN, 0.0, 0.0]]),
+            # the slippery floor's trim rad (NaN: none, no sensing); the front landings since the start; 1 once the
+            # launch's landing was not detected
+            "slip": np.array([[math.nan if s.slip_trim is None or s.launch_angle is None else s.slip_trim, 0.0, 0.0]]),
         }
 
     def _estimate(self, column: int) -> float | np.ndarray:
@@ -430,8 +429,8 @@ class ClosedLoopPronk(PronkController):
         return values if self.robots else float(values[0])
 
     speed_estimate = property(lambda self: self._estimate(3), doc="the forward speed estimate, m/s")
-    slippery_floor = property(lambda self: self.rows["slip"][:, 3] == 1.0 if self.robots else
-                              bool(self.rows["slip"][0, 3] == 1.0),
+    slippery_floor = property(lambda self: self.rows["slip"][:, 2] == 1.0 if self.robots else
+                              bool(self.rows["slip"][0, 2] == 1.0),
                               doc="whether the launch's landing went unseen, with ``slip_trim`` set: the floor "
                                   "sensed slippery, its trim taken from the sixth landing (module docstring)")
     heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left; "
@@ -460,7 +459,8 @@ class ClosedLoopPronk(PronkController):
         force = sensors.accelerometer
         force = gyro if force is None else (force[None] if one else force)     # without one: unread, any (R, 3)
         out = _closed_period(self.driving, sensors.time, duty, bus, angle, speed, gyro, force, *self._constants,
-                             SIDE_SIGN, MAX_STEER, FUSION_AVERAGE, FUSION_ACCELERATION, SLIP_AFTER, *self._arrays)
+                             SIDE_SIGN, MAX_STEER, FUSION_AVERAGE, FUSION_ACCELERATION, SLIP_AFTER,
+                             SLIP_PITCH_RATE_GAIN, *self._arrays)
         if out >= 0:
             self._no_transition(out)
         return self.rows["duty"][0] if one else self.rows["duty"]
@@ -469,9 +469,9 @@ class ClosedLoopPronk(PronkController):
 @njit(cache=True, nogil=True)
 def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator, blanking_time, low_current,
                    settle_time, high_current, samples, period, back_emf, next_state, clocks, lifts, group_legs,
-                   side_sign, max_steer, fusion_average, fusion_acceleration, slip_after, state, t0, gait, gains,
-                   start, stop, sweep_scale, target, target_speed, kp, kd, leg_state, detector, timer, count, fired,
-                   first, current, out, command, loop_gains, base_speed, gyro_decoupling, gyro_error, bias, rest,
+                   side_sign, max_steer, fusion_average, fusion_acceleration, slip_after, slip_gain, state, t0, gait,
+                   gains, start, stop, sweep_scale, target, target_speed, kp, kd, leg_state, detector, timer, count,
+                   fired, first, current, out, command, loop_gains, base_speed, gyro_decoupling, gyro_error, bias, rest,
                    estimate, attitude, loop_state, liftoff, front_touchdown, pending, steer, fusion,
                    slip):  # pragma: no cover - compiled
     """One period of every robot's closed-loop pronk: the estimates (with the accelerometer's pitch fusion, its
@@ -528,12 +528,12 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator
         if before[k, 0] == FLIGHT and state[r, 0] == STANCE_1:                 # the front group's touchdown
             estimate[r, 5] = time - liftoff[r, 0]
             front_touchdown[r, 0], front_touchdown[r, 1] = time, _world_angle(angle, r, group_legs[0], estimate)
-            slip[r, 2] += 1.0
-            if slip[r, 2] == 1.0 and estimate[r, 5] > loop_gains[r, 4] and not np.isnan(slip[r, 0]):
-                slip[r, 3] = 1.0                                                # the launch's landing went unseen
-            if slip[r, 2] == slip_after and slip[r, 3] == 1.0:
+            slip[r, 1] += 1.0
+            if slip[r, 1] == 1.0 and estimate[r, 5] > loop_gains[r, 4] and not np.isnan(slip[r, 0]):
+                slip[r, 2] = 1.0                                                # the launch's landing went unseen
+            if slip[r, 1] == slip_after and slip[r, 2] == 1.0:
                 gait[r, 1, 0] += slip[r, 0]                                     # the slippery floor's trim
-                loop_gains[r, 10] = slip[r, 1]
+                loop_gains[r, 10] = slip_gain
         for g in range(n_groups):
             if before[k, g] == CROUCH and state[r, g] == FLIGHT:              # the launch: its flight can time out
                 liftoff[r, g] = time
