@@ -77,6 +77,17 @@ def test_a_commanded_speed_applies_to_the_closed_loops_uncommanded_cases(tmp_pat
     assert "--speed commands the closed loop" in capsys.readouterr().err and not (tmp_path / "open").exists()
 
 
+def test_the_closed_loops_rows_count_the_runs_that_sensed_a_slippery_floor(tmp_path, capsys):
+    """Tile's launch lands unseen, linoleum's is seen (README: Robustness): the closed loop's rows say so, the
+    open loop's have no such count."""
+    assert main(["robustness", "--controller", "both", "--cases", "tile,linoleum", "--runs", "1", "--duration",
+                 "12.5", "--json", "--out", str(tmp_path / "floors")]) == 0
+    rows = {(c["key"], c["controller"]): c for c in json.loads(capsys.readouterr().out)["cases"]}
+    assert rows["tile", "closed-loop"]["slippery_floor_runs"] == 1
+    assert rows["linoleum", "closed-loop"]["slippery_floor_runs"] == 0
+    assert "slippery_floor_runs" not in rows["tile", "table7"]
+
+
 def test_a_settings_files_closed_loop_gains_reach_every_case_under_its_commands(tmp_path, capsys):
     """The closed loop's gains come from a settings file's [closed_loop]; the cases keep their commands. Its
     commands there, and its gains with the open loop, are refused with nothing written."""

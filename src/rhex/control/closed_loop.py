@@ -371,6 +371,7 @@ class ClosedLoopPronk(PronkController):
             gains = gains.with_changes({f: getattr(plan.gains, f) for f in PHASE_GAINS})   # unless others are given
         self.calibration, self.scale_range, front = plan.calibration, plan.scale_range, plan.front
         self.back_sweep = plan.back_sweep if settings.back_sweep_steer is None else settings.back_sweep_steer
+        # as the run starts: on a slippery floor the robot's row takes SLIP_PITCH_RATE_GAIN from the sixth landing
         self.pitch_rate_gain = plan.pitch_rate_gain if settings.pitch_rate_gain is None else settings.pitch_rate_gain
         trim = plan.back_trim if settings.back_touchdown_offset is None else settings.back_touchdown_offset
         try:

@@ -178,7 +178,10 @@ def case_outcomes(params: RobotParams, case: Case, controller_name: str, runs: i
                  for c, i, (_, initial) in zip(controllers, indices, starts)]
         report = None if progress is None else (lambda done, first=first, n=len(batch): progress(first + done * n))
         logs = run_batch(p, case.model, batch, workers=workers, progress=report)
-        outcomes.extend(outcome(log, start + rest, p, case) for log, (start, _) in zip(logs, starts))
+        for c, log, (start, _) in zip(controllers, logs, starts):
+            outcomes.append(outcome(log, start + rest, p, case))
+            if isinstance(c, ClosedLoopPronk):       # its rows now hold the run's end state
+                outcomes[-1]["slippery_floor"] = bool(c.slippery_floor)
     return outcomes
 
 
@@ -240,7 +243,8 @@ def outcome(log: RunLog, start: float, params: RobotParams, case: Case | None = 
 def case_row(case: Case, controller: str, outcomes: list[dict]) -> dict:
     """A case's row: runs, successes, mean speed and specific resistance of the successes, mean hops to failure
     of the runs that fell or stubbed (None where there are none); a commanded case's command and the mean speed
-    of all its runs that pronked to the end; a 3D case's mean final heading."""
+    of all its runs that pronked to the end; a 3D case's mean final heading; the closed loop's runs whose launch
+    landed unseen, so that they took the slippery floor's trim (``slippery_floor_runs``)."""
     good = [o for o in outcomes if o["success"]]
     fell = [o["hops_to_failure"] for o in outcomes if not o["success"] and o["hops_to_failure"] is not None]
     mean = (lambda key: mean_std(o[key] for o in good)["mean"] if good else None)
@@ -248,6 +252,8 @@ def case_row(case: Case, controller: str, outcomes: list[dict]) -> dict:
            "speed_mps": mean("speed_mps"), "specific_resistance": mean("specific_resistance"),
            "mean_hops_to_failure": float(np.mean(fell)) if fell else None,
            "failures": sorted({o["kind"] for o in outcomes if not o["success"]})}
+    if "slippery_floor" in outcomes[0]:
+        row["slippery_floor_runs"] = sum(o["slippery_floor"] for o in outcomes)
     if case.commanded:
         pronked = [o["speed_mps"] for o in outcomes if "speed_mps" in o]
         row["command"] = {"speed_mps": case.speed, "yaw_rate_deg_s": None if case.yaw_rate is None else
