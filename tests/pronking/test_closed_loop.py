@@ -181,6 +181,24 @@ def test_a_pronk_records_the_gait_its_closed_loop_ran(speed):
                                        "back": row.back.with_changes({"touchdown_angle": trimmed}).to_dict(),
                                        "gains": gains.to_dict(), "slippery_floor": False}
     assert run.summary["sensors"] == {"gyro": "vg941-3d", "accelerometer": None}
+    assert run.settings.to_dict()["closed_loop"]["speed"] == speed      # the run's record: the loop as it ran
+
+
+def test_a_commanded_stop_brings_the_closed_loop_to_standing():
+    """From 1 m/s, stopped at 8 s: every leg stands, hips within 1 deg of vertical, the body at rest at its
+    standing height (measured 0.135 m, as the open loop's) within 0.4 m of where the stop came (measured 0.19 m),
+    upright (measured 13.4 deg as it brakes). Its braking toes meet the speed trials' stub criterion once."""
+    controller = ClosedLoopPronk(FOUR_BAR, start_time=1.2, stop_time=8.0)
+    log = Simulation(FOUR_BAR, "sagittal", seed=0, gyro=GYRO).run(controller, 11.0)
+    pose, k = log.body_pose(), int(round(8.0 / log.period))
+    assert log.complete and np.all(log.leg_state[-1] == STATES.index("stand"))
+    assert np.degrees(np.abs(log.qpos[-1, log.robot.hip_qpos])).max() < 1.0
+    assert pose["z_m"][-1] == pytest.approx(0.135, abs=0.003)
+    assert abs(pose["x_m"][-1] - pose["x_m"][-200]) < 1e-3                     # at rest over the last 0.2 s
+    assert 0.0 < pose["x_m"][-1] - pose["x_m"][k] < 0.4
+    assert np.degrees(np.abs(pose["pitch_rad"][k:])).max() < 20.0
+    braking = [j * log.period for j in toe_stubs(log) if j >= k - 1000]        # the stub criterion, from 7 s
+    assert len(braking) == 1 and 8.0 < braking[0] < 8.6                          # the stop's one (measured 8.33 s)
 
 
 def test_a_commanded_yaw_rate_is_held_within_twenty_percent_and_the_heading_estimate_follows():

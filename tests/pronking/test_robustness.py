@@ -61,6 +61,9 @@ def test_cases_runs_only_the_named_cases_and_an_unknown_key_is_refused(tmp_path,
     assert record["settings"]["cases"] == ["tile", "speed0.4"]
     assert main(["robustness", "--cases", "lino", "--runs", "1", "--out", str(tmp_path / "bad")]) == 2
     assert "choose one of: linoleum, tile, carpet" in capsys.readouterr().err and not (tmp_path / "bad").exists()
+    assert main(["robustness", "--cases", "speed0.4,3d-turn", "--runs", "1", "--out", str(tmp_path / "none")]) == 2
+    assert "names only cases that command a speed or a turn" in capsys.readouterr().err
+    assert not (tmp_path / "none").exists()
 
 
 def test_a_commanded_speed_applies_to_the_closed_loops_uncommanded_cases(tmp_path, capsys):

@@ -83,3 +83,16 @@ def test_a_push_the_run_cannot_take_is_refused_before_anything_is_written(tmp_pa
     out = tmp_path / "run"
     assert main(["simulate", *argv, "--out", str(out)]) == 2
     assert words in capsys.readouterr().err and not out.exists()
+
+
+def test_a_pronks_record_gives_the_time_its_random_push_was_drawn():
+    """`rhex pronk`'s summary names each push's time: the run pushed at it is, to the bit, the run pushed at
+    random."""
+    from rhex.experiments.pronk import PronkSettings, pronk
+
+    drawn = pronk(P, PronkSettings(duration=4.0, push=("2@random:-x",)), seed=3)
+    (push,) = drawn.summary["pushes"]
+    assert push["impulse_ns"] == 2.0 and push["direction"] == [-1.0, 0.0, 0.0] and 2.0 <= push["time_s"] < 2.0 + CYCLE
+    fixed = pronk(P, PronkSettings(duration=4.0, push=(f"2@{push['time_s']!r}:-x",)), seed=3)
+    assert np.array_equal(drawn.log.qvel, fixed.log.qvel)
+    assert not np.array_equal(drawn.log.qvel, pronk(P, PronkSettings(duration=4.0), seed=3).log.qvel)

@@ -111,6 +111,10 @@ class PronkSettings(Settings):
         given = {f: getattr(self, f) for f in ("speed", "yaw_rate", "turn_angle") if getattr(self, f) is not None}
         return self.closed_loop.with_changes(given)
 
+    def to_dict(self) -> dict:
+        """As :meth:`Settings.to_dict`, ``closed_loop`` as the run has it: its commands on top."""
+        return {**super().to_dict(), "closed_loop": self.loop_settings().to_dict()}
+
     def make_controller(self, params: RobotParams) -> PronkController:
         if self.controller == "closed-loop":
             return ClosedLoopPronk(params, self.loop_settings(), front=self.gait.front, back=self.gait.back,
@@ -133,6 +137,8 @@ def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, see
     summary["touchdown_detection"] = touchdown_performance(log, start=startup.end)
     summary["stance_energy"] = stance_energy(log, start=startup.end)
     summary["sensors"] = {name: None if spec is None else spec.slug for name, spec in sensors.items()}
+    summary["pushes"] = [{"impulse_ns": push.impulse, "time_s": push.at(settings.duration, seed, i),
+                          "direction": list(push.direction)} for i, push in enumerate(pushes_of(settings.push))]
     if isinstance(controller, ClosedLoopPronk):      # the gait it ran: its speed schedule's, its back trim, its gains
         summary["gait_run"] = {"front": controller.front.to_dict(), "back": controller.back.to_dict(),
                                "gains": controller.gains.to_dict(),

@@ -105,6 +105,11 @@ class RobustnessSettings(Settings):
 
     def check(self, name: Namer) -> None:
         closed_loop_only(self, name)
+        if self.controller == "table7" and all(case.commanded for case in self.chosen()):
+            raise InputError(f"{name.of('cases')} names only cases that command a speed or a turn, which the open "
+                             f"loop cannot run; allowed: at least one of "
+                             f"{', '.join(c.key for c in CASES if not c.commanded)}, or {name.of('controller')} "
+                             "closed-loop or both")
 
     def chosen(self) -> list[Case]:
         """The cases ``cases`` names (all of them when none), in ``CASES``'s order, each commanding ``speed`` if
@@ -114,6 +119,9 @@ class RobustnessSettings(Settings):
 
     def check_robot(self, params: RobotParams, name: Namer) -> None:
         level_floor_only(params, "each robustness case sets its own ground")
+
+    def to_dict(self) -> dict:
+        return without_commands(super().to_dict())
 
 
 COMMANDS = ("speed", "yaw_rate", "turn_angle")     # the closed loop's settings that the cases and --speed give
@@ -140,6 +148,12 @@ def closed_loop_only(settings: Settings, name: Namer) -> None:
     if loop != default and settings.controller == "table7":
         raise InputError(f"closed_loop settings are the closed loop's; allowed with {name.of('controller')} "
                          "closed-loop or both only (a settings file with them names its controller too)")
+
+
+def without_commands(data: dict) -> dict:
+    """Settings' plain data (:meth:`Settings.to_dict`) with ``closed_loop``'s commands left out: where the cases
+    and ``speed`` give them (:func:`closed_loop_only`), the defaults there would misstate what ran."""
+    return {**data, "closed_loop": {k: v for k, v in data["closed_loop"].items() if k not in COMMANDS}}
 
 
 def robustness(params: RobotParams, settings: RobustnessSettings = RobustnessSettings(), *, seed: int = 0,

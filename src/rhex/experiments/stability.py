@@ -70,7 +70,7 @@ from rhex.control.interface import Controller
 from rhex.errors import ExperimentFailed, InputError
 from rhex.experiments.contract import Experiment, Progress, Result, level_floor_only, register
 from rhex.experiments.gait import Hops, describe_failure, failure
-from rhex.experiments.robustness import BIAS_REST, Case, closed_loop_only, controller, outcome
+from rhex.experiments.robustness import BIAS_REST, Case, closed_loop_only, controller, outcome, without_commands
 from rhex.experiments.speed_trials import TrialSettings, trial_start
 from rhex.model import MODEL_KINDS
 from rhex.params import RobotParams
@@ -134,6 +134,9 @@ class StabilitySettings(Settings):
 
     def check_robot(self, params: RobotParams, name: Namer) -> None:
         level_floor_only(params, "the analysis sets its own grounds")
+
+    def to_dict(self) -> dict:
+        return without_commands(super().to_dict())
 
 
 @dataclass(frozen=True)
