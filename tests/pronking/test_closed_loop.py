@@ -408,6 +408,9 @@ def test_closed_loop_commands_are_refused_where_they_do_not_apply(capsys):
         PronkSettings(controller="closed-loop", yaw_rate=0.2).validate()
     with pytest.raises(InputError, match="of the same sign"):
         PronkSettings(controller="closed-loop", model="3d", yaw_rate=0.2, turn_angle=-1.0).validate()
+    with pytest.raises(InputError, match="closed_loop.turn_angle = 1 rad needs a closed_loop.yaw_rate"):
+        PronkSettings(controller="closed-loop", model="3d", yaw_rate=-0.2,            # a file's turn, the other way
+                      closed_loop=ClosedLoopSettings(yaw_rate=0.3, turn_angle=1.0)).validate()
     assert main(["pronk", "--speed", "0.8"]) == 2
     assert "controller" in capsys.readouterr().err
     assert main(["pronk", "--controller", "closed-loop", "--speed", "3"]) == 2

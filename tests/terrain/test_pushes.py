@@ -8,6 +8,7 @@ import pytest
 from rhex.cli.main import main
 from rhex.control import HoldPosture
 from rhex.errors import InputError
+from rhex.experiments.pronk import PronkSettings, pronk
 from rhex.params import RobotParams
 from rhex.simulation import InitialState, Run, Simulation, run_batch
 from rhex.simulation.pushes import CYCLE, parse_push
@@ -88,8 +89,6 @@ def test_a_push_the_run_cannot_take_is_refused_before_anything_is_written(tmp_pa
 def test_a_pronks_record_gives_the_time_its_random_push_was_drawn():
     """`rhex pronk`'s summary names each push's time: the run pushed at it is, to the bit, the run pushed at
     random."""
-    from rhex.experiments.pronk import PronkSettings, pronk
-
     drawn = pronk(P, PronkSettings(duration=4.0, push=("2@random:-x",)), seed=3)
     (push,) = drawn.summary["pushes"]
     assert push["impulse_ns"] == 2.0 and push["direction"] == [-1.0, 0.0, 0.0] and 2.0 <= push["time_s"] < 2.0 + CYCLE

@@ -97,6 +97,7 @@ class PronkSettings(Settings):
                              f"loop: it averages its gyro's bias standing first (§3.3); allowed: at least "
                              f"{MIN_REST:g} s")
         pushes_of(self.push, name.of("push"), duration=self.duration, planar=self.model == "sagittal")
+        self.loop_settings()                                   # the commands on top of a settings file's closed loop
         if self.stop is not None and not self.start < self.stop <= self.duration:
             raise InputError(f"{name.of('stop')} = {name.show('stop', self.stop)} is out of range; allowed: after "
                              f"{name.of('start')} = {name.show('start', self.start)}, up to {name.of('duration')}")
@@ -109,7 +110,7 @@ class PronkSettings(Settings):
     def loop_settings(self) -> ClosedLoopSettings:
         """The closed loop's settings, with this run's commands on top."""
         given = {f: getattr(self, f) for f in ("speed", "yaw_rate", "turn_angle") if getattr(self, f) is not None}
-        return self.closed_loop.with_changes(given)
+        return self.closed_loop.with_changes(given, prefix="closed_loop.")
 
     def to_dict(self) -> dict:
         """As :meth:`Settings.to_dict`, ``closed_loop`` as the run has it: its commands on top."""

@@ -109,7 +109,7 @@ class RobustnessSettings(Settings):
             raise InputError(f"{name.of('cases')} names only cases that command a speed or a turn, which the open "
                              f"loop cannot run; allowed: at least one of "
                              f"{', '.join(c.key for c in CASES if not c.commanded)}, or {name.of('controller')} "
-                             "closed-loop or both")
+                             "closed-loop or both (a settings file with such cases names its controller too)")
 
     def chosen(self) -> list[Case]:
         """The cases ``cases`` names (all of them when none), in ``CASES``'s order, each commanding ``speed`` if
@@ -257,8 +257,9 @@ def outcome(log: RunLog, start: float, params: RobotParams, case: Case | None = 
 def case_row(case: Case, controller: str, outcomes: list[dict]) -> dict:
     """A case's row: runs, successes, mean speed and specific resistance of the successes, mean hops to failure
     of the runs that fell or stubbed (None where there are none); a commanded case's command and the mean speed
-    of all its runs that pronked to the end; a 3D case's mean final heading; the closed loop's runs whose launch
-    landed unseen, so that they took the slippery floor's trim (``slippery_floor_runs``)."""
+    of all its runs that pronked to the end; a 3D case's mean final heading; the closed loop's runs that sensed a
+    slippery floor, their launch's landing unseen (``slippery_floor_runs``; none when ``slip_trim`` or
+    ``launch_angle`` is off, which turns the sensing off)."""
     good = [o for o in outcomes if o["success"]]
     fell = [o["hops_to_failure"] for o in outcomes if not o["success"] and o["hops_to_failure"] is not None]
     mean = (lambda key: mean_std(o[key] for o in good)["mean"] if good else None)
