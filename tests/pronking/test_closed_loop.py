@@ -11,7 +11,8 @@ import pytest
 from rhex.cli.main import main
 from rhex.control import HoldPosture
 from rhex.control.closed_loop import (BACK_SWEEP, BACK_TRIM, FAST_BACK, FAST_BACK_TRIM, FAST_CALIBRATION, FAST_FRONT, FAST_GAINS,
-                                      FAST_SCALE_RANGE, MAX_STEER, PITCH_RATE_GAIN, SCALE_RANGE, SLIP_AFTER,
+                                      FAST_SCALE_RANGE, GRIPPY_LANDING, MAX_STEER, PITCH_RATE_GAIN, SCALE_RANGE,
+                                      SLIP_AFTER,
                                       SLIP_PITCH_RATE_GAIN, SPEED_CALIBRATION,
                                       SPEED_SCHEDULE, ClosedLoopPronk, ClosedLoopSettings, _calibrated_rates, _stride_feedback,
                                       _turn_attitude, scheduled_gait)
@@ -171,15 +172,18 @@ def test_above_table7_the_schedule_runs_the_fast_row_with_its_gains_trim_and_sca
 @pytest.mark.parametrize("speed", [0.5, 1.2])
 def test_a_pronk_records_the_gait_its_closed_loop_ran(speed):
     """The run's summary names the gait the robot ran, SI: the schedule's, the back group trimmed, with the servo
-    gains (at 1.2 m/s the fast row's; the launch's crouch time in them), whether the floor was sensed slippery, and
-    the sensors fitted."""
+    gains (at 1.2 m/s the fast row's; the launch's crouch time in them), the launch's flight as the detectors saw
+    it (linoleum's 192-196 ms, module docstring), whether the floor was sensed slippery or grippy, and the sensors
+    fitted."""
     run = pronk(FOUR_BAR, PronkSettings(controller="closed-loop", speed=speed, duration=4.0))
     row = scheduled_gait(speed)
     trimmed = row.back.touchdown_angle + row.back_trim
     gains = (row.gains or ServoGains()).with_changes({"crouch_time": ClosedLoopSettings().launch_crouch_time})
-    assert run.summary["gait_run"] == {"front": row.front.to_dict(),
-                                       "back": row.back.with_changes({"touchdown_angle": trimmed}).to_dict(),
-                                       "gains": gains.to_dict(), "slippery_floor": False}
+    gait_run = dict(run.summary["gait_run"])
+    assert 0.190 <= gait_run.pop("launch_landing_s") <= 0.197
+    assert gait_run == {"front": row.front.to_dict(),
+                        "back": row.back.with_changes({"touchdown_angle": trimmed}).to_dict(),
+                        "gains": gains.to_dict(), "slippery_floor": False, "grippy_floor": False}
     assert run.summary["sensors"] == {"gyro": "vg941-3d", "accelerometer": None}
     assert run.settings.to_dict()["closed_loop"]["speed"] == speed      # the run's record: the loop as it ran
 
@@ -491,6 +495,40 @@ def test_a_launch_landing_the_detectors_miss_marks_the_floor_slippery_and_lands_
         else:
             assert changed.size == 0
             assert np.array_equal(logs[None].body_pose()["pitch_rad"], logs[trim].body_pose()["pitch_rad"])
+
+
+def test_a_launch_landing_early_marks_the_floor_grippy_and_takes_the_grippy_speeds_gait_there():
+    """On carpet the launch lands sooner than ``GRIPPY_LANDING`` (173-181 ms, module docstring): at that landing, not
+    before, the robot's rows take the speed schedule's gait, servo gains, calibration and command for
+    ``grippy_speed``, and it pronks at that speed (the last 3 s of 8). On linoleum (192-194 ms) the run is the one
+    without the law, to the bit."""
+    for surface in ("carpet", "linoleum"):
+        params = FOUR_BAR.with_overrides({"ground.surface": surface})
+        runs = {v: _GrippyTraced(params, ClosedLoopSettings(grippy_speed=v), start_time=1.2) for v in (0.5, None)}
+        logs = {v: run_batch(params, "sagittal", [Run(c, 8.0, seed=0, gyro=GYRO)])[0] for v, c in runs.items()}
+        sensed, slow = runs[0.5], ClosedLoopPronk(params, ClosedLoopSettings(speed=0.5), start_time=1.2)
+        assert runs[None].grippy_floor is False and runs[None].slippery_floor is False
+        landings, command = (np.array(column) for column in zip(*sensed.trace))
+        if surface == "carpet":
+            assert sensed.grippy_floor and sensed.launch_landing < GRIPPY_LANDING
+            assert np.all(command[landings == 0] == 1.0) and np.all(command[landings >= 1] == 0.5)
+            r, s = sensed.rows, slow.rows
+            assert np.array_equal(r["gains"], s["gains"]) and np.array_equal(r["base_speed"], s["base_speed"])
+            held = [0, 2, 3, 4]                                 # every gait value but theta_dot_1, the speed law's
+            assert np.array_equal(r["gait"][0][:, held], s["gait"][0][:, held])
+            assert np.array_equal(r["loop_gains"][0, 6:11], s["loop_gains"][0, 6:11])
+            x = logs[0.5].body_pose()["x_m"]
+            assert (x[-1] - x[-3001]) / 3.0 == pytest.approx(0.5, rel=0.1)
+        else:
+            assert not sensed.grippy_floor and sensed.launch_landing > GRIPPY_LANDING and np.all(command == 1.0)
+            assert np.array_equal(logs[None].qpos, logs[0.5].qpos)
+
+
+class _GrippyTraced(_Traced):
+    """The closed loop, keeping each period's front landing count and commanded speed."""
+
+    def record(self, duty):
+        return self.rows["slip"][0, 1], self.rows["command"][0, 0]
 
 
 class _SlipTraced(_Traced):

@@ -80,14 +80,16 @@ def test_a_commanded_speed_applies_to_the_closed_loops_uncommanded_cases(tmp_pat
     assert "--speed commands the closed loop" in capsys.readouterr().err and not (tmp_path / "open").exists()
 
 
-def test_the_closed_loops_rows_count_the_runs_that_sensed_a_slippery_floor(tmp_path, capsys):
-    """Tile's launch lands unseen, linoleum's is seen (README: Robustness): the closed loop's rows say so, the
-    open loop's have no such count."""
-    assert main(["robustness", "--controller", "both", "--cases", "tile,linoleum", "--runs", "1", "--duration",
+def test_the_closed_loops_rows_count_the_runs_that_sensed_a_slippery_or_a_grippy_floor(tmp_path, capsys):
+    """Tile's launch lands unseen, carpet's early, linoleum's between (README: Robustness): the closed loop's rows
+    say so, and on carpet it pronks at the grippy speed; the open loop's rows have no such count."""
+    assert main(["robustness", "--controller", "both", "--cases", "tile,carpet,linoleum", "--runs", "1", "--duration",
                  "12.5", "--json", "--out", str(tmp_path / "floors")]) == 0
     rows = {(c["key"], c["controller"]): c for c in json.loads(capsys.readouterr().out)["cases"]}
-    assert rows["tile", "closed-loop"]["slippery_floor_runs"] == 1
-    assert rows["linoleum", "closed-loop"]["slippery_floor_runs"] == 0
+    sensed = {key: (rows[key, "closed-loop"]["slippery_floor_runs"], rows[key, "closed-loop"]["grippy_floor_runs"])
+              for key in ("tile", "carpet", "linoleum")}
+    assert sensed == {"tile": (1, 0), "carpet": (0, 1), "linoleum": (0, 0)}
+    assert rows["carpet", "closed-loop"]["speed_mps"] == pytest.approx(0.5, rel=0.05)
     assert "slippery_floor_runs" not in rows["tile", "table7"]
 
 

@@ -135,6 +135,17 @@ tile, applied from the launch's own landing they pronk 27 of those 48 runs; from
 tile, not friction: on linoleum's preset at mu 0.5 or 0.65-1.0 every launch lands seen (README). Off under Table 7's
 start, which has no launch.
 
+A grippy floor, sensed at the launch's landing too: the launch lands sooner the more its toes grip. On linoleum's
+preset (mu 0.7) the detectors fire 192-194 ms after its liftoff, at mu 0.75-1.0 at 158-181 ms, on carpet (mu 0.9, a
+soft pile) at 173-181 ms; every other robustness case's launch at 189-196 ms (8 starts each, the 0.4-1.2 m/s
+commands, 3D, 1 cm rough ground), but tile's and the radial legs' (300 and 231-301 ms). A launch that lands before ``GRIPPY_LANDING`` (185 ms, between the two) marks the
+floor grippy (:attr:`ClosedLoopPronk.grippy_floor`), where the 1 m/s gait holds few runs (carpet none of 25, mu 0.75
+and 0.8 3 and 2), and at once, at that landing, the closed loop takes the speed schedule's gait, calibration and
+gains for ``grippy_speed`` (0.5 m/s) and holds that speed: it slows down rather than stub. The schedule's 0.49 m/s
+gait holds carpet 25 of 25 (README). At the sixth landing instead, half the runs on carpet stubbed first (11 of 16, a
+prototype of this law). On under the speed schedule with the launch start, when the command is faster than
+``grippy_speed``.
+
 Pitch: every period each leg in stance adds ``pitch_rate_gain`` k times the gyro's pitch-rate estimate q (+ nose
 down) to its duty (none: the speed schedule's, ``PITCH_RATE_GAIN`` on its rows but the 0.49 m/s one, 0 there and on
 the fast row). A stance hip's push turns the body against it: a duty of 1 drives a hip with Table 9's stall torque,
@@ -183,8 +194,8 @@ from numba import njit
 from rhex.control.interface import Sensors
 from rhex.control.legs import SIDE_SIGN
 from rhex.control.pd import servo_duty
-from rhex.control.pronk import (CROUCH, FLIGHT, STANCE_1, STANCE_2, TABLE7_BACK, TABLE7_FRONT, GaitParams, PronkController,
-                                ServoGains, _machines, _sense, batch_readings)
+from rhex.control.pronk import (CROUCH, FLIGHT, GAINS, STANCE_1, STANCE_2, TABLE7_BACK, TABLE7_FRONT, GaitParams,
+                                PronkController, ServoGains, _machines, _sense, batch_readings)
 from rhex.control.schedule import START_TIME
 from rhex.errors import InputError
 from rhex.estimation.calibration_file import GyroCalibration, robot_calibration
@@ -202,6 +213,7 @@ FUSION_AVERAGE = 0.5              # s: the accelerometer's level specific force 
 FUSION_ACCELERATION = 0.2         # m/s^2: while the speed estimate changes faster, no fusion (a / g: 1.2 deg)
 SLIP_AFTER = 6                    # front landings from the launch's to the slippery floor's trim (module docstring)
 SLIP_PITCH_RATE_GAIN = 0.03       # s/rad: the pitch-rate gain on a slippery floor (module docstring)
+GRIPPY_LANDING = 0.185            # s: a launch landing sooner marks a grippy floor (module docstring: 181-189 ms apart)
 FUSION_ACCELEROMETER = "mems-10g"  # the accelerometer it fuses: ±10 g, the pronk's 2.9 g peaks unclipped
 
 # The speed schedule (module docstring): Table 7's gait with both groups' touchdown angles offset and their
@@ -310,6 +322,10 @@ class ClosedLoopSettings(Settings):
         "landing on, when the launch's landing went undetected (its flight timed out): a floor too slippery for the "
         "gait's trim, such as tile (module docstring); none: the gait's trim on every floor", edge="deg",
         optional=True, low=-math.radians(10), high=math.radians(10))
+    grippy_speed: float | None = setting(
+        0.5, "m/s", "the speed the closed loop slows to, on the speed schedule's gait for it, when its launch lands "
+        "sooner than 185 ms: a floor too grippy for a faster gait, such as carpet (module docstring); none: the "
+        "commanded speed on every floor", optional=True, low=0.3, low_open=False, high=1.0)
     flight_timeout: float = setting(0.3, "s", "a flight this long ends as a touchdown (twice the longest steady "
                                     "flight, ~150 ms on tile)", high=2.0)
     launch_angle: float | None = setting(math.radians(38.0), "rad", "the launch start's crouch: the front toes this "
@@ -328,7 +344,8 @@ class ClosedLoopSettings(Settings):
 
 # Per robot, the closed loop's own arrays (robot axis first), after the pronk's.
 LOOP_ARRAYS = ("command", "loop_gains", "base_speed", "gyro_decoupling", "gyro_error", "bias", "rest", "estimate",
-               "attitude", "loop_state", "liftoff", "front_touchdown", "pending", "steer", "fusion", "slip")
+               "attitude", "loop_state", "liftoff", "front_touchdown", "pending", "steer", "fusion", "slip",
+               "grippy_gait", "grippy_gains", "grippy_loop")
 
 
 class ClosedLoopPronk(PronkController):
@@ -362,9 +379,8 @@ class ClosedLoopPronk(PronkController):
                              f"bias is averaged over the standing before, §3.3); got start_time = {start_time:g} s")
         settings.validate(prefix="closed_loop.")
         self.gyro_calibration = robot_calibration() if gyro_calibration is None else gyro_calibration
-        plan = ScheduledGait(front, back, SPEED_CALIBRATION)
-        if settings.speed_schedule and front == TABLE7_FRONT and back == TABLE7_BACK:
-            plan = scheduled_gait(settings.speed)
+        given, scheduled = dict(kwargs), settings.speed_schedule and front == TABLE7_FRONT and back == TABLE7_BACK
+        plan = scheduled_gait(settings.speed) if scheduled else ScheduledGait(front, back, SPEED_CALIBRATION)
         default = ServoGains()
         gains = kwargs.pop("gains", default)
         if plan.gains is not None and all(getattr(gains, f) == getattr(default, f) for f in PHASE_GAINS):
@@ -393,6 +409,12 @@ class ClosedLoopPronk(PronkController):
             gains = gains.with_changes({"crouch_time": settings.launch_crouch_time})
             kwargs.update(launch=(-settings.launch_angle, settings.launch_angle))
         kwargs.update(gains=gains)
+        # the grippy floor's gait (module docstring): the schedule's for grippy_speed, made as this one is
+        self.grippy = None
+        if scheduled and settings.launch_angle is not None and settings.grippy_speed is not None and \
+                settings.speed > settings.grippy_speed:
+            self.grippy = ClosedLoopPronk(params, settings.with_changes({"speed": settings.grippy_speed}),
+                                          start_time=start_time, gyro_calibration=self.gyro_calibration, **given)
         super().__init__(params, front, back, start_time=start_time, **kwargs)
 
     def _own_rows(self, params: RobotParams) -> dict[str, np.ndarray]:
@@ -422,8 +444,21 @@ class ClosedLoopPronk(PronkController):
                                                           # none yet); 1 while the speed is steady enough to fuse
             # the slippery floor's trim rad (NaN: none, no sensing); the front landings since the start; 1 once the
             # launch's landing was not detected
-            "slip": np.array([[math.nan if s.slip_trim is None or s.launch_angle is None else s.slip_trim, 0.0, 0.0]]),
+            "slip": np.array([[math.nan if s.slip_trim is None or s.launch_angle is None else s.slip_trim, 0.0, 0.0,
+                               math.nan]]),
+            # the grippy floor's: its gait and servo gains as the rows hold them; its speed m/s (NaN: no such law),
+            # both groups' theta_dot_1, the calibration, the scale range, the back sweep and the pitch-rate gain
+            **self._grippy_rows(),
         }
+
+    def _grippy_rows(self) -> dict[str, np.ndarray]:
+        g = self.grippy
+        if g is None:
+            return {"grippy_gait": np.full((1, 2, 5), math.nan), "grippy_gains": np.full((1, 2 * len(GAINS) + 4),
+                    math.nan), "grippy_loop": np.full((1, 8), math.nan)}
+        return {"grippy_gait": g.rows["gait"].copy(), "grippy_gains": g.rows["gains"].copy(),
+                "grippy_loop": np.concatenate([[g.settings.speed], g.rows["base_speed"][0],
+                                               g.rows["loop_gains"][0, 6:11]])[None]}
 
     def _estimate(self, column: int) -> float | np.ndarray:
         values = self.rows["estimate"][:, column]
@@ -434,6 +469,13 @@ class ClosedLoopPronk(PronkController):
                               bool(self.rows["slip"][0, 2] == 1.0),
                               doc="whether the launch's landing went unseen, with ``slip_trim`` set: the floor "
                                   "sensed slippery, its trim taken from the sixth landing (module docstring)")
+    grippy_floor = property(lambda self: self.rows["slip"][:, 2] == 2.0 if self.robots else
+                            bool(self.rows["slip"][0, 2] == 2.0),
+                            doc="whether the launch landed early, under the grippy floor's law: the floor sensed "
+                                "grippy, the gait for ``grippy_speed`` taken then (module docstring)")
+    launch_landing = property(lambda self: self.rows["slip"][:, 3] if self.robots else float(self.rows["slip"][0, 3]),
+                              doc="the launch's flight, s, as the touchdown detectors saw it (NaN: not landed yet; "
+                                  "the flight timeout where they did not)")
     heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left; "
                                 "kept only under a commanded yaw rate, else 0)")
 
@@ -461,7 +503,7 @@ class ClosedLoopPronk(PronkController):
         force = gyro if force is None else (force[None] if one else force)     # without one: unread, any (R, 3)
         out = _closed_period(self.driving, sensors.time, duty, bus, angle, speed, gyro, force, *self._constants,
                              SIDE_SIGN, MAX_STEER, FUSION_AVERAGE, FUSION_ACCELERATION, SLIP_AFTER,
-                             SLIP_PITCH_RATE_GAIN, *self._arrays)
+                             SLIP_PITCH_RATE_GAIN, GRIPPY_LANDING, *self._arrays)
         if out >= 0:
             self._no_transition(out)
         return self.rows["duty"][0] if one else self.rows["duty"]
@@ -470,11 +512,12 @@ class ClosedLoopPronk(PronkController):
 @njit(cache=True, nogil=True)
 def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator, blanking_time, low_current,
                    settle_time, high_current, samples, period, back_emf, next_state, clocks, lifts, group_legs,
-                   side_sign, max_steer, fusion_average, fusion_acceleration, slip_after, slip_gain, state, t0, gait,
+                   side_sign, max_steer, fusion_average, fusion_acceleration, slip_after, slip_gain, grippy_landing,
+                   state, t0, gait,
                    gains, start, stop, sweep_scale, target, target_speed, kp, kd, leg_state, detector, timer, count,
                    fired, first, current, out, command, loop_gains, base_speed, gyro_decoupling, gyro_error, bias, rest,
                    estimate, attitude, loop_state, liftoff, front_touchdown, pending, steer, fusion,
-                   slip):  # pragma: no cover - compiled
+                   slip, grippy_gait, grippy_gains, grippy_loop):  # pragma: no cover - compiled
     """One period of every robot's closed-loop pronk: the estimates (with the accelerometer's pitch fusion, its
     specific force ``force``, when its rate is not 0), touchdown sensing, the flight timeout, the machines, each
     group's feedback at its liftoff, the servo and the stance legs' pitch-rate push (into ``out``)."""
@@ -530,8 +573,14 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator
             estimate[r, 5] = time - liftoff[r, 0]
             front_touchdown[r, 0], front_touchdown[r, 1] = time, _world_angle(angle, r, group_legs[0], estimate)
             slip[r, 1] += 1.0
-            if slip[r, 1] == 1.0 and estimate[r, 5] > loop_gains[r, 4] and not np.isnan(slip[r, 0]):
-                slip[r, 2] = 1.0                                                # the launch's landing went unseen
+            if slip[r, 1] == 1.0:                                               # the launch's landing
+                slip[r, 3] = estimate[r, 5]
+                if estimate[r, 5] > loop_gains[r, 4] and not np.isnan(slip[r, 0]):
+                    slip[r, 2] = 1.0                                            # unseen: a slippery floor
+                elif estimate[r, 5] < grippy_landing and not np.isnan(grippy_loop[r, 0]):
+                    slip[r, 2] = 2.0                                            # early: a grippy floor
+                    _slow_down(r, command, gait, gains, base_speed, loop_gains, loop_state, pending, grippy_gait,
+                               grippy_gains, grippy_loop)
             if slip[r, 1] == slip_after and slip[r, 2] == 1.0:
                 gait[r, 1, 0] += slip[r, 0]                                     # the slippery floor's trim
                 loop_gains[r, 10] = slip_gain
@@ -561,6 +610,20 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator
                 d = out[r, i] + push
                 out[r, i] = -1.0 if d < -1.0 else (1.0 if d > 1.0 else d)
     return code
+
+
+@njit(cache=True, nogil=True)
+def _slow_down(r, command, gait, gains, base_speed, loop_gains, loop_state, pending, grippy_gait, grippy_gains,
+               grippy_loop):  # pragma: no cover - compiled
+    """On a grippy floor: robot ``r`` takes the schedule's gait, servo gains, speed estimate calibration, scale range,
+    back sweep and pitch-rate gain for the grippy speed, and that command; its speed law starts again."""
+    gait[r] = grippy_gait[r]
+    gains[r] = grippy_gains[r]
+    command[r, 0] = grippy_loop[r, 0]
+    base_speed[r, 0], base_speed[r, 1] = grippy_loop[r, 1], grippy_loop[r, 2]
+    for k in range(5):
+        loop_gains[r, 6 + k] = grippy_loop[r, 3 + k]
+    loop_state[r, 0], pending[r, 0] = 0.0, 1.0
 
 
 @njit(cache=True, nogil=True)

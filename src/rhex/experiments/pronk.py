@@ -143,8 +143,11 @@ def pronk(params: RobotParams, settings: PronkSettings = PronkSettings(), *, see
     if isinstance(controller, ClosedLoopPronk):      # the gait it ran: its speed schedule's, its back trim, its gains
         summary["gait_run"] = {"front": controller.front.to_dict(), "back": controller.back.to_dict(),
                                "gains": controller.gains.to_dict(),
-                               "slippery_floor": controller.slippery_floor}    # then, from the sixth landing,
+                               "launch_landing_s": None if math.isnan(controller.launch_landing) else
+                               controller.launch_landing,
+                               "slippery_floor": controller.slippery_floor,    # then, from the sixth landing,
                                                                                # the back group lands steeper
+                               "grippy_floor": controller.grippy_floor}        # then the grippy speed's gait
     return PronkRun(log, summary, settings, params, seed)
 
 

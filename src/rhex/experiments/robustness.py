@@ -195,7 +195,7 @@ def case_outcomes(params: RobotParams, case: Case, controller_name: str, runs: i
         for c, log, (start, _) in zip(controllers, logs, starts):
             outcomes.append(outcome(log, start + rest, p, case))
             if isinstance(c, ClosedLoopPronk):       # its rows now hold the run's end state
-                outcomes[-1]["slippery_floor"] = bool(c.slippery_floor)
+                outcomes[-1].update(slippery_floor=bool(c.slippery_floor), grippy_floor=bool(c.grippy_floor))
     return outcomes
 
 
@@ -258,8 +258,9 @@ def case_row(case: Case, controller: str, outcomes: list[dict]) -> dict:
     """A case's row: runs, successes, mean speed and specific resistance of the successes, mean hops to failure
     of the runs that fell or stubbed (None where there are none); a commanded case's command and the mean speed
     of all its runs that pronked to the end; a 3D case's mean final heading; the closed loop's runs that sensed a
-    slippery floor, their launch's landing unseen (``slippery_floor_runs``; none when ``slip_trim`` or
-    ``launch_angle`` is off, which turns the sensing off)."""
+    slippery floor, their launch's landing unseen, and a grippy one, their launch landing early
+    (``slippery_floor_runs``, ``grippy_floor_runs``; none where the law is off: ``slip_trim``, ``grippy_speed`` or
+    ``launch_angle`` none)."""
     good = [o for o in outcomes if o["success"]]
     fell = [o["hops_to_failure"] for o in outcomes if not o["success"] and o["hops_to_failure"] is not None]
     mean = (lambda key: mean_std(o[key] for o in good)["mean"] if good else None)
@@ -269,6 +270,7 @@ def case_row(case: Case, controller: str, outcomes: list[dict]) -> dict:
            "failures": sorted({o["kind"] for o in outcomes if not o["success"]})}
     if "slippery_floor" in outcomes[0]:
         row["slippery_floor_runs"] = sum(o["slippery_floor"] for o in outcomes)
+        row["grippy_floor_runs"] = sum(o["grippy_floor"] for o in outcomes)
     if case.commanded:
         pronked = [o["speed_mps"] for o in outcomes if "speed_mps" in o]
         row["command"] = {"speed_mps": case.speed, "yaw_rate_deg_s": None if case.yaw_rate is None else
