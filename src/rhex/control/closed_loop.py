@@ -139,13 +139,13 @@ A grippy floor, sensed at the launch's landing too: the launch lands sooner the 
 preset (mu 0.7) the detectors fire 192-194 ms after its liftoff, at mu 0.75-1.0 at 158-181 ms, on carpet (mu 0.9, a
 soft pile) at 173-181 ms; every other robustness case's launch at 189-196 ms (8 starts each, the 0.4-1.2 m/s
 commands, 3D, 1 cm rough ground), but tile's and the radial legs' (300 and 231-301 ms). A launch that lands before
-``GRIPPY_LANDING`` (185 ms: carpet's latest 181, rough ground's earliest 189) marks the floor grippy (:attr:`ClosedLoopPronk.grippy_floor`), where the
-1 m/s gait holds few runs (carpet none of 25, mu 0.75 and 0.8 3 and 2), and at once, at that landing, the closed loop
-takes the speed schedule's gait, calibration and gains for ``grippy_speed`` (0.5 m/s) and holds that speed: it slows
-down rather than stub. The schedule's 0.49 m/s gait holds carpet 25 of 25 (README). Taken at the sixth landing
-instead, it held 11 of 16 runs on carpet, the others stubbing in their first five hops or so, before it came (a
-prototype of this law; at the launch's landing 16 of 16). On under the speed schedule with the launch start, when the
-command is faster than ``grippy_speed``.
+``GRIPPY_LANDING`` (185 ms: carpet's latest 181, rough ground's earliest 189) marks the floor grippy
+(:attr:`ClosedLoopPronk.grippy_floor`), where the 1 m/s gait holds few runs (carpet none of 25, mu 0.75 and 0.8 3 and
+2), and at once, at that landing, the closed loop takes the speed schedule's gait, calibration and gains for
+``grippy_speed`` (0.5 m/s) and holds that speed: it slows down rather than stub. The schedule's 0.49 m/s gait holds
+carpet 25 of 25 (README). Taken at the sixth landing instead, it held 11 of 16 runs on carpet, the others stubbing in
+their first five hops or so, before it came (a prototype of this law; at the launch's landing 16 of 16). On under the
+speed schedule with the launch start, when the command is faster than ``grippy_speed``.
 
 Pitch: every period each leg in stance adds ``pitch_rate_gain`` k times the gyro's pitch-rate estimate q (+ nose
 down) to its duty (none: the speed schedule's, ``PITCH_RATE_GAIN`` on its rows but the 0.49 m/s one, 0 there and on
