@@ -497,31 +497,45 @@ def test_a_launch_landing_the_detectors_miss_marks_the_floor_slippery_and_lands_
             assert np.array_equal(logs[None].body_pose()["pitch_rad"], logs[trim].body_pose()["pitch_rad"])
 
 
-def test_a_launch_landing_early_marks_the_floor_grippy_and_takes_the_grippy_speeds_gait_there():
+@pytest.mark.parametrize("surface, speed", [("carpet", 1.0), ("carpet", 1.2), ("linoleum", 1.0)])
+def test_a_launch_landing_early_marks_the_floor_grippy_and_takes_the_grippy_speeds_gait_there(surface, speed):
     """On carpet the launch lands sooner than ``GRIPPY_LANDING`` (173-181 ms, module docstring): at that landing, not
-    before, the robot's rows take the speed schedule's gait, servo gains, calibration and command for
-    ``grippy_speed``, and it pronks at that speed (the last 3 s of 8). On linoleum (192-194 ms) the run is the one
-    without the law, to the bit."""
-    for surface in ("carpet", "linoleum"):
-        params = FOUR_BAR.with_overrides({"ground.surface": surface})
-        runs = {v: _GrippyTraced(params, ClosedLoopSettings(grippy_speed=v), start_time=1.2) for v in (0.5, None)}
-        logs = {v: run_batch(params, "sagittal", [Run(c, 8.0, seed=0, gyro=GYRO)])[0] for v, c in runs.items()}
-        sensed, slow = runs[0.5], ClosedLoopPronk(params, ClosedLoopSettings(speed=0.5), start_time=1.2)
-        assert runs[None].grippy_floor is False and runs[None].slippery_floor is False
-        landings, command = (np.array(column) for column in zip(*sensed.trace))
-        if surface == "carpet":
-            assert sensed.grippy_floor and sensed.launch_landing < GRIPPY_LANDING
-            assert np.all(command[landings == 0] == 1.0) and np.all(command[landings >= 1] == 0.5)
-            r, s = sensed.rows, slow.rows
-            assert np.array_equal(r["gains"], s["gains"]) and np.array_equal(r["base_speed"], s["base_speed"])
-            held = [0, 2, 3, 4]                                 # every gait value but theta_dot_1, the speed law's
-            assert np.array_equal(r["gait"][0][:, held], s["gait"][0][:, held])
-            assert np.array_equal(r["loop_gains"][0, 6:11], s["loop_gains"][0, 6:11])
-            x = logs[0.5].body_pose()["x_m"]
-            assert (x[-1] - x[-3001]) / 3.0 == pytest.approx(0.5, rel=0.1)
-        else:
-            assert not sensed.grippy_floor and sensed.launch_landing > GRIPPY_LANDING and np.all(command == 1.0)
-            assert np.array_equal(logs[None].qpos, logs[0.5].qpos)
+    before, the robot's rows take the speed schedule's gait, servo gains, calibration, scale range and command for
+    ``grippy_speed`` (from the fast row at 1.2 m/s: its own gains and range until then), and it pronks at that speed
+    (the last 3 s of 8). On linoleum (192-196 ms) the run is the one without the law, to the bit."""
+    params = FOUR_BAR.with_overrides({"ground.surface": surface})
+    runs = {v: _GrippyTraced(params, ClosedLoopSettings(speed=speed, grippy_speed=v), start_time=1.2)
+            for v in (0.5, None)}
+    logs = {v: run_batch(params, "sagittal", [Run(c, 8.0, seed=0, gyro=GYRO)])[0] for v, c in runs.items()}
+    sensed, slow = runs[0.5], ClosedLoopPronk(params, ClosedLoopSettings(speed=0.5), start_time=1.2)
+    start = ClosedLoopPronk(params, ClosedLoopSettings(speed=speed), start_time=1.2).rows
+    landings, command = (np.array(column) for column in zip(*sensed.trace))
+    if surface == "carpet":
+        assert sensed.grippy_floor and sensed.launch_landing < GRIPPY_LANDING
+        assert np.all(command[landings == 0] == speed) and np.all(command[landings >= 1] == 0.5)
+        r, s = sensed.rows, slow.rows
+        assert np.array_equal(r["gains"], s["gains"]) and np.array_equal(r["base_speed"], s["base_speed"])
+        held = [0, 2, 3, 4]                                     # every gait value but theta_dot_1, the speed law's
+        assert np.array_equal(r["gait"][0][:, held], s["gait"][0][:, held])
+        assert np.array_equal(r["loop_gains"][0, 6:11], s["loop_gains"][0, 6:11])
+        assert np.array_equal(start["gains"], s["gains"]) is (speed == 1.0)       # the fast row's own gains
+        x = logs[0.5].body_pose()["x_m"]
+        assert (x[-1] - x[-3001]) / 3.0 == pytest.approx(0.5, rel=0.1)
+    else:
+        assert not sensed.grippy_floor and sensed.launch_landing > GRIPPY_LANDING and np.all(command == 1.0)
+        assert np.array_equal(logs[None].qpos, logs[0.5].qpos)
+
+
+def test_the_grippy_floors_law_keeps_to_the_launch_its_landing_times_were_measured_with():
+    """A launch from 30 deg lands early on linoleum too (176 ms against 192-196): there the law is off. Table 7's
+    start has no launch to time."""
+    launch = ClosedLoopSettings(launch_angle=math.radians(30.0))
+    controller = ClosedLoopPronk(FOUR_BAR, launch, start_time=1.2)
+    run_batch(FOUR_BAR, "sagittal", [Run(controller, 3.0, seed=0, gyro=GYRO)])
+    assert controller.launch_landing < GRIPPY_LANDING and not controller.grippy_floor
+    table7_start = ClosedLoopPronk(FOUR_BAR, ClosedLoopSettings(launch_angle=None), start_time=1.2)
+    run_batch(FOUR_BAR, "sagittal", [Run(table7_start, 3.0, seed=0, gyro=GYRO)])
+    assert table7_start.rows["slip"][0, 1] > 0 and math.isnan(table7_start.launch_landing)    # landed, no launch
 
 
 class _GrippyTraced(_Traced):

@@ -136,16 +136,17 @@ tile, not friction: on linoleum's preset at mu 0.5 or 0.65-1.0 every launch land
 start, which has no launch.
 
 A grippy floor, sensed at the launch's landing too: the launch lands sooner the more its toes grip. On linoleum's
-preset (mu 0.7) the detectors fire 192-194 ms after its liftoff, at mu 0.75-1.0 at 158-181 ms, on carpet (mu 0.9, a
-soft pile) at 173-181 ms; every other robustness case's launch at 189-196 ms (8 starts each, the 0.4-1.2 m/s
-commands, 3D, 1 cm rough ground), but tile's and the radial legs' (300 and 231-301 ms). A launch that lands before
-``GRIPPY_LANDING`` (185 ms: carpet's latest 181, rough ground's earliest 189) marks the floor grippy
-(:attr:`ClosedLoopPronk.grippy_floor`), where the 1 m/s gait holds few runs (carpet none of 25, mu 0.75 and 0.8 3 and
-2), and at once, at that landing, the closed loop takes the speed schedule's gait, calibration and gains for
-``grippy_speed`` (0.5 m/s) and holds that speed: it slows down rather than stub. The schedule's 0.49 m/s gait holds
-carpet 25 of 25 (README). Taken at the sixth landing instead, it held 11 of 16 runs on carpet, the others stubbing in
-their first five hops or so, before it came (a prototype of this law; at the launch's landing 16 of 16). On under the
-speed schedule with the launch start, when the command is faster than ``grippy_speed``.
+preset (mu 0.7) the detectors fire 192-194 ms after its liftoff (192-196 over the 0.4-1.2 m/s commands), at mu
+0.75-1.0 at 158-181 ms, on carpet (mu 0.9, a springy pile) at 173-175 ms (173-181 over the commands); every other
+robustness case's launch lands at 189-196 ms (8 starts each, the commands, 3D, 1 cm rough ground), but tile's and the
+radial legs' (300 and 231-301 ms). A launch that lands before ``GRIPPY_LANDING`` (185 ms: carpet's latest 181, rough
+ground's earliest 189) marks the floor grippy (:attr:`ClosedLoopPronk.grippy_floor`), where the 1 m/s gait holds few
+runs (carpet none of 25, mu 0.75 and 0.8 3 and 2), and at once, at that landing, the closed loop takes the speed
+schedule's gait, calibration and gains for ``grippy_speed`` (0.5 m/s: between its 0.49 and 0.63 m/s rows) and holds
+that speed: it slows down rather than stub. That gait holds carpet 25 of 25 (README). Taken at the sixth landing
+instead, it held 11 of 16 runs on carpet, the others stubbing in their first five hops or so, before it came (a
+prototype of this law; at the launch's landing 16 of 16). On under the speed schedule with the launch start and the
+touchdown detectors the times were measured with (their defaults), when the command is faster than ``grippy_speed``.
 
 Pitch: every period each leg in stance adds ``pitch_rate_gain`` k times the gyro's pitch-rate estimate q (+ nose
 down) to its duty (none: the speed schedule's, ``PITCH_RATE_GAIN`` on its rows but the 0.49 m/s one, 0 there and on
@@ -198,6 +199,7 @@ from rhex.control.pd import servo_duty
 from rhex.control.pronk import (CROUCH, FLIGHT, GAINS, STANCE_1, STANCE_2, TABLE7_BACK, TABLE7_FRONT, GaitParams,
                                 PronkController, ServoGains, _machines, _sense, batch_readings)
 from rhex.control.schedule import START_TIME
+from rhex.control.touchdown import TouchdownSettings
 from rhex.errors import InputError
 from rhex.estimation.calibration_file import GyroCalibration, robot_calibration
 from rhex.params import RobotParams
@@ -412,8 +414,11 @@ class ClosedLoopPronk(PronkController):
         kwargs.update(gains=gains)
         # the grippy floor's gait (module docstring): the schedule's for grippy_speed, made as this one is
         self.grippy = None
-        if scheduled and settings.launch_angle is not None and settings.grippy_speed is not None and \
-                settings.speed > settings.grippy_speed:
+        default = ClosedLoopSettings()                 # the launch and detectors GRIPPY_LANDING was measured with
+        measured = (settings.launch_angle, settings.launch_crouch_time) == (default.launch_angle,
+                                                                           default.launch_crouch_time) and \
+            given.get("touchdown", TouchdownSettings()) == TouchdownSettings()
+        if scheduled and measured and settings.grippy_speed is not None and settings.speed > settings.grippy_speed:
             self.grippy = ClosedLoopPronk(params, settings.with_changes({"speed": settings.grippy_speed}),
                                           start_time=start_time, gyro_calibration=self.gyro_calibration, **given)
         super().__init__(params, front, back, start_time=start_time, **kwargs)
@@ -444,7 +449,8 @@ class ClosedLoopPronk(PronkController):
             "fusion": np.array([[np.nan, np.nan, 0.0]]),  # the level specific force's average m/s^2, forward, up (NaN:
                                                           # none yet); 1 while the speed is steady enough to fuse
             # the slippery floor's trim rad (NaN: none, no sensing); the front landings since the start; 1 once the
-            # launch's landing was not detected
+            # launch's landing was not detected (a slippery floor), 2 once it came early (a grippy one); the launch's
+            # flight s as the detectors saw it
             "slip": np.array([[math.nan if s.slip_trim is None or s.launch_angle is None else s.slip_trim, 0.0, 0.0,
                                math.nan]]),
             # the grippy floor's: its gait and servo gains as the rows hold them; its speed m/s (NaN: no such law),
@@ -474,9 +480,12 @@ class ClosedLoopPronk(PronkController):
                             bool(self.rows["slip"][0, 2] == 2.0),
                             doc="whether the launch landed early, under the grippy floor's law: the floor sensed "
                                 "grippy, the gait for ``grippy_speed`` taken then (module docstring)")
-    launch_landing = property(lambda self: self.rows["slip"][:, 3] if self.robots else float(self.rows["slip"][0, 3]),
-                              doc="the launch's flight, s, as the touchdown detectors saw it (NaN: not landed yet; "
-                                  "the flight timeout where they did not)")
+    @property
+    def launch_landing(self) -> float | np.ndarray:
+        """The launch's flight, s, as the touchdown detectors saw it (the flight timeout where they did not; NaN:
+        not landed yet, or no launch, Table 7's start)."""
+        values = self.rows["slip"][:, 3] * (math.nan if self.launch is None else 1.0)
+        return values if self.robots else float(values[0])
     heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left; "
                                 "kept only under a commanded yaw rate, else 0)")
 
@@ -578,7 +587,7 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator
                 slip[r, 3] = estimate[r, 5]
                 if estimate[r, 5] > loop_gains[r, 4] and not np.isnan(slip[r, 0]):
                     slip[r, 2] = 1.0                                            # unseen: a slippery floor
-                elif estimate[r, 5] < grippy_landing and not np.isnan(grippy_loop[r, 0]):
+                elif estimate[r, 5] < min(grippy_landing, loop_gains[r, 4]) and not np.isnan(grippy_loop[r, 0]):
                     slip[r, 2] = 2.0                                            # early: a grippy floor
                     _slow_down(r, command, gait, gains, base_speed, loop_gains, loop_state, pending, grippy_gait,
                                grippy_gains, grippy_loop)
