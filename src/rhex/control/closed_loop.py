@@ -413,14 +413,15 @@ class ClosedLoopPronk(PronkController):
             kwargs.update(launch=(-settings.launch_angle, settings.launch_angle))
         kwargs.update(gains=gains)
         # the grippy floor's gait (module docstring): the schedule's for grippy_speed, made as this one is
-        self.grippy = None
+        grippy = None
         default = ClosedLoopSettings()                 # the launch and detectors GRIPPY_LANDING was measured with
         measured = (settings.launch_angle, settings.launch_crouch_time) == (default.launch_angle,
                                                                            default.launch_crouch_time) and \
             given.get("touchdown", TouchdownSettings()) == TouchdownSettings()
         if scheduled and measured and settings.grippy_speed is not None and settings.speed > settings.grippy_speed:
-            self.grippy = ClosedLoopPronk(params, settings.with_changes({"speed": settings.grippy_speed}),
-                                          start_time=start_time, gyro_calibration=self.gyro_calibration, **given)
+            grippy = ClosedLoopPronk(params, settings.with_changes({"speed": settings.grippy_speed}),
+                                     start_time=start_time, gyro_calibration=self.gyro_calibration, **given).rows
+        self._grippy = _grippy_rows(grippy, settings.grippy_speed)
         super().__init__(params, front, back, start_time=start_time, **kwargs)
 
     def _own_rows(self, params: RobotParams) -> dict[str, np.ndarray]:
@@ -453,39 +454,32 @@ class ClosedLoopPronk(PronkController):
             # flight s as the detectors saw it
             "slip": np.array([[math.nan if s.slip_trim is None or s.launch_angle is None else s.slip_trim, 0.0, 0.0,
                                math.nan]]),
-            # the grippy floor's: its gait and servo gains as the rows hold them; its speed m/s (NaN: no such law),
-            # both groups' theta_dot_1, the calibration, the scale range, the back sweep and the pitch-rate gain
-            **self._grippy_rows(),
+            **self._grippy,                          # the grippy floor's gait, gains and loop values (_grippy_rows)
         }
-
-    def _grippy_rows(self) -> dict[str, np.ndarray]:
-        g = self.grippy
-        if g is None:
-            return {"grippy_gait": np.full((1, 2, 5), math.nan), "grippy_gains": np.full((1, 2 * len(GAINS) + 4),
-                    math.nan), "grippy_loop": np.full((1, 8), math.nan)}
-        return {"grippy_gait": g.rows["gait"].copy(), "grippy_gains": g.rows["gains"].copy(),
-                "grippy_loop": np.concatenate([[g.settings.speed], g.rows["base_speed"][0],
-                                               g.rows["loop_gains"][0, 6:11]])[None]}
 
     def _estimate(self, column: int) -> float | np.ndarray:
         values = self.rows["estimate"][:, column]
         return values if self.robots else float(values[0])
 
     speed_estimate = property(lambda self: self._estimate(3), doc="the forward speed estimate, m/s")
-    slippery_floor = property(lambda self: self.rows["slip"][:, 2] == 1.0 if self.robots else
-                              bool(self.rows["slip"][0, 2] == 1.0),
+    def _sensed(self, floor: float) -> bool | np.ndarray:
+        sensed = self.rows["slip"][:, 2] == floor
+        return sensed if self.robots else bool(sensed[0])
+
+    slippery_floor = property(lambda self: self._sensed(1.0),
                               doc="whether the launch's landing went unseen, with ``slip_trim`` set: the floor "
                                   "sensed slippery, its trim taken from the sixth landing (module docstring)")
-    grippy_floor = property(lambda self: self.rows["slip"][:, 2] == 2.0 if self.robots else
-                            bool(self.rows["slip"][0, 2] == 2.0),
+    grippy_floor = property(lambda self: self._sensed(2.0),
                             doc="whether the launch landed early, under the grippy floor's law: the floor sensed "
                                 "grippy, the gait for ``grippy_speed`` taken then (module docstring)")
+
     @property
     def launch_landing(self) -> float | np.ndarray:
         """The launch's flight, s, as the touchdown detectors saw it (the flight timeout where they did not; NaN:
         not landed yet, or no launch, Table 7's start)."""
         values = self.rows["slip"][:, 3] * (math.nan if self.launch is None else 1.0)
         return values if self.robots else float(values[0])
+
     heading_estimate = property(lambda self: self._estimate(4), doc="the heading estimate, rad (+ to the left; "
                                 "kept only under a commanded yaw rate, else 0)")
 
@@ -620,6 +614,17 @@ def _closed_period(robots, time, duty, bus, angle, speed, gyro, force, estimator
                 d = out[r, i] + push
                 out[r, i] = -1.0 if d < -1.0 else (1.0 if d > 1.0 else d)
     return code
+
+
+def _grippy_rows(rows: dict[str, np.ndarray] | None, speed: float | None) -> dict[str, np.ndarray]:
+    """The grippy floor's rows, from those of the closed loop commanded ``speed`` (None: no such law, NaN): its gait
+    and servo gains as the rows hold them; its speed m/s, both groups' theta_dot_1, the calibration, the scale range,
+    the back sweep and the pitch-rate gain."""
+    if rows is None:
+        return {"grippy_gait": np.full((1, 2, 5), math.nan), "grippy_gains": np.full((1, 2 * len(GAINS) + 4), math.nan),
+                "grippy_loop": np.full((1, 8), math.nan)}
+    return {"grippy_gait": rows["gait"], "grippy_gains": rows["gains"],
+            "grippy_loop": np.concatenate([[speed], rows["base_speed"][0], rows["loop_gains"][0, 6:11]])[None]}
 
 
 @njit(cache=True, nogil=True)
